@@ -4,6 +4,7 @@ project(dualarm VERSION 0.1.0 LANGUAGES CXX)
 # dualarm: a hard-real-time controller for human-directed dual-arm manipulation.
 # One library per top-level folder; dependencies point down only:
 #   firmware -> drivers, vision, hostsim, config -> control -> Eigen
+#   (hostsim's wire servers use the drivers' codecs: hostsim -> drivers, never the reverse)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -1,6 +1,8 @@
-# dualarm::hostsim — the simulated robot (and later objects, contacts, sensors, cameras, operator).
+# dualarm::hostsim — the simulated robot, objects, contacts, sensors (and later cameras, operator),
+# and the wire-level servers. The servers speak the drivers' protocols with the drivers' own codecs
+# (dualarm::drivers); drivers never depend on hostsim.
 file(GLOB DUALARM_HOSTSIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(dualarm_hostsim ${DUALARM_HOSTSIM_SOURCES})
 add_library(dualarm::hostsim ALIAS dualarm_hostsim)
 target_include_directories(dualarm_hostsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dualarm_hostsim PUBLIC dualarm::control PRIVATE yaml-cpp dualarm_warnings)
+target_link_libraries(dualarm_hostsim PUBLIC dualarm::control dualarm::drivers PRIVATE yaml-cpp dualarm_warnings)

@@ -21,6 +21,8 @@ dualarm_test_folder(config dualarm::config)
 dualarm_test_folder(hostsim dualarm::hostsim)
 dualarm_test_folder(firmware dualarm::firmware)
 dualarm_test_folder(drivers dualarm::drivers)
+# End-to-end over the wire protocols: drivers against the hostsim servers, and the executive.
+dualarm_test_folder(wire dualarm::firmware)
 
 # The real-time-safety test: its own executable, because it interposes malloc/free/new/delete and
 # pthread_mutex_lock for the whole process (tests/rt/alloc_interposer.cpp).
