@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 namespace dualarm::drivers {
 
@@ -43,6 +44,58 @@ RdtStatus rdt_to_measurement(const RdtRecord& record, const RdtScale& scale,
   }
   out.sequence = record.rdt_sequence;
   out.saturated = decode_rdt_status(record.status).saturation;
+  return RdtStatus::kOk;
+}
+
+void encode_rdt_record(const RdtRecord& record, std::array<std::uint8_t, kRdtRecordSize>& out) noexcept {
+  std::uint8_t* p = out.data();
+  store_be32(p, record.rdt_sequence);
+  store_be32(p + 4, record.ft_sequence);
+  store_be32(p + 8, record.status);
+  for (std::size_t i = 0; i < 6; ++i) store_be32(p + 12 + 4 * i, static_cast<std::uint32_t>(record.counts[i]));
+}
+
+RdtStatus decode_rdt_request(std::span<const std::uint8_t> in, RdtCommand& command, std::uint32_t& sample_count) noexcept {
+  if (in.size() != kRdtRequestSize) return RdtStatus::kBadLength;
+  if (load_be16(in.data()) != kRdtRequestHeader) return RdtStatus::kBadCommand;
+  const std::uint16_t c = load_be16(in.data() + 2);
+  switch (static_cast<RdtCommand>(c)) {
+    case RdtCommand::kStopStreaming:
+    case RdtCommand::kStartRealTimeStreaming:
+    case RdtCommand::kSetSoftwareBias: break;
+    default: return RdtStatus::kBadCommand;
+  }
+  command = static_cast<RdtCommand>(c);
+  sample_count = load_be32(in.data() + 4);
+  return RdtStatus::kOk;
+}
+
+namespace {
+std::int32_t to_counts(double value, double per_unit, bool& saturated) noexcept {
+  const double c = std::round(value * per_unit);
+  constexpr double kMax = 2147483647.0;
+  if (!(c < kMax)) {  // also NaN
+    saturated = true;
+    return std::numeric_limits<std::int32_t>::max();
+  }
+  if (c < -kMax) {
+    saturated = true;
+    return std::numeric_limits<std::int32_t>::min();
+  }
+  return static_cast<std::int32_t>(c);
+}
+}  // namespace
+
+RdtStatus measurement_to_rdt(const control::FtMeasurement& m, const RdtScale& scale, RdtRecord& out) noexcept {
+  if (!(std::isfinite(scale.counts_per_force) && scale.counts_per_force > 0.0 &&
+        std::isfinite(scale.counts_per_torque) && scale.counts_per_torque > 0.0))
+    return RdtStatus::kBadScale;
+  bool sat = m.saturated;
+  for (std::size_t i = 0; i < 3; ++i) {
+    out.counts[i] = to_counts(m.wrench_S[static_cast<Eigen::Index>(3 + i)], scale.counts_per_force, sat);
+    out.counts[3 + i] = to_counts(m.wrench_S[static_cast<Eigen::Index>(i)], scale.counts_per_torque, sat);
+  }
+  out.status = sat ? (out.status | kRdtStatusSaturation) : (out.status & ~kRdtStatusSaturation);
   return RdtStatus::kOk;
 }
 

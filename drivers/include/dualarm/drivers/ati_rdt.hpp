@@ -85,6 +85,21 @@ struct RdtScale {
 /// @note Real-time safe: no allocation, no locks, no throw.
 [[nodiscard]] RdtStatus decode_rdt_record(std::span<const std::uint8_t> in, RdtRecord& out) noexcept;
 
+/// The sensor's side (for simulators and bridges): writes one 36-byte record.
+/// @note Real-time safe: no allocation, no locks, no throw.
+void encode_rdt_record(const RdtRecord& record, std::array<std::uint8_t, kRdtRecordSize>& out) noexcept;
+
+/// The sensor's side: parses one 8-byte request. kBadLength if the size is not 8, kBadCommand if
+/// the header is not 0x1234 or the command is not one of RdtCommand's values. `command` and
+/// `sample_count` are written only on kOk. @note Real-time safe: no allocation, no locks, no throw.
+[[nodiscard]] RdtStatus decode_rdt_request(std::span<const std::uint8_t> in, RdtCommand& command,
+                                           std::uint32_t& sample_count) noexcept;
+
+/// SI measurement -> record counts (the inverse of rdt_to_measurement, rounded and saturated to
+/// int32); saturation sets status bit 17. For simulators. @note Real-time safe.
+[[nodiscard]] RdtStatus measurement_to_rdt(const control::FtMeasurement& m, const RdtScale& scale,
+                                           RdtRecord& out) noexcept;
+
 /// Record -> measurement in SI: wrench_S = [Tx, Ty, Tz, Fx, Fy, Fz] (control::FtMeasurement's
 /// [torque; force] order) = [T counts / counts_per_torque; F counts / counts_per_force];
 /// sequence = rdt_sequence; saturated = status bit 17; t_ns is left to the caller (receive time).
