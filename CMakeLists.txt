@@ -25,6 +25,9 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d imgcodecs videoio)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 
 # Warnings (and sanitizers) for project code, through an interface target.
 add_library(dualarm_warnings INTERFACE)
@@ -46,6 +49,7 @@ add_subdirectory(control)
 add_subdirectory(config)
 add_subdirectory(drivers)
 add_subdirectory(hostsim)
+add_subdirectory(vision)
 add_subdirectory(firmware)
 
 if(DUALARM_BUILD_TESTS)

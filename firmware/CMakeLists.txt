@@ -6,7 +6,7 @@ add_library(dualarm_firmware ${DUALARM_FIRMWARE_SOURCES})
 add_library(dualarm::firmware ALIAS dualarm_firmware)
 target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dualarm_firmware
-  PUBLIC dualarm::control dualarm::drivers dualarm::hostsim dualarm::config Threads::Threads
+  PUBLIC dualarm::control dualarm::drivers dualarm::hostsim dualarm::config dualarm::vision Threads::Threads
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json dualarm_warnings)
 
 add_executable(dualarm src/main.cpp)

@@ -21,6 +21,7 @@ dualarm_test_folder(config dualarm::config)
 dualarm_test_folder(hostsim dualarm::hostsim)
 dualarm_test_folder(firmware dualarm::firmware)
 dualarm_test_folder(drivers dualarm::drivers)
+dualarm_test_folder(vision dualarm::vision dualarm::hostsim)
 # End-to-end over the wire protocols: drivers against the hostsim servers, and the executive.
 dualarm_test_folder(wire dualarm::firmware)
 

@@ -15,5 +15,6 @@ struct CommandContext {
 void add_sim_command(CLI::App& app, CommandContext& ctx);
 void add_kinematics_command(CLI::App& app, CommandContext& ctx);
 void add_jitter_command(CLI::App& app, CommandContext& ctx);
+void add_vision_command(CLI::App& app, CommandContext& ctx);
 
 }  // namespace dualarm::firmware
