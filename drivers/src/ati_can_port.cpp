@@ -198,6 +198,7 @@ void AtiCanFtPort::on_complete_sample(std::int64_t t_ns) noexcept {
   bus_off_ = false;  // the bus carries frames again
   if (outstanding_polls_ > 0) {
     --outstanding_polls_;
+    ++can_counters_.answered;
   } else {
     ++can_counters_.unsolicited;
   }

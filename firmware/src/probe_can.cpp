@@ -118,6 +118,8 @@ ProbeFtCanResult probe_ft_can(drivers::CanBus& bus, const ProbeFtCanOptions& opt
   r.cycles = cycles;
   r.samples = c.received - c0.received;
   r.lost = c.lost - c0.lost;
+  r.answered = k.answered - k0.answered;
+  r.late = k.unsolicited - k0.unsolicited;
   r.loss_ratio = r.polls > 0 ? static_cast<double>(r.lost) / static_cast<double>(r.polls) : 0.0;
   r.rate_hz = r.elapsed_s > 0 ? static_cast<double>(r.samples) / r.elapsed_s : 0.0;
   r.poll_rate_hz = r.elapsed_s > 0 ? static_cast<double>(r.polls) / r.elapsed_s : 0.0;
@@ -155,7 +157,9 @@ std::string probe_ft_can_json(const ProbeFtCanResult& r) {
   j["cycles"] = r.cycles;
   j["polls"] = r.polls;
   j["samples"] = r.samples;
+  j["answered"] = r.answered;
   j["lost"] = r.lost;
+  j["late"] = r.late;
   j["loss_ratio"] = r.loss_ratio;
   j["stale_cycles"] = r.stale_cycles;
   j["malformed"] = r.malformed;
@@ -194,10 +198,10 @@ std::string probe_ft_can_text(const ProbeFtCanResult& r) {
                 r.poll_rate_hz, r.elapsed_s);
   out.append(buf);
   std::snprintf(buf, sizeof buf,
-                "  samples           %llu of %llu polls, lost %llu (%.2f %%), stale cycles %llu\n",
+                "  samples           %llu of %llu polls, lost %llu (%.2f %%), late %llu, stale cycles %llu\n",
                 static_cast<unsigned long long>(r.samples), static_cast<unsigned long long>(r.polls),
                 static_cast<unsigned long long>(r.lost), 100.0 * r.loss_ratio,
-                static_cast<unsigned long long>(r.stale_cycles));
+                static_cast<unsigned long long>(r.late), static_cast<unsigned long long>(r.stale_cycles));
   out.append(buf);
   std::snprintf(buf, sizeof buf,
                 "  errors            malformed %llu, orphans %llu, incomplete %llu, status %llu, saturated %llu, "

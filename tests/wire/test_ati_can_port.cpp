@@ -274,6 +274,7 @@ TEST(AtiCanPort, SequenceAndOnePollPerCycle) {
   EXPECT_EQ(rig.port.can_counters().polls_sent, 101u);
   EXPECT_EQ(rig.server.counters().sg_answers, 101u);
   EXPECT_EQ(rig.port.counters().received, 100u);
+  EXPECT_EQ(rig.port.can_counters().answered, 100u);
   EXPECT_EQ(rig.port.counters().lost, 0u);
   EXPECT_EQ(rig.port.counters().stale_cycles, 0u);
 }
@@ -349,6 +350,8 @@ TEST(AtiCanPort, StaleWithinConfiguredCyclesAfterTheNodeStops) {
   EXPECT_EQ(rig.cycle(Vector6d::Zero(), m), LinkStatus::kLost) << "the poll of this cycle is answered next";
   EXPECT_EQ(rig.cycle(Vector6d::Zero(), m), LinkStatus::kOk);
   EXPECT_EQ(m.sequence, seq + 2);
+  // Every poll but the one just sent is answered in time or lost.
+  EXPECT_EQ(rig.port.can_counters().answered + rig.port.counters().lost, rig.port.can_counters().polls_sent - 1);
 }
 
 TEST(AtiCanPort, LostSecondFrameGivesNoBogusSample) {

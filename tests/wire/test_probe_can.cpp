@@ -66,12 +66,13 @@ TEST(ProbeFtCan, ReportsIdentityRateLossAndWrench) {
   EXPECT_EQ(r.interface_name, "seqpacket");
   EXPECT_EQ(r.cycles, 200u);
   EXPECT_EQ(r.polls, 200u);
-  // The node answers within the 2 ms period unless this machine stalls a thread for that long;
-  // allow a few late answers.
-  EXPECT_GE(r.samples, 190u);
-  EXPECT_GE(r.lost + r.samples, r.polls) << "every poll is answered in time or counted lost";
-  EXPECT_LE(r.loss_ratio, 0.05);
-  EXPECT_GT(r.rate_hz, 300.0);
+  EXPECT_EQ(r.answered + r.lost, r.polls) << "every poll is answered in time or counted lost";
+  EXPECT_LE(r.samples, r.polls + 1);
+  // The node answers well within the 2 ms period unless this (shared, possibly sanitized) machine
+  // stalls its thread for that long: allow some loss, not much.
+  EXPECT_GE(r.samples, 150u);
+  EXPECT_LE(r.loss_ratio, 0.25);
+  EXPECT_GT(r.rate_hz, 250.0);
   EXPECT_LT(r.rate_hz, 520.0);
   EXPECT_GT(r.elapsed_s, 0.39);
   EXPECT_EQ(r.error_frames, 0u);

@@ -57,6 +57,8 @@ struct AtiCanIdentity {
 /// CAN-specific counters, beside FtPortCounters.
 struct AtiCanPortCounters {
   std::uint64_t polls_sent = 0;        ///< SG read requests sent
+  std::uint64_t answered = 0;          ///< polls answered within their cycle (answered + lost =
+                                       ///< polls sent, up to the poll still outstanding)
   std::uint64_t poll_send_failed = 0;  ///< polls not sent (queue full or error)
   std::uint64_t error_frames = 0;      ///< error frames seen by this port
   std::uint64_t bus_off_events = 0;    ///< of them, bus-off

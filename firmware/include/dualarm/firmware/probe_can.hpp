@@ -42,7 +42,9 @@ struct ProbeFtCanResult {
   std::uint64_t cycles = 0;   ///< read() calls while measuring
   std::uint64_t polls = 0;    ///< SG read requests sent while measuring
   std::uint64_t samples = 0;  ///< samples delivered while measuring
+  std::uint64_t answered = 0; ///< polls answered within their cycle (answered + lost = polls)
   std::uint64_t lost = 0;     ///< polls not answered within their cycle
+  std::uint64_t late = 0;     ///< answers that came after their poll was counted lost
   double loss_ratio = 0;      ///< lost / polls
   std::uint64_t stale_cycles = 0;
   std::uint64_t malformed = 0;
