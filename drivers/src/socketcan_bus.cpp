@@ -97,6 +97,9 @@ SocketCanBus::~SocketCanBus() {
 
 void SocketCanBus::set_receive_filter(std::span<const std::uint32_t> ids) {
   const std::string where = "SocketCAN '" + options_.interface_name + "': receive filter: ";
+  if (ids.size() > kCanMaxFilterIds)  // the emulated filter's limit, so both transports agree
+    throw std::invalid_argument(where + std::to_string(ids.size()) + " ids, at most " +
+                                std::to_string(kCanMaxFilterIds));
   std::vector<can_filter> filters;
   if (ids.empty()) {
     filters.push_back(can_filter{0, 0});  // everything

@@ -12,7 +12,9 @@
 
 #include <dualarm/drivers/ati_can.hpp>
 
+#include <array>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string_view>
@@ -129,7 +131,7 @@ class CanBus {
   [[nodiscard]] virtual bool wait_readable(std::chrono::nanoseconds timeout) noexcept = 0;
   /// Receive only data frames with these exact standard ids (error frames always pass; empty:
   /// every data frame). Start-up only. @throws std::invalid_argument (more than kCanMaxFilterIds
-  /// ids, or an id > 0x7FF), std::system_error (setsockopt failed).
+  /// ids, or an id > 0x7FF), std::runtime_error (setsockopt failed).
   virtual void set_receive_filter(std::span<const std::uint32_t> ids) = 0;
   /// For messages: the interface name ("can0") or the transport ("seqpacket").
   [[nodiscard]] virtual std::string_view name() const noexcept = 0;
