@@ -1,5 +1,14 @@
 # Tests: one GoogleTest executable per folder under tests/, each linking the library it tests.
 # Files are picked up by glob, so adding tests/<folder>/test_x.cpp needs no edit here.
+
+# The libFuzzer build (clang, the `fuzz` preset, scripts/fuzz.sh): only the fuzz targets, with
+# the project's libraries instrumented (tests/fuzz/CMakeLists.txt, docs/fuzzing.md).
+option(DUALARM_FUZZ "Build the libFuzzer targets of tests/fuzz instead of the tests (clang only)" OFF)
+if(DUALARM_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -24,6 +33,9 @@ dualarm_test_folder(drivers dualarm::drivers)
 dualarm_test_folder(vision dualarm::vision dualarm::hostsim)
 # End-to-end over the wire protocols: drivers against the hostsim servers, and the executive.
 dualarm_test_folder(wire dualarm::firmware)
+
+# Every fuzz seed and kept crash, replayed through the fuzz targets' bodies (tests/fuzz/).
+add_subdirectory(fuzz)
 
 # The real-time-safety test: its own executable, because it interposes malloc/free/new/delete and
 # pthread_mutex_lock for the whole process (tests/rt/alloc_interposer.cpp).
