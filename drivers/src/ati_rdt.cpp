@@ -33,10 +33,18 @@ RdtStatus decode_rdt_record(std::span<const std::uint8_t> in, RdtRecord& out) no
   return RdtStatus::kOk;
 }
 
+namespace {
+// Finite, positive, and large enough that the largest count, 2^31 in magnitude, divided by it is
+// still finite (a tiny positive scale such as 1e-300 would turn counts into Inf: found by
+// tests/fuzz/fuzz_rdt.cpp). Division rounds monotonically, so this bounds every count.
+bool usable_counts_per_unit(double c) noexcept {
+  return std::isfinite(c) && c > 0.0 && std::isfinite(2147483648.0 / c);
+}
+}  // namespace
+
 RdtStatus rdt_to_measurement(const RdtRecord& record, const RdtScale& scale,
                              control::FtMeasurement& out) noexcept {
-  if (!(std::isfinite(scale.counts_per_force) && scale.counts_per_force > 0.0 &&
-        std::isfinite(scale.counts_per_torque) && scale.counts_per_torque > 0.0))
+  if (!usable_counts_per_unit(scale.counts_per_force) || !usable_counts_per_unit(scale.counts_per_torque))
     return RdtStatus::kBadScale;
   for (int i = 0; i < 3; ++i) {
     out.wrench_S[i] = static_cast<double>(record.counts[3 + i]) / scale.counts_per_torque;

@@ -31,7 +31,7 @@ enum class RdtStatus : std::uint8_t {
   kOk = 0,
   kBadCommand,  ///< not one of RdtCommand's values (encode)
   kBadLength,   ///< datagram size != 36 (decode)
-  kBadScale,    ///< counts per unit not finite and > 0
+  kBadScale,    ///< counts per unit not finite and > 0, or so small that 2^31 counts overflow
 };
 
 constexpr const char* to_string(RdtStatus s) noexcept {
