@@ -36,6 +36,7 @@ else()
 endif()
 
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(REMOVE_ITEM bench_sources ${CMAKE_CURRENT_SOURCE_DIR}/bench_vision.cpp)  # its own binary, below
 if(bench_sources)
   add_executable(dualarm_bench ${bench_sources})
   target_link_libraries(dualarm_bench PRIVATE dualarm::control benchmark::benchmark dualarm_warnings)
@@ -44,3 +45,7 @@ if(bench_sources)
     target_compile_definitions(dualarm_bench PRIVATE DUALARM_HAVE_KDL=1)
   endif()
 endif()
+
+# The vision pipeline against the bare libapriltag call (its own main and libraries).
+add_executable(dualarm_bench_vision bench_vision.cpp)
+target_link_libraries(dualarm_bench_vision PRIVATE dualarm::vision dualarm::hostsim benchmark::benchmark dualarm_warnings)

@@ -9,6 +9,6 @@ add_library(dualarm::vision ALIAS dualarm_vision)
 target_include_directories(dualarm_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dualarm_vision
   PUBLIC dualarm::control Threads::Threads
-  PRIVATE PkgConfig::APRILTAG opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs yaml-cpp
+  PRIVATE PkgConfig::APRILTAG opencv_core opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_videoio yaml-cpp
           dualarm_warnings)
 target_compile_features(dualarm_vision PUBLIC cxx_std_20)

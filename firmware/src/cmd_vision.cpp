@@ -1,6 +1,7 @@
 // `dualarm vision`: AprilTag detections in one image; with a calibration and a tag layout also each
 // tag's two planar pose solutions, the voted plane pose and which tags voted (docs/vision.md).
 #include "commands.hpp"
+#include "vision_sweep.hpp"
 
 #include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/calibration.hpp>
@@ -160,7 +161,14 @@ void add_vision_command(CLI::App& app, CommandContext& ctx) {
   auto args = std::make_shared<VisionArgs>();
   CLI::App* cmd = app.add_subcommand(
       "vision", "AprilTag detections in an image; with --camera and --tags also each tag's two pose solutions and the voted plane pose");
-  cmd->add_option("--image", args->image, "image file (PNG, JPEG, PGM, ...), read as 8-bit grayscale")->required();
+  auto sweep = std::make_shared<VisionSweepArgs>();
+  auto sweep_on = std::make_shared<bool>(false);
+  auto* image = cmd->add_option("--image", args->image, "image file (PNG, JPEG, PGM, ...), read as 8-bit grayscale");
+  auto* sw = cmd->add_flag("--sweep", *sweep_on,
+                           "instead of an image: the synthetic accuracy sweep of docs/vision.md (distance, tilt, noise)");
+  image->excludes(sw);
+  cmd->add_option("--trials", sweep->trials, "--sweep: random views per row (default 8)")->check(CLI::Range(1, 1000));
+  cmd->add_option("--seed", sweep->seed, "--sweep: seed of the views and the noise (default 1)");
   auto* cam = cmd->add_option("--camera", args->camera,
                               "calibration: OpenCV FileStorage YAML or ROS camera_info YAML (needs --tags)");
   auto* tags = cmd->add_option("--tags", args->tags, "tag-layout file, e.g. config/tags/cardboard_box.yaml (needs --camera)");
@@ -171,7 +179,16 @@ void add_vision_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--family", args->family, "tag family (default: the layout's, else tag36h11)");
   cmd->add_option("--min-margin", args->min_margin, "reject detections with a smaller decision margin (default 30)");
   cmd->add_flag("--json", args->json, "print JSON");
-  cmd->callback([args, &ctx] { ctx.exit_code = run_vision(*args); });
+  cmd->callback([args, sweep, sweep_on, &ctx] {
+    if (*sweep_on) {
+      sweep->decimate = args->decimate;
+      sweep->json = args->json;
+      ctx.exit_code = run_vision_sweep(*sweep);
+      return;
+    }
+    if (args->image.empty()) throw CLI::RequiredError("--image (or --sweep)");
+    ctx.exit_code = run_vision(*args);
+  });
 }
 
 }  // namespace dualarm::firmware

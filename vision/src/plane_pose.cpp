@@ -184,20 +184,31 @@ PlaneEstimate estimate_plane(const control::TagPlane& plane, int plane_index, st
   double rms = corner_rms_px(obj, img, est.X_CP, K);
 
   if (params.refine) {
-    cv::Mat rvec;
-    cv::Mat tvec;
-    to_rvec_tvec(est.X_CP_voted, rvec, tvec);
-    bool ok = false;
-    try {
-      ok = cv::solvePnP(obj, img, camera_matrix(K), distortion(K), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-    } catch (const cv::Exception&) {
-      ok = false;
+    // Levenberg-Marquardt on every voter's corners, started from the voted pose and from the
+    // mirror of it (the voters' other solutions): several tags spread over the plane leave no
+    // two-fold ambiguity in the joint fit, so the lower error decides where the vote was close
+    // (nearly fronto-parallel views, where the two normals are within the noise of each other).
+    std::vector<Transform> starts{est.X_CP_voted};
+    std::vector<Transform> mirrored;
+    for (std::size_t j = 0; j < est.num_tags; ++j) {
+      const PlaneTagVote& v = est.tags[j];
+      if (v.voted && v.pose.num_solutions == 2) mirrored.push_back(X_CP_of(v, 1 - v.chosen));
     }
-    if (ok) {
+    if (!mirrored.empty()) starts.push_back(mean_pose(mirrored));
+    for (const Transform& start : starts) {
+      cv::Mat rvec;
+      cv::Mat tvec;
+      to_rvec_tvec(start, rvec, tvec);
+      bool ok = false;
+      try {
+        ok = cv::solvePnP(obj, img, camera_matrix(K), distortion(K), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+      } catch (const cv::Exception&) {
+        ok = false;
+      }
+      if (!ok) continue;
       const Transform X_ref = from_rvec_tvec(rvec, tvec);
       const double rms_ref = corner_rms_px(obj, img, X_ref, K);
-      if (normal_angle_rad(X_ref.R, est.X_CP_voted.R) <= params.agree_angle_rad && rms_ref <= rms &&
-          X_ref.p.allFinite() && X_ref.R.allFinite()) {
+      if (rms_ref < rms && X_ref.p.allFinite() && X_ref.R.allFinite() && X_ref.p.z() > 0.0) {
         est.X_CP = X_ref;
         est.refined = true;
         rms = rms_ref;

@@ -10,9 +10,12 @@
 ///    within `agree_angle_rad` of it. The proposal with the most agreeing tags wins (ties: the
 ///    smaller sum of the agreeing solutions' reprojection errors); its agreeing tags are the voters
 ///    and each keeps the solution nearer to it.
-/// 3. Refinement (beyond the paper): one Levenberg-Marquardt pose X_CP from the 4 corners of every
-///    voter together (OpenCV SOLVEPNP_ITERATIVE from the voters' mean pose), kept only if it stays
-///    within `agree_angle_rad` of the vote.
+/// 3. Refinement (beyond the paper): a Levenberg-Marquardt pose X_CP from the 4 corners of every
+///    voter together (OpenCV SOLVEPNP_ITERATIVE), started from the voters' mean pose and from the
+///    mean of their other solutions (the mirror); the lowest corner error wins, and only if it is
+///    lower than the voted pose's. Several tags spread over the plane leave the joint fit without
+///    the two-fold ambiguity of a single tag, so where the vote was close (nearly fronto-parallel
+///    views, both normals within the noise) the joint fit decides.
 /// 4. Confidence in [0, 1] = (voters / accepted tags) * min(1, voters / 3) / (1 + rms_px^2), where
 ///    rms_px is the corner reprojection RMS of the final pose over the voters' corners [px].
 ///
