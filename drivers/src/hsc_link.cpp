@@ -62,6 +62,7 @@ LinkStatus HscRobotLink::read(control::JointMeasurement& out) noexcept {
     switch (tracker_.on_packet(st.robot_sequence)) {
       case HscSeqResult::kAccepted:
       case HscSeqResult::kFirst: {
+        if (have_state_) counters_.max_state_gap_ns = std::max(counters_.max_state_gap_ns, t_ns - state_t_ns_);
         state_ = st;
         state_t_ns_ = t_ns;
         have_state_ = true;
@@ -98,6 +99,8 @@ LinkStatus HscRobotLink::read(control::JointMeasurement& out) noexcept {
   out.t_ns = state_t_ns_;
   out.sequence = state_.robot_sequence;
   if ((state_.status & (kHscStatusError | kHscStatusEstop)) != 0) return LinkStatus::kError;
+  // The robot's watchdog dropped our session: it holds and ignores commands until a new one.
+  if ((state_.status & kHscStatusCommandTimeout) != 0) return LinkStatus::kLost;
   return LinkStatus::kOk;
 }
 
@@ -116,6 +119,8 @@ LinkStatus HscRobotLink::send(std::uint32_t flags, const control::Vector15d& dq)
     ++counters_.send_errors;
     return LinkStatus::kError;
   }
+  if (last_send_ns_ != 0) counters_.max_send_gap_ns = std::max(counters_.max_send_gap_ns, t_ns - last_send_ns_);
+  last_send_ns_ = t_ns;
   const std::size_t slot = sequence_ % kRttSlots;
   sent_sequence_[slot] = sequence_;
   sent_t_ns_[slot] = t_ns;

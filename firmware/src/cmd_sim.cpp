@@ -12,6 +12,7 @@
 
 #include <cstdio>
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -31,7 +32,45 @@ struct SimArgs {
   double squeeze_n = 0.0, squeeze_gain = 8e-4;  // squeeze_n 0: the scenario's default
   double joint_speed_deg_s = 20.0;
   std::string load_estimate = "constant";
+  bool wire = false;
+  double link_timeout_ms = 40.0;
 };
+
+nlohmann::json to_json(const WireSummary& w) {
+  nlohmann::json j;
+  j["hsc"] = {{"sent", w.link.sent},
+              {"accepted", w.link.accepted},
+              {"foreign", w.link.foreign},
+              {"malformed", w.link.malformed},
+              {"duplicates", w.link.duplicates},
+              {"old", w.link.old},
+              {"lost", w.link.lost},
+              {"missed_cycles", w.link.missed_cycles},
+              {"rejected_writes", w.link.rejected},
+              {"round_trip_mean_us", w.round_trip.mean_us()},
+              {"round_trip_max_us", w.round_trip.max_us},
+              {"max_gap_between_commands_ms", static_cast<double>(w.link.max_send_gap_ns) * 1e-6},
+              {"max_gap_between_states_ms", static_cast<double>(w.link.max_state_gap_ns) * 1e-6}};
+  j["bridge"] = {{"applied", w.bridge.applied},       {"underruns", w.bridge.underruns},
+                 {"overflows", w.bridge.overflows},   {"foreign", w.bridge.foreign},
+                 {"malformed", w.bridge.malformed},   {"timeouts", w.bridge.timeouts},
+                 {"simulator_ticks", w.simulator_ticks}, {"simulator_late_ticks", w.simulator_late_ticks}};
+  j["injected"] = {{"dropped", w.pipe_hsc.dropped},       {"duplicated", w.pipe_hsc.duplicated},
+                   {"reordered", w.pipe_hsc.reordered},   {"corrupted", w.pipe_hsc.corrupted},
+                   {"delayed", w.pipe_hsc.delayed},       {"spoofed", w.pipe_hsc.spoofed},
+                   {"stopped", w.pipe_hsc.stopped}};
+  if (w.has_ft) {
+    for (control::Arm arm : control::kArms) {
+      const auto a = static_cast<std::size_t>(control::arm_index(arm));
+      const auto& f = w.ft[a];
+      j["ft"][control::arm_name(arm)] = {{"received", f.received},         {"lost", f.lost},
+                                         {"out_of_order", f.out_of_order}, {"malformed", f.malformed},
+                                         {"foreign", f.foreign},           {"stale_cycles", f.stale_cycles},
+                                         {"records_sent", w.ft_server[a].records_sent}};
+    }
+  }
+  return j;
+}
 
 nlohmann::json to_json(const SimSummary& s) {
   nlohmann::json j;
@@ -65,11 +104,15 @@ nlohmann::json to_json(const SimSummary& s) {
     j["realtime_setup"] = s.realtime_setup;
   }
   j["telemetry"] = {{"rows_written", s.telemetry_written}, {"rows_dropped", s.telemetry_dropped}};
+  if (s.wire) {
+    j["mode"] = "wire";
+    j["wire"] = to_json(s.wire_summary);
+  }
   return j;
 }
 
 void print_text(const SimSummary& s) {
-  std::printf("dualarm sim (%s): %s\n", s.realtime ? "realtime" : "lockstep",
+  std::printf("dualarm sim (%s): %s\n", s.wire ? "wire" : s.realtime ? "realtime" : "lockstep",
               s.converged ? "converged" : (s.fault != "none" ? ("FAULT: " + s.fault).c_str() : "NOT converged"));
   if (s.converged) std::printf("  time to converge     %.3f s (simulated)\n", s.time_to_converge_s);
   std::printf("  simulated / wall     %.3f s / %.3f s, %llu cycles\n", s.simulated_time_s, s.wall_time_s,
@@ -96,6 +139,7 @@ void print_text(const SimSummary& s) {
     std::printf("  telemetry            %llu rows written, %llu dropped\n",
                 static_cast<unsigned long long>(s.telemetry_written),
                 static_cast<unsigned long long>(s.telemetry_dropped));
+  if (s.wire) std::printf("%s", describe(s.wire_summary).c_str());
 }
 
 nlohmann::json to_json(const GraspSimSummary& s) {
@@ -122,7 +166,10 @@ nlohmann::json to_json(const GraspSimSummary& s) {
           {"wall_time_s", s.wall_time_s},
           {"cycles", s.cycles},
           {"cycle", {{"compute_p50_us", s.compute_p50_us}, {"compute_p99_us", s.compute_p99_us}}},
-          {"telemetry", {{"rows_written", s.telemetry_written}, {"rows_dropped", s.telemetry_dropped}}}};
+          {"telemetry", {{"rows_written", s.telemetry_written}, {"rows_dropped", s.telemetry_dropped}}},
+          {"mode", s.wire ? "wire" : "lockstep"},
+          {"deadline_misses", s.deadline_misses},
+          {"wire", s.wire ? to_json(s.wire_summary) : nlohmann::json(nullptr)}};
 }
 
 int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
@@ -150,6 +197,9 @@ int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
   for (auto& sensor : o.world.sensors) sensor.seed = args.seed;
   o.log_path = args.log;
   o.progress = args.quiet ? nullptr : stderr;
+  o.wire = args.wire;
+  o.wire_options.seed = args.seed;
+  o.wire_options.loss_cycles = static_cast<std::uint32_t>(std::max(1.0, std::round(args.link_timeout_ms / 2.0)));
   const GraspSimSummary s = run_grasp_sim(model, o);
   if (args.json) {
     std::printf("%s\n", to_json(s).dump(2).c_str());
@@ -166,6 +216,10 @@ int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
       std::printf("  FAULT %-14s at %.3f s%s\n", f.code.c_str(), f.t_s,
                   f.detected_after_ms >= 0.0 ? (", " + std::to_string(f.detected_after_ms) + " ms after onset").c_str() : "");
     if (s.cycle_fault != "none") std::printf("  cycle fault          %s\n", s.cycle_fault.c_str());
+    if (s.wire) {
+      std::printf("  deadline misses      %llu\n", static_cast<unsigned long long>(s.deadline_misses));
+      std::printf("%s", describe(s.wire_summary).c_str());
+    }
   }
   return s.status == "ok" ? 0 : 1;
 }
@@ -195,6 +249,16 @@ int run(const SimArgs& args) {
   o.max_duration_s = args.duration_s;
   o.settle_s = args.settle_s;
   o.progress = args.quiet ? nullptr : stderr;
+  o.wire = args.wire;
+  o.wire_options.seed = args.seed;
+  o.wire_options.loss_cycles = static_cast<std::uint32_t>(std::max(1.0, std::round(args.link_timeout_ms / 2.0)));
+  for (const auto& f : args.faults) {
+    InjectedFault fault = parse_fault(f);
+    if (!is_wire_fault(fault.kind))
+      throw std::invalid_argument("--fault " + fault.kind + ": world faults need a grasp --scenario");
+    if (!args.wire) throw std::invalid_argument("--fault " + fault.kind + ": a wire fault needs --wire");
+    o.wire_options.faults.push_back(fault);
+  }
   const SimSummary s = run_sim(model, o);
   if (s.realtime_refused) {
     std::fprintf(stderr, "dualarm sim: refused to run: %s\n", s.fault.c_str());
@@ -262,7 +326,18 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
                   "beyond the paper)")
       ->check(CLI::IsMember({"constant", "online"}))
       ->capture_default_str();
-  cmd->add_option("--fault", a->faults, "inject a fault: slip@T, crush@T, ft-stale@T, ft-bias@T (T in s); repeatable");
+  cmd->add_option("--fault", a->faults,
+                  "inject a fault at T s, repeatable: world faults (with --scenario) slip@T, crush@T, ft-stale@T, "
+                  "ft-bias@T; wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
+                  "wire-corrupt@T, wire-spoof@T, rdt-stop@T, hsc-stop@T");
+  cmd->add_flag("--wire", a->wire,
+                "run the simulator behind the real protocols (HSC and ATI RDT over UDP on loopback, in its own "
+                "thread and clock) and the cycle through the real drivers on the wall clock at 500 Hz");
+  cmd->add_option("--link-timeout-ms", a->link_timeout_ms,
+                  "with --wire: silence after which the link declares loss, both ways (the real robot's budget is "
+                  "40 ms; a host that is not real-time may need more)")
+      ->check(CLI::Range(2.0, 10000.0))
+      ->capture_default_str();
   cmd->callback([a, &ctx] { ctx.exit_code = run(*a); });
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -14,21 +15,6 @@ using control::Arm;
 using control::kArms;
 using control::Transform;
 using control::Vector3d;
-
-InjectedFault parse_fault(const std::string& text) {
-  const auto at = text.find('@');
-  if (at == std::string::npos) throw std::invalid_argument("--fault '" + text + "': expected KIND@T (e.g. slip@8)");
-  InjectedFault f;
-  f.kind = text.substr(0, at);
-  if (f.kind != "slip" && f.kind != "crush" && f.kind != "ft-stale" && f.kind != "ft-bias")
-    throw std::invalid_argument("--fault '" + text + "': kind must be slip, crush, ft-stale or ft-bias");
-  char* end = nullptr;
-  const std::string t = text.substr(at + 1);
-  f.t_s = std::strtod(t.c_str(), &end);
-  if (t.empty() || *end != '\0' || !std::isfinite(f.t_s) || f.t_s < 0.0)
-    throw std::invalid_argument("--fault '" + text + "': T must be a time >= 0 in seconds");
-  return f;
-}
 
 namespace {
 
@@ -87,6 +73,44 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   Transform X_BO0{control::Matrix3d::Identity(), mid - c_mid_O};
 
   hostsim::GraspWorld world(model, o.object, o.world, model.q_home(), X_BO0);
+
+  // World faults are applied to the world at their time: here in lockstep, on the simulator's
+  // thread with --wire. Wire faults go to the rig.
+  std::vector<InjectedFault> pending, wire_faults;
+  for (const auto& f : o.faults) (is_wire_fault(f.kind) ? wire_faults : pending).push_back(f);
+  if (!wire_faults.empty() && !o.wire)
+    throw std::invalid_argument("--fault " + wire_faults.front().kind + ": a wire fault needs --wire");
+  const auto apply_world_faults = [&world](std::vector<InjectedFault>& list, double t) {
+    for (auto it = list.begin(); it != list.end();) {
+      if (t + 1e-12 < it->t_s) {
+        ++it;
+        continue;
+      }
+      if (it->kind == "slip") world.physics().set_friction_scale(0.1);
+      else if (it->kind == "crush") world.physics().set_stiffness_scale(6.0);
+      else if (it->kind == "ft-stale") world.sensor(Arm::kLeft).set_stale(true);
+      else if (it->kind == "ft-bias") {
+        control::Vector6d b = control::Vector6d::Zero();
+        b[5] = 15.0;
+        world.sensor(Arm::kLeft).set_bias(b);
+      }
+      it = list.erase(it);
+    }
+  };
+  std::unique_ptr<WireRig> rig;
+  std::vector<InjectedFault> sim_pending;  // owned by the simulator thread while it runs
+  hostsim::TripleBuffer<Transform> truth;  // the object's true pose, simulator -> cycle (logs only)
+  if (o.wire) {
+    WireRigOptions wo = o.wire_options;
+    wo.faults = wire_faults;
+    wo.period_s = o.world.plant.period_s;
+    sim_pending = pending;
+    pending.clear();
+    rig = std::make_unique<WireRig>(world, &world, wo, [&world, &sim_pending, &truth, &apply_world_faults](double t) {
+      apply_world_faults(sim_pending, t);
+      truth.write(world.physics().X_BO());
+    });
+  }
   GraspCycleOptions copt = o.cycle;
   copt.load_compensation = o.compensation;
   for (Arm arm : kArms) {
@@ -123,17 +147,19 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
   }
   copt.cycle.control.period_s = o.world.plant.period_s;
+  if (o.wire) copt.cycle.stale_cycles_max = static_cast<int>(o.wire_options.loss_cycles);
   copt.monitor.period_s = o.world.plant.period_s;
 
   auto ring = std::make_unique<TelemetryRing>();
   std::unique_ptr<TelemetryLogger> logger;
   if (!o.log_path.empty()) logger = std::make_unique<TelemetryLogger>(*ring, o.log_path);
-  GraspCycle cycle(model, world, world, copt, logger ? ring.get() : nullptr);
-  if (!cycle.initialize()) throw std::runtime_error("the simulated robot gave no measurement");
+  control::RobotLink& link = rig ? rig->link() : static_cast<control::RobotLink&>(world);
+  control::FtSource& ft = rig ? rig->ft() : static_cast<control::FtSource&>(world);
+  GraspCycle cycle(model, link, ft, copt, logger ? ring.get() : nullptr);
+  if (!rig && !cycle.initialize()) throw std::runtime_error("the simulated robot gave no measurement");
 
   const double dt = o.world.plant.period_s;
   const double t_max = 90.0;
-  std::vector<InjectedFault> pending = o.faults;
   std::vector<Waypoint> plan;
   std::size_t wp = 0;
   double wp_since = -1.0, settle_since = -1.0, latch_at = -1.0, next_progress = 1.0;
@@ -143,26 +169,34 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   bool measuring = false;
   Transform X_lift{}, X_sin0{};
   enum class Stage { kWait, kApproach, kSqueeze, kLift, kMotion, kDone } stage = Stage::kWait;
-  const double first_fault_t = pending.empty() ? -1.0 : pending.front().t_s;
+  const double first_fault_t = o.faults.empty() ? -1.0 : o.faults.front().t_s;
 
   const auto wall0 = std::chrono::steady_clock::now();
   CycleClock clock;
   clock.period_us = dt * 1e6;
   std::uint64_t n = 0;
+  PeriodicTimer timer(static_cast<std::int64_t>(std::llround(dt * 1e9)));
+  Transform X_BO_truth = world.physics().X_BO();
+  std::uint64_t misses = 0;
+  std::uint64_t n0 = 0;  // with --wire: the simulator's tick when the loop starts
+  double cycle_fault_t = -1.0;
+  std::exception_ptr startup_error;
+  const auto loop = [&] {
   for (; n < static_cast<std::uint64_t>(t_max / dt) && stage != Stage::kDone; ++n) {
-    const double t = static_cast<double>(n) * dt;
-    // Fault injection (the world, not the controller, is changed).
-    for (auto it = pending.begin(); it != pending.end();) {
-      if (t + 1e-12 < it->t_s) { ++it; continue; }
-      if (it->kind == "slip") world.physics().set_friction_scale(0.1);
-      else if (it->kind == "crush") world.physics().set_stiffness_scale(6.0);
-      else if (it->kind == "ft-stale") world.sensor(Arm::kLeft).set_stale(true);
-      else if (it->kind == "ft-bias") {
-        control::Vector6d b = control::Vector6d::Zero();
-        b[5] = 15.0;
-        world.sensor(Arm::kLeft).set_bias(b);
-      }
-      it = pending.erase(it);
+    double t = static_cast<double>(n) * dt;
+    if (rig) {
+      // The wall clock paces the cycle. The script's time is the simulator's (the world's), so
+      // fault onsets and detections share one time base whatever deadlines the cycle missed.
+      const CycleTiming tm = timer.wait_next();
+      if (n == 0) n0 = rig->simulator_ticks();
+      t = static_cast<double>(std::max(n0, rig->simulator_ticks())) * dt;
+      misses += tm.missed;
+      clock.wake_latency_us = static_cast<double>(tm.wake_latency_ns) * 1e-3;
+      clock.missed = tm.missed;
+      (void)truth.read(X_BO_truth);
+    } else {
+      apply_world_faults(pending, t);  // the world, not the controller, is changed
+      X_BO_truth = world.physics().X_BO();
     }
     // The scenario script.
     switch (stage) {
@@ -187,9 +221,9 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     clock.t_s = t;
     // Back-pressure in lockstep (as run_lockstep): simulated time waits for the logger, so the log
     // is complete and deterministic.
-    while (logger && ring->size() >= TelemetryRing::capacity()) std::this_thread::yield();
-    cycle.set_truth(world.physics().X_BO());
-    const GraspCycleResult r = cycle.step(clock, false);
+    while (!rig && logger && ring->size() >= TelemetryRing::capacity()) std::this_thread::yield();
+    cycle.set_truth(X_BO_truth);
+    const GraspCycleResult r = cycle.step(clock, rig != nullptr);
 
     if (stage == Stage::kSqueeze) {
       const bool ok = std::abs(r.squeeze.e_L_n) < 1.0 && std::abs(r.squeeze.e_R_n) < 1.0;
@@ -257,20 +291,55 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     }
     // Stop on a cycle fault at once, on a grasp fault 0.2 s later (so the log shows the aftermath).
     if (r.grasp_fault && stop_at < 0.0) stop_at = t + 0.2;
+    if (r.base.fault != CycleFault::kNone && cycle_fault_t < 0.0) cycle_fault_t = t;
     if (r.base.fault != CycleFault::kNone || (stop_at >= 0.0 && t >= stop_at))
       break;
   }
+  };
+  if (rig) {
+    // As `sim --realtime`: the cycle gets its own thread, set up for real time (warn if refused).
+    std::thread rt([&] {
+      const RealtimeReport report = apply_realtime(o.realtime_request);
+      if (report.any_failed() && o.progress != nullptr)
+        std::fprintf(o.progress, "dualarm sim: warning: real-time set-up incomplete (%s); continuing without it\n",
+                     report.first_failure().c_str());
+      try {
+        // Connect only now, after the real-time set-up, and start cycling at once: a long pause
+        // between the two would trip the robot's watchdog.
+        rig->start();
+        if (!cycle.initialize()) throw std::runtime_error("the robot link gave no measurement");
+      } catch (...) {
+        startup_error = std::current_exception();
+        return;
+      }
+      timer.start();
+      loop();
+    });
+    rt.join();
+    if (startup_error) std::rethrow_exception(startup_error);
+  } else {
+    loop();
+  }
   s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (rig) {
+    rig->stop();  // the world is ours again
+    s.wire = true;
+    s.wire_summary = rig->summary();
+    s.deadline_misses = misses;
+  }
   if (logger) {
     logger->stop();
     s.telemetry_written = logger->rows_written();
   }
   s.telemetry_dropped = cycle.telemetry_dropped();
   s.cycles = n;
-  s.simulated_time_s = static_cast<double>(n) * dt;
+  s.simulated_time_s = rig ? world.time_s() : static_cast<double>(n) * dt;
   s.completed = stage == Stage::kDone && s.grasped && !timed_out;
   if (timed_out) s.faults.push_back({"target_not_reached", "", s.simulated_time_s, -1.0});
   s.cycle_fault = to_string(cycle.fault());
+  if (cycle.fault() != CycleFault::kNone)
+    s.faults.push_back({to_string(cycle.fault()), "", cycle_fault_t,
+                        first_fault_t >= 0.0 ? (cycle_fault_t - first_fault_t) * 1e3 : -1.0});
   for (std::size_t i = 0; i < control::kNumGraspFaults; ++i) {
     if (!cycle.grasp_faults().active[i]) continue;
     DetectedFault f;

@@ -1,6 +1,7 @@
 #include <dualarm/firmware/sim.hpp>
 
 #include <chrono>
+#include <exception>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -79,11 +80,25 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
   std::unique_ptr<TelemetryLogger> logger;
   if (!options.log_path.empty()) logger = std::make_unique<TelemetryLogger>(*ring, options.log_path);
 
+  std::unique_ptr<WireRig> rig;
+  if (options.wire) {
+    WireRigOptions wo = options.wire_options;
+    wo.period_s = options.plant.period_s;
+    rig = std::make_unique<WireRig>(robot, nullptr, wo);
+  }
+  const bool realtime = options.realtime || options.wire;
   CycleOptions cycle_options = options.cycle;
   cycle_options.control.period_s = options.plant.period_s;
-  ControlCycle cycle(model, robot, cycle_options, logger ? ring.get() : nullptr);
-  if (!cycle.initialize()) throw std::runtime_error("the simulated robot gave no measurement");
-  cycle.set_target(options.target);
+  if (options.wire) cycle_options.stale_cycles_max = static_cast<int>(options.wire_options.loss_cycles);
+  ControlCycle cycle(model, rig ? rig->link() : static_cast<control::RobotLink&>(robot), cycle_options,
+                     logger ? ring.get() : nullptr);
+  // With --wire the link is connected on the cycle thread, after its real-time set-up (mlockall
+  // and friends take long enough to trip the robot's watchdog if the session were already open).
+  if (!rig) {
+    if (!cycle.initialize()) throw std::runtime_error("the simulated robot gave no measurement");
+    cycle.set_target(options.target);
+  }
+  std::exception_ptr startup_error;
 
   ConvergenceTracker tracker{options.plant.period_s, options.tolerance_position_m, options.tolerance_rotation_rad,
                              options.settle_s, options.max_duration_s, options.progress};
@@ -92,9 +107,9 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
       static_cast<std::uint64_t>(std::ceil(options.max_duration_s / options.plant.period_s)) + 1;
 
   SimSummary s;
-  s.realtime = options.realtime;
+  s.realtime = realtime;
   const auto wall0 = std::chrono::steady_clock::now();
-  if (options.realtime) {
+  if (realtime) {
     // The cycle gets its own thread, set up for real time (policy decides warn or refuse).
     std::thread rt([&] {
       RealtimeReport report = apply_realtime(options.realtime_request);
@@ -111,13 +126,29 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
         s.fault = "realtime_refused: " + report.first_failure();
         return;
       }
+      if (rig) {
+        try {
+          rig->start();  // connects the HSC link (throws on timeout)
+          if (!cycle.initialize()) throw std::runtime_error("the robot link gave no measurement");
+          cycle.set_target(options.target);
+        } catch (...) {
+          startup_error = std::current_exception();
+          return;
+        }
+      }
       s.cycles = run_realtime(cycle, options.plant.period_s, max_cycles, keep_going);
     });
     rt.join();
+    if (startup_error) std::rethrow_exception(startup_error);
   } else {
     s.cycles = run_lockstep(cycle, logger ? ring.get() : nullptr, options.plant.period_s, max_cycles, keep_going);
   }
   s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (rig) {
+    rig->stop();
+    s.wire = true;
+    s.wire_summary = rig->summary();
+  }
   if (logger) {
     logger->stop();
     s.telemetry_written = logger->rows_written();
@@ -143,7 +174,7 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
   s.compute_p50_us = t.compute.percentile_us(50.0);
   s.compute_p99_us = t.compute.percentile_us(99.0);
   s.compute_max_us = static_cast<double>(t.compute.max_ns()) * 1e-3;
-  if (options.realtime) {
+  if (realtime) {
     s.deadline_misses = t.misses;
     s.deadline_late = t.late;
     s.wake_p50_us = t.wake.percentile_us(50.0);

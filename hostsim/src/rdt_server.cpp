@@ -10,7 +10,7 @@ RdtServer::RdtServer(const RdtServerConfig& config)
   pipe_.set_spoof_socket(&spoof_socket_);
 }
 
-void RdtServer::tick(const control::FtMeasurement& m) noexcept {
+void RdtServer::tick(const control::FtMeasurement* m) noexcept {
   for (int i = 0; i < 16; ++i) {
     std::size_t n = 0;
     drivers::UdpEndpoint from{};
@@ -41,13 +41,13 @@ void RdtServer::tick(const control::FtMeasurement& m) noexcept {
         break;
     }
   }
-  if (bias_pending_) {
-    bias_ = m.wrench_S;
+  if (bias_pending_ && m != nullptr) {
+    bias_ = m->wrench_S;
     bias_pending_ = false;
   }
-  if (client_) {
+  if (client_ && m != nullptr) {
     for (int r = 0; r < config_.records_per_tick && client_; ++r) {
-      control::FtMeasurement out = m;
+      control::FtMeasurement out = *m;
       out.wrench_S -= bias_;
       drivers::RdtRecord rec;
       rec.status = status_bits_;

@@ -39,6 +39,8 @@ struct HscLinkCounters {
   std::uint64_t send_errors = 0;  ///< sendto failures (would-block included)
   std::uint64_t rejected = 0;     ///< write() calls refused (non-finite increments): nothing sent
   std::uint64_t receive_errors = 0;
+  std::int64_t max_send_gap_ns = 0;   ///< longest time between two commands sent (cycle stalls)
+  std::int64_t max_state_gap_ns = 0;  ///< longest time between two states accepted (link stalls)
 };
 
 /// Round-trip statistics from echoed sequences [us].
@@ -58,7 +60,8 @@ class HscRobotLink final : public control::RobotLink {
   void connect(double timeout_s);
 
   /// Newest valid state received since the last call. kOk: `out` holds it (t_ns = receive time on
-  /// CLOCK_MONOTONIC); kNoData: nothing new; kLost: loss declared or the session dropped (latched);
+  /// CLOCK_MONOTONIC); kNoData: nothing new; kLost: loss declared or the session dropped (latched),
+  /// or the robot reports COMMAND_TIMEOUT (its watchdog dropped the session; `out` is still filled);
   /// kError: the robot reports an alarm or an emergency stop (`out` is still filled), or a socket
   /// error. @note Real-time safe: bounded non-blocking receives, no allocation, no throw.
   [[nodiscard]] control::LinkStatus read(control::JointMeasurement& out) noexcept override;
@@ -89,6 +92,7 @@ class HscRobotLink final : public control::RobotLink {
   HscRoundTrip rtt_{};
   HscState state_{};
   std::int64_t state_t_ns_ = 0;
+  std::int64_t last_send_ns_ = 0;
   bool have_state_ = false;
   bool fresh_ = false;  // a state from connect() not yet returned by read()
   std::uint32_t sequence_ = 0;

@@ -3,23 +3,18 @@
 /// (Sec. VI.B, Figs. 19-22) in lockstep against the simulated robot, object and F/T sensors.
 /// Tools start aligned with the object's contacts (visual servoing comes with the Vision issue).
 
+#include <dualarm/firmware/faults.hpp>
 #include <dualarm/firmware/grasp_cycle.hpp>
+#include <dualarm/firmware/realtime.hpp>
+#include <dualarm/firmware/wire_rig.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
 
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace dualarm::firmware {
-
-/// An injected fault: `slip@T` friction drops to a tenth, `crush@T` the object stiffens 6x,
-/// `ft-stale@T` the left sensor stops, `ft-bias@T` the left sensor's force z gains +15 N.
-struct InjectedFault {
-  std::string kind;
-  double t_s = 0.0;
-};
-/// Parses "kind@T" (T in seconds); throws std::invalid_argument naming the text.
-[[nodiscard]] InjectedFault parse_fault(const std::string& text);
 
 struct GraspSimOptions {
   std::string scenario = "grasp";  ///< grasp | setpoints | tilt | sinusoid
@@ -32,6 +27,12 @@ struct GraspSimOptions {
   bool auto_squeeze_gain = true;  ///< cap K_f by the object's stiffness at the set-point
   double gap_m = 0.015;            ///< pad-to-surface distance at the start of the approach [m]
   std::FILE* progress = nullptr;
+  /// Run the simulator behind the real protocols (HSC and RDT on loopback, its own thread and
+  /// clock) and the cycle on the wall clock at 500 Hz; wire faults allowed. Default: lockstep.
+  bool wire = false;
+  WireRigOptions wire_options{};
+  /// With wire: the cycle thread's real-time set-up (warn policy: runs without it if refused).
+  RealtimeRequest realtime_request{RealtimePolicy::kWarn, true, 256 * 1024, -1, 80, -1};
 };
 
 struct DetectedFault {
@@ -56,6 +57,9 @@ struct GraspSimSummary {
   double compute_p50_us = 0.0, compute_p99_us = 0.0;
   std::uint64_t telemetry_written = 0;
   std::uint64_t telemetry_dropped = 0;
+  bool wire = false;
+  WireSummary wire_summary{};  ///< with wire
+  std::uint64_t deadline_misses = 0;  ///< with wire (wall clock): late + skipped cycles
 };
 
 [[nodiscard]] GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSimOptions& options);

@@ -5,6 +5,7 @@
 #include <dualarm/control/task_control.hpp>
 #include <dualarm/firmware/executive.hpp>
 #include <dualarm/firmware/realtime.hpp>
+#include <dualarm/firmware/wire_rig.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 
 #include <cstdio>
@@ -30,6 +31,10 @@ struct SimOptions {
   double tolerance_position_m = 1e-3;
   double tolerance_rotation_rad = 0.01;
   std::FILE* progress = nullptr;           ///< progress lines once per simulated second; null = none
+  /// The simulated robot behind the HSC protocol on loopback (its own thread and clock); the cycle
+  /// talks to it through drivers::HscRobotLink. Implies realtime.
+  bool wire = false;
+  WireRigOptions wire_options{};
 };
 
 struct ArmResult {
@@ -59,6 +64,8 @@ struct SimSummary {
   double period_min_us = 0.0, period_max_us = 0.0;
   std::string realtime_setup;  ///< one line per set-up step (realtime mode)
   bool realtime_refused = false;
+  bool wire = false;
+  WireSummary wire_summary{};  ///< with wire
 };
 
 /// Runs the scenario. Start-up errors throw (std::invalid_argument / std::runtime_error).

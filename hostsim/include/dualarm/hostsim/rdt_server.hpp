@@ -31,8 +31,10 @@ class RdtServer {
   explicit RdtServer(const RdtServerConfig& config);
 
   /// One tick: handles requests, then (streaming) sends `records_per_tick` records of `m` (its
-  /// wrench in control's [torque; force] order, minus the software bias). @note Allocation-free.
-  void tick(const control::FtMeasurement& m) noexcept;
+  /// wrench in control's [torque; force] order, minus the software bias). `m` nullptr: the sensor
+  /// has no new sample this tick (it froze), so nothing is sent. @note Allocation-free.
+  void tick(const control::FtMeasurement* m) noexcept;
+  void tick(const control::FtMeasurement& m) noexcept { tick(&m); }
 
   [[nodiscard]] const drivers::UdpEndpoint& endpoint() const noexcept { return socket_.local(); }
   [[nodiscard]] bool streaming() const noexcept { return client_.has_value(); }

@@ -1,0 +1,134 @@
+// `dualarm sim --wire`: the executive against the simulator only through the real protocols (HSC
+// and RDT on loopback, the simulator on its own thread and clock). Results agree with lockstep
+// within what packet timing explains; injected wire faults are detected and handled.
+//
+// The link timeout here is 500 ms, not the robot's 40 ms: this host is not real-time and, under
+// load (CI runs two test processes on two cores), wakes either thread up to ~100 ms late
+// (docs/protocols.md, "Wire-level simulation"). The 40 ms rule itself is tested deterministically
+// in test_wire_servers.cpp and tests/drivers/test_udp_links.cpp.
+#include <dualarm/firmware/grasp_sim.hpp>
+#include <dualarm/firmware/sim.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace dualarm::firmware {
+namespace {
+
+const control::DualArmModel& model() {
+  static const control::DualArmModel m(control::sda10_params());
+  return m;
+}
+
+constexpr std::uint32_t kTolerantLossCycles = 250;  // 500 ms
+
+GraspSimSummary grasp(bool wire, const std::vector<std::string>& faults = {}, std::uint32_t loss_cycles = kTolerantLossCycles) {
+  GraspSimOptions o;
+  o.scenario = "grasp";
+  o.object = hostsim::built_in_object("cardboard_box");
+  o.cycle.squeeze.gain_m_s_n = 8e-4;
+  for (const auto& f : faults) o.faults.push_back(parse_fault(f));
+  o.wire = wire;
+  o.wire_options.loss_cycles = loss_cycles;
+  return run_grasp_sim(model(), o);
+}
+
+const GraspSimSummary& lockstep_grasp() {
+  static const GraspSimSummary s = grasp(false);
+  return s;
+}
+
+TEST(WireSim, ReachConvergesLikeLockstep) {
+  SimOptions o;
+  o.target = default_target(model());
+  o.max_duration_s = 8.0;
+  const SimSummary lock = run_sim(model(), o);
+  o.wire = true;
+  o.wire_options.loss_cycles = kTolerantLossCycles;
+  const SimSummary wire = run_sim(model(), o);
+  ASSERT_TRUE(lock.converged);
+  ASSERT_TRUE(wire.converged) << wire.fault;
+  EXPECT_TRUE(wire.wire);
+  // Same plant, same law: only packet timing differs (a period of phase, the odd late cycle).
+  EXPECT_NEAR(wire.time_to_converge_s, lock.time_to_converge_s, 0.3);
+  for (std::size_t a = 0; a < 2; ++a) EXPECT_LT(wire.final_error[a].position_error_m, 1e-3);
+  const WireSummary& w = wire.wire_summary;
+  EXPECT_GT(w.link.sent, 1000u);
+  EXPECT_GT(w.bridge.applied, w.link.sent * 9 / 10);  // nearly every increment reached the robot
+  EXPECT_EQ(w.link.foreign + w.link.malformed + w.bridge.foreign + w.bridge.malformed, 0u);
+  EXPECT_GT(w.round_trip.count, 100u);
+}
+
+TEST(WireSim, GraspAgreesWithLockstep) {
+  const GraspSimSummary& lock = lockstep_grasp();
+  const GraspSimSummary wire = grasp(true);
+  ASSERT_EQ(lock.status, "ok");
+  ASSERT_EQ(wire.status, "ok") << (wire.faults.empty() ? wire.cycle_fault : wire.faults.front().code);
+  EXPECT_TRUE(wire.wire);
+  EXPECT_NEAR(wire.t_grasp_s, lock.t_grasp_s, 0.1);
+  EXPECT_NEAR(wire.squeeze_error_rms_n, lock.squeeze_error_rms_n, 0.2);
+  EXPECT_NEAR(wire.weight_estimate_n, lock.weight_estimate_n, 0.05 * lock.weight_true_n);
+  EXPECT_LT(wire.pose_error_final_m, 2e-3);
+  for (std::size_t a = 0; a < 2; ++a) {
+    EXPECT_GT(wire.wire_summary.ft[a].received, 5000u);
+    EXPECT_EQ(wire.wire_summary.ft[a].malformed + wire.wire_summary.ft[a].foreign, 0u);
+  }
+}
+
+TEST(WireSim, CorruptDuplicatedReorderedAndSpoofedDatagramsAreDroppedAndTheGraspHolds) {
+  const GraspSimSummary s = grasp(true, {"wire-corrupt@7", "wire-duplicate@7", "wire-reorder@7", "wire-spoof@7"});
+  EXPECT_EQ(s.status, "ok") << (s.faults.empty() ? s.cycle_fault : s.faults.front().code);
+  const WireSummary& w = s.wire_summary;
+  EXPECT_GT(w.pipe_hsc.corrupted, 50u);
+  EXPECT_GT(w.link.malformed, 50u);       // caught by the CRC and header checks
+  EXPECT_GT(w.link.duplicates, 100u);
+  EXPECT_GT(w.link.old, 100u);            // reordered: late ones dropped
+  EXPECT_GT(w.link.foreign, 1000u);       // spoofed: wrong source port
+  for (std::size_t a = 0; a < 2; ++a) {
+    EXPECT_GT(w.ft[a].malformed, 50u);    // truncated records
+    EXPECT_GT(w.ft[a].out_of_order, 100u);
+    EXPECT_GT(w.ft[a].foreign, 1000u);
+  }
+  EXPECT_NEAR(s.squeeze_error_rms_n, lockstep_grasp().squeeze_error_rms_n, 0.3);
+}
+
+TEST(WireSim, ARobotThatStopsAnsweringIsDeclaredLostAfterTheTimeoutAndTheCycleHolds) {
+  SimOptions o;
+  o.target = default_target(model());
+  o.max_duration_s = 5.0;
+  o.wire = true;
+  o.wire_options.loss_cycles = 100;  // 200 ms
+  o.wire_options.faults.push_back(parse_fault("hsc-stop@2"));
+  const SimSummary s = run_sim(model(), o);
+  EXPECT_EQ(s.fault, "link_lost");
+  EXPECT_FALSE(s.converged);
+  // Declared no earlier than the timeout after the last state (the simulator's clock started a few
+  // ms before the cycle's), and not long after it.
+  EXPECT_GE(s.simulated_time_s, 2.0 + 0.2 - 0.02);
+  EXPECT_LE(s.simulated_time_s, 2.0 + 0.2 + 0.3);
+  EXPECT_GE(s.wire_summary.link.missed_cycles, 100u);
+}
+
+TEST(WireSim, AStoppedSensorStreamIsDetectedByTheGraspMonitor) {
+  const GraspSimSummary s = grasp(true, {"rdt-stop@8"});
+  EXPECT_EQ(s.status, "fault");
+  ASSERT_FALSE(s.faults.empty());
+  EXPECT_EQ(s.faults.front().code, "ft_stale");
+  EXPECT_GE(s.faults.front().detected_after_ms, 10.0);   // the monitor's 10 ms age bound
+  EXPECT_LE(s.faults.front().detected_after_ms, 250.0);  // plus the host's scheduling (see above)
+  EXPECT_GT(s.wire_summary.ft[0].stale_cycles, 0u);
+  EXPECT_EQ(s.wire_summary.ft[1].stale_cycles, 0u);
+}
+
+TEST(WireSim, WireFaultsNeedWire) {
+  EXPECT_THROW((void)grasp(false, {"wire-loss@1"}), std::invalid_argument);
+  EXPECT_THROW((void)parse_fault("wire-bogus@1"), std::invalid_argument);
+  EXPECT_TRUE(is_wire_fault("hsc-stop"));
+  EXPECT_FALSE(is_wire_fault("slip"));
+}
+
+}  // namespace
+}  // namespace dualarm::firmware
