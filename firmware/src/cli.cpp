@@ -19,6 +19,7 @@ int run_cli(int argc, char** argv) {
   add_sim_command(app, ctx);
   add_kinematics_command(app, ctx);
   add_jitter_command(app, ctx);
+  add_probe_command(app, ctx);
   add_vision_command(app, ctx);
   try {
     app.parse(argc, argv);

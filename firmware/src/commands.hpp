@@ -15,6 +15,7 @@ struct CommandContext {
 void add_sim_command(CLI::App& app, CommandContext& ctx);
 void add_kinematics_command(CLI::App& app, CommandContext& ctx);
 void add_jitter_command(CLI::App& app, CommandContext& ctx);
+void add_probe_command(CLI::App& app, CommandContext& ctx);
 void add_vision_command(CLI::App& app, CommandContext& ctx);
 
 }  // namespace dualarm::firmware
