@@ -126,7 +126,7 @@ DUALARM_FUZZ_TARGET(fuzz_hsc_session) {
     bool corrupt = false;
     std::uint8_t where = 0, mask = 0;
     switch (op % 5U) {
-      case 0:  // a step of -128..127 from the peer's counter (mostly +1: reorders, gaps, duplicates)
+      case 0:  // -128..127 from the peer's next sequence (0: in order; else gaps, duplicates, old)
         seq = next + static_cast<std::uint32_t>(static_cast<std::int8_t>(r.u8()));
         send = true;
         break;

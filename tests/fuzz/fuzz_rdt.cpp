@@ -2,7 +2,10 @@
 // configuration and then a stream of datagrams (each prefixed by its length, most of them 36
 // bytes) and control-cycle ends.
 //  - the request encoder accepts exactly the three commands and writes the documented bytes;
-//  - a datagram decodes iff it is 36 bytes, to the big-endian fields read independently here;
+//  - a datagram decodes iff it is 36 bytes, to the big-endian fields read independently here,
+//    and encode_rdt_record (the sensor side) writes exactly those bytes back;
+//  - decode_rdt_request (the sensor side) accepts exactly 8 bytes with the 0x1234 header and a
+//    known command, and the request encoder reproduces them;
 //  - rdt_to_measurement accepts exactly the usable scales (finite, > 0, 2^31 / scale finite), then
 //    gives the counts divided by the scale in [T; F] order, finite, with the saturation bit and
 //    the sequence;
@@ -15,6 +18,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace {
 
@@ -92,6 +96,28 @@ void check_request(dualarm::fuzz::ByteReader& r) {
   FUZZ_CHECK(be32(out.data() + 4) == count);
 }
 
+// The sensor side's request parser (hostsim's simulated sensor): accepts exactly 8 bytes with the
+// 0x1234 header and a known command, and the request encoder writes the same bytes back.
+void check_sensor_side_request(std::span<const std::uint8_t> in) {
+  RdtCommand command = RdtCommand::kStopStreaming;
+  std::uint32_t count = 0xC0FFEEU;
+  const RdtStatus s = decode_rdt_request(in, command, count);
+  if (in.size() != kRdtRequestSize) {
+    FUZZ_CHECK(s == RdtStatus::kBadLength);
+    return;
+  }
+  const unsigned raw = (static_cast<unsigned>(in[2]) << 8) | in[3];
+  const bool ok = in[0] == 0x12 && in[1] == 0x34 && (raw == 0x0000 || raw == 0x0002 || raw == 0x0042);
+  FUZZ_CHECK((s == RdtStatus::kOk) == ok);
+  if (!ok) {
+    FUZZ_CHECK(s == RdtStatus::kBadCommand && count == 0xC0FFEEU);
+    return;
+  }
+  std::array<std::uint8_t, kRdtRequestSize> out{};
+  FUZZ_CHECK(encode_rdt_request(command, count, out) == RdtStatus::kOk);
+  FUZZ_CHECK(std::memcmp(out.data(), in.data(), kRdtRequestSize) == 0);
+}
+
 void check_measurement(const RdtRecord& rec, const RdtScale& scale) {
   dualarm::control::FtMeasurement m;
   m.sequence = ~rec.rdt_sequence;
@@ -151,6 +177,7 @@ DUALARM_FUZZ_TARGET(fuzz_rdt) {
     }
     const std::size_t len = (op & 0x80U) != 0 ? (op & 0x7FU) : kRdtRecordSize;
     const std::span<const std::uint8_t> dgram = r.bytes(len);
+    check_sensor_side_request(dgram);
     RdtRecord rec;
     rec.rdt_sequence = 0xDEADBEEFU;
     const RdtStatus s = decode_rdt_record(dgram, rec);
@@ -163,6 +190,9 @@ DUALARM_FUZZ_TARGET(fuzz_rdt) {
     const std::uint8_t* p = dgram.data();
     FUZZ_CHECK(rec.rdt_sequence == be32(p) && rec.ft_sequence == be32(p + 4) && rec.status == be32(p + 8));
     for (std::size_t i = 0; i < 6; ++i) FUZZ_CHECK(rec.counts[i] == static_cast<std::int32_t>(be32(p + 12 + 4 * i)));
+    std::array<std::uint8_t, kRdtRecordSize> again{};
+    encode_rdt_record(rec, again);  // the sensor side writes the same bytes back
+    FUZZ_CHECK(std::memcmp(again.data(), p, kRdtRecordSize) == 0);
     check_measurement(rec, scale);
     check_measurement(rec, RdtScale{});
 

@@ -282,6 +282,15 @@ void rdt() {
   s.insert(s.end(), r.begin(), r.end());
   write("rdt", "bad_lengths_then_reset.bin", s);
 
+  s = header(0x0002, 0);  // requests, as the sensor side receives them
+  for (const unsigned command : {0x0002U, 0x0042U, 0x0000U, 0x0003U}) {
+    put8(s, 0x80 | 8);
+    put16(s, command == 0x0003U ? 0x1235U : 0x1234U);
+    put16(s, command);
+    put32(s, command == 0x0002U ? 0U : 10U);
+  }
+  write("rdt", "sensor_side_requests.bin", s);
+
   s = header(0x1234, 1);  // an unknown command and its own scale
   put_f64(s, 1000.0);
   put_f64(s, 0.5);
