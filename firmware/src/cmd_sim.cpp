@@ -34,6 +34,7 @@ struct SimArgs {
   std::string load_estimate = "constant";
   bool wire = false;
   double link_timeout_ms = 40.0;
+  std::string ft_transport = "rdt";
 };
 
 nlohmann::json to_json(const WireSummary& w) {
@@ -67,7 +68,14 @@ nlohmann::json to_json(const WireSummary& w) {
                                          {"out_of_order", f.out_of_order}, {"malformed", f.malformed},
                                          {"foreign", f.foreign},           {"stale_cycles", f.stale_cycles},
                                          {"records_sent", w.ft_server[a].records_sent}};
+      if (w.ft_transport == "can") {
+        j["ft"][control::arm_name(arm)].erase("records_sent");
+        j["ft"][control::arm_name(arm)]["polls_sent"] = w.can[a].polls_sent;
+        j["ft"][control::arm_name(arm)]["answered"] = w.can[a].answered;
+        j["ft"][control::arm_name(arm)]["error_frames"] = w.can[a].error_frames;
+      }
     }
+    j["ft_transport"] = w.ft_transport;
   }
   return j;
 }
@@ -200,6 +208,7 @@ int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
   o.wire = args.wire;
   o.wire_options.seed = args.seed;
   o.wire_options.loss_cycles = static_cast<std::uint32_t>(std::max(1.0, std::round(args.link_timeout_ms / 2.0)));
+  o.wire_options.ft_transport = args.ft_transport;
   const GraspSimSummary s = run_grasp_sim(model, o);
   if (args.json) {
     std::printf("%s\n", to_json(s).dump(2).c_str());
@@ -329,10 +338,15 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--fault", a->faults,
                   "inject a fault at T s, repeatable: world faults (with --scenario) slip@T, crush@T, ft-stale@T, "
                   "ft-bias@T; wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
-                  "wire-corrupt@T, wire-spoof@T, rdt-stop@T, hsc-stop@T");
+                  "wire-corrupt@T, wire-spoof@T, rdt-stop@T, can-stop@T, hsc-stop@T");
   cmd->add_flag("--wire", a->wire,
                 "run the simulator behind the real protocols (HSC and ATI RDT over UDP on loopback, in its own "
                 "thread and clock) and the cycle through the real drivers on the wall clock at 500 Hz");
+  cmd->add_option("--ft-transport", a->ft_transport,
+                  "with --wire and --scenario: the F/T sensors over ATI RDT (UDP) or ATI NETCANOEM (CAN, one bus per "
+                  "wrist, on the in-process CAN transport)")
+      ->check(CLI::IsMember({"rdt", "can"}))
+      ->capture_default_str();
   cmd->add_option("--link-timeout-ms", a->link_timeout_ms,
                   "with --wire: silence after which the link declares loss, both ways (the real robot's budget is "
                   "40 ms; a host that is not real-time may need more)")

@@ -10,8 +10,9 @@ namespace dualarm::firmware {
 
 namespace {
 constexpr std::array<std::string_view, 4> kWorldKinds{"slip", "crush", "ft-stale", "ft-bias"};
-constexpr std::array<std::string_view, 8> kWireKinds{"wire-loss",    "wire-delay", "wire-reorder", "wire-duplicate",
-                                                     "wire-corrupt", "wire-spoof", "rdt-stop",     "hsc-stop"};
+constexpr std::array<std::string_view, 9> kWireKinds{"wire-loss",  "wire-delay", "wire-reorder",
+                                                     "wire-duplicate", "wire-corrupt", "wire-spoof",
+                                                     "rdt-stop",   "can-stop",   "hsc-stop"};
 }  // namespace
 
 bool is_wire_fault(const std::string& kind) noexcept {
@@ -30,7 +31,7 @@ InjectedFault parse_fault(const std::string& text) {
   if (!known)
     throw std::invalid_argument("--fault '" + text +
                                 "': kind must be slip, crush, ft-stale, ft-bias, or (with --wire) wire-loss, "
-                                "wire-delay, wire-reorder, wire-duplicate, wire-corrupt, wire-spoof, rdt-stop, hsc-stop");
+                                "wire-delay, wire-reorder, wire-duplicate, wire-corrupt, wire-spoof, rdt-stop, can-stop, hsc-stop");
   char* end = nullptr;
   const std::string t = text.substr(at + 1);
   f.t_s = std::strtod(t.c_str(), &end);

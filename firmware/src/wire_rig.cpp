@@ -22,7 +22,22 @@ WireRig::WireRig(control::RobotLink& plant, control::FtSource* world_ft, const W
   lc.robot = bridge_->endpoint();
   lc.session.loss_cycles = options_.loss_cycles;
   link_ = std::make_unique<drivers::HscRobotLink>(lc);
-  if (world_ft_ != nullptr) {
+  if (options_.ft_transport != "rdt" && options_.ft_transport != "can")
+    throw std::invalid_argument("F/T transport '" + options_.ft_transport + "': rdt or can");
+  if (world_ft_ != nullptr && options_.ft_transport == "can") {
+    for (Arm arm : kArms) {
+      const auto a = static_cast<std::size_t>(control::arm_index(arm));
+      can_buses_[a] = drivers::make_seqpacket_can_pair();
+      // Zero gauge offsets, as a sensor biased unloaded: the cycle compensates the tool's weight
+      // itself, so a bias taken here (tool attached) would remove it twice. Offsets and the
+      // host-side bias are tested with the driver (tests/wire/test_ati_can_port.cpp).
+      hostsim::AtiCanServerParams cp = hostsim::make_ati_can_server_params(options_.seed * 10 + a);
+      cp.gauge_offsets = {};
+      can_servers_[a] = std::make_unique<hostsim::AtiCanSensorServer>(*can_buses_[a].device, cp);
+      can_ports_[a] = std::make_unique<drivers::AtiCanFtPort>(*can_buses_[a].host, drivers::AtiCanPortOptions{});
+    }
+    ft_ = std::make_unique<drivers::DualFtSource>(*can_ports_[0], *can_ports_[1]);
+  } else if (world_ft_ != nullptr) {
     for (Arm arm : kArms) {
       const auto a = static_cast<std::size_t>(control::arm_index(arm));
       hostsim::RdtServerConfig sc;
@@ -64,7 +79,9 @@ void WireRig::tick(std::uint64_t n) {
     else if (k == "wire-duplicate") apply([](auto& c, bool) { c.duplicate = 0.1; });
     else if (k == "wire-corrupt") apply([](auto& c, bool rdt) { c.corrupt = 0.05; c.truncate_on_corrupt = rdt; });
     else if (k == "wire-spoof") apply([](auto& c, bool) { c.spoof = true; });
-    else if (k == "rdt-stop" && servers_[0]) {
+    else if (k == "can-stop" && can_servers_[0]) {
+      can_servers_[0]->faults().silent = true;
+    } else if (k == "rdt-stop" && servers_[0]) {
       hostsim::WireFaultConfig c = servers_[0]->outbound().config();
       c.stop = true;
       servers_[0]->outbound().set_config(c);
@@ -82,7 +99,9 @@ void WireRig::tick(std::uint64_t n) {
       const auto a = static_cast<std::size_t>(control::arm_index(arm));
       control::FtMeasurement m;
       // A sensor with no new sample (frozen, the ft-stale world fault) sends nothing this tick.
-      servers_[a]->tick(world_ft_->read(arm, m) == control::LinkStatus::kOk ? &m : nullptr);
+      const bool fresh = world_ft_->read(arm, m) == control::LinkStatus::kOk;
+      if (servers_[a]) servers_[a]->tick(fresh ? &m : nullptr);
+      if (can_servers_[a] && fresh) (void)can_servers_[a]->service(m.wrench_S);
     }
   }
 }
@@ -94,6 +113,8 @@ void WireRig::start() {
     // command every period, so the caller must start cycling right after this returns.
     for (auto& p : ports_)
       if (p) p->start(options_.connect_timeout_s);
+    for (auto& p : can_ports_)
+      if (p) p->start();  // identity and calibration over the bus (its own retries and timeouts)
     link_->connect(options_.connect_timeout_s);
   } catch (...) {
     thread_->stop();
@@ -112,7 +133,12 @@ WireSummary WireRig::summary() const {
   w.bridge = bridge_->counters();
   w.pipe_hsc = bridge_->outbound().counters();
   w.has_ft = world_ft_ != nullptr;
+  w.ft_transport = options_.ft_transport;
   for (std::size_t a = 0; a < control::kNumArms; ++a) {
+    if (can_ports_[a]) {
+      w.ft[a] = can_ports_[a]->counters();
+      w.can[a] = can_ports_[a]->can_counters();
+    }
     if (!ports_[a]) continue;
     w.ft[a] = ports_[a]->counters();
     w.ft_server[a] = servers_[a]->counters();

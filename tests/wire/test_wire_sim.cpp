@@ -25,7 +25,8 @@ const control::DualArmModel& model() {
 
 constexpr std::uint32_t kTolerantLossCycles = 250;  // 500 ms
 
-GraspSimSummary grasp(bool wire, const std::vector<std::string>& faults = {}, std::uint32_t loss_cycles = kTolerantLossCycles) {
+GraspSimSummary grasp(bool wire, const std::vector<std::string>& faults = {}, const std::string& ft_transport = "rdt",
+                      std::uint32_t loss_cycles = kTolerantLossCycles) {
   GraspSimOptions o;
   o.scenario = "grasp";
   o.object = hostsim::built_in_object("cardboard_box");
@@ -33,6 +34,7 @@ GraspSimSummary grasp(bool wire, const std::vector<std::string>& faults = {}, st
   for (const auto& f : faults) o.faults.push_back(parse_fault(f));
   o.wire = wire;
   o.wire_options.loss_cycles = loss_cycles;
+  o.wire_options.ft_transport = ft_transport;
   return run_grasp_sim(model(), o);
 }
 
@@ -117,8 +119,28 @@ TEST(WireSim, AStoppedSensorStreamIsDetectedByTheGraspMonitor) {
   EXPECT_EQ(s.status, "fault");
   ASSERT_FALSE(s.faults.empty());
   EXPECT_EQ(s.faults.front().code, "ft_stale");
-  EXPECT_GE(s.faults.front().detected_after_ms, 10.0);   // the monitor's 10 ms age bound
+  // The monitor's 10 ms age bound, less up to a period: the last sample may predate the onset.
+  EXPECT_GE(s.faults.front().detected_after_ms, 8.0);
   EXPECT_LE(s.faults.front().detected_after_ms, 250.0);  // plus the host's scheduling (see above)
+  EXPECT_GT(s.wire_summary.ft[0].stale_cycles, 0u);
+  EXPECT_EQ(s.wire_summary.ft[1].stale_cycles, 0u);
+}
+
+TEST(WireSim, SensorsOnCanGraspLikeLockstepAndASilentSensorIsDetected) {
+  const GraspSimSummary s = grasp(true, {"can-stop@8"}, "can");
+  ASSERT_FALSE(s.faults.empty());
+  EXPECT_EQ(s.faults.front().code, "ft_stale");
+  EXPECT_GE(s.faults.front().detected_after_ms, 8.0);  // as above
+  EXPECT_LE(s.faults.front().detected_after_ms, 250.0);
+  // Up to the fault the grasp ran as in lockstep: grasped, lifted, weight estimated.
+  EXPECT_TRUE(s.grasped);
+  EXPECT_NEAR(s.t_grasp_s, lockstep_grasp().t_grasp_s, 0.1);
+  EXPECT_EQ(s.wire_summary.ft_transport, "can");
+  for (std::size_t a = 0; a < 2; ++a) {
+    EXPECT_GT(s.wire_summary.can[a].polls_sent, 3000u);
+    EXPECT_GT(s.wire_summary.can[a].answered, 3000u);
+    EXPECT_EQ(s.wire_summary.ft[a].malformed, 0u);
+  }
   EXPECT_GT(s.wire_summary.ft[0].stale_cycles, 0u);
   EXPECT_EQ(s.wire_summary.ft[1].stale_cycles, 0u);
 }

@@ -15,7 +15,9 @@ namespace dualarm::firmware {
 ///  sent twice;
 ///  `wire-corrupt` 5 % corrupted (a flipped bit on HSC, a truncated record on RDT, which has no
 ///  checksum); `wire-spoof` every datagram also sent from a wrong port; `rdt-stop` the left
-///  sensor's RDT stream stops; `hsc-stop` the robot stops answering.
+///  sensor's RDT stream stops; `can-stop` the left CAN sensor stops answering (with
+///  --ft-transport can); `hsc-stop` the robot stops answering. The UDP faults act on the UDP
+///  links only (HSC, and RDT when the sensors are on RDT).
 struct InjectedFault {
   std::string kind;
   double t_s = 0.0;

@@ -9,10 +9,13 @@
 
 #include <dualarm/control/ft_source.hpp>
 #include <dualarm/control/robot_link.hpp>
+#include <dualarm/drivers/ati_can_port.hpp>
 #include <dualarm/drivers/ft_port.hpp>
+#include <dualarm/drivers/seqpacket_can_bus.hpp>
 #include <dualarm/drivers/hsc_link.hpp>
 #include <dualarm/drivers/rdt_port.hpp>
 #include <dualarm/firmware/faults.hpp>
+#include <dualarm/hostsim/ati_can_server.hpp>
 #include <dualarm/hostsim/hsc_bridge.hpp>
 #include <dualarm/hostsim/periodic_thread.hpp>
 #include <dualarm/hostsim/rdt_server.hpp>
@@ -35,6 +38,9 @@ struct WireRigOptions {
   /// (this one stalls either thread for up to ~100 ms under load) tests give it more.
   std::uint32_t loss_cycles = 20;
   int simulator_priority = 79;              ///< SCHED_FIFO for the simulator thread (0: none; ignored if refused)
+  /// How the F/T sensors are reached: "rdt" (ATI Net F/T over UDP) or "can" (ATI NETCANOEM, one
+  /// bus per wrist, over the in-process CAN transport: this kernel has no AF_CAN).
+  std::string ft_transport = "rdt";
 };
 
 /// Both ends' counters after a run.
@@ -48,6 +54,8 @@ struct WireSummary {
   std::array<hostsim::WirePipeCounters, control::kNumArms> pipe_rdt{};
   std::uint64_t simulator_ticks = 0, simulator_late_ticks = 0;
   bool has_ft = false;
+  std::string ft_transport;
+  std::array<drivers::AtiCanPortCounters, control::kNumArms> can{};  ///< with ft_transport "can"
 };
 
 class WireRig {
@@ -83,8 +91,11 @@ class WireRig {
   std::function<void(double)> before_tick_;
   std::unique_ptr<hostsim::HscBridge> bridge_;
   std::array<std::unique_ptr<hostsim::RdtServer>, control::kNumArms> servers_{};
+  std::array<drivers::SeqpacketCanPair, control::kNumArms> can_buses_{};
+  std::array<std::unique_ptr<hostsim::AtiCanSensorServer>, control::kNumArms> can_servers_{};
   std::unique_ptr<drivers::HscRobotLink> link_;
   std::array<std::unique_ptr<drivers::RdtFtPort>, control::kNumArms> ports_{};
+  std::array<std::unique_ptr<drivers::AtiCanFtPort>, control::kNumArms> can_ports_{};
   std::unique_ptr<drivers::DualFtSource> ft_;
   std::unique_ptr<hostsim::PeriodicThread> thread_;
   std::vector<InjectedFault> pending_;
