@@ -1,6 +1,7 @@
-# dualarm::drivers — wire formats and (later) transports for the robot link and the F/T sensors.
-# This layer is pure: encoders, decoders and sequence trackers on caller-provided byte buffers;
-# no sockets, clocks or allocation. Depends on dualarm::control only (the seams it implements).
+# dualarm::drivers — the robot link and the F/T sensors: wire formats (pure codecs and sequence
+# trackers on caller-provided buffers), transports (UDP, SocketCAN, an in-process CAN pair) and the
+# drivers behind control's RobotLink / FtSource seams. Per-cycle calls are non-blocking, bounded and
+# allocation-free; start-up may throw. Depends on dualarm::control only (the seams it implements).
 file(GLOB DUALARM_DRIVERS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(dualarm_drivers ${DUALARM_DRIVERS_SOURCES})
 add_library(dualarm::drivers ALIAS dualarm_drivers)
