@@ -136,8 +136,13 @@ AtiCanStatus ati_can_to_measurement(const AtiCanCalibration& cal, const AtiCanSa
   control::Vector6d sg;
   for (int i = 0; i < 6; ++i) sg[i] = static_cast<double>(sample.gauges[i]) - bias_gauges[i];
   const control::Vector6d ft_counts = cal.M * sg;  // [Fx, Fy, Fz, Tx, Ty, Tz] counts
-  out.wrench_S.head<3>() = ft_counts.tail<3>() / cal.counts_per_torque;
-  out.wrench_S.tail<3>() = ft_counts.head<3>() / cal.counts_per_force;
+  control::Vector6d wrench_S;
+  wrench_S.head<3>() = ft_counts.tail<3>() / cal.counts_per_torque;
+  wrench_S.tail<3>() = ft_counts.head<3>() / cal.counts_per_force;
+  // A non-finite bias or calibration (set through the API, never read off the bus) must not
+  // become a wrench: nothing is written.
+  if (!wrench_S.allFinite()) return AtiCanStatus::kNonFinite;
+  out.wrench_S = wrench_S;
   out.saturated = sample.saturated();
   return AtiCanStatus::kOk;
 }

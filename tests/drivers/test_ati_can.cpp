@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <array>
 #include <cstdint>
 
@@ -159,6 +161,12 @@ TEST(AtiCan, AppliesTheCalibrationAsComputedByHand) {
 
   control::FtMeasurement untouched;
   EXPECT_EQ(ati_can_to_measurement(AtiCanCalibration{}, a.sample(), {}, untouched), AtiCanStatus::kBadCounts);
+  EXPECT_EQ(untouched.wrench_S.norm(), 0.0);
+  // A non-finite bias (only the API can give one) never becomes a wrench.
+  EXPECT_EQ(ati_can_to_measurement(cal, a.sample(), {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, 0.0, 0.0, 0.0}, untouched),
+            AtiCanStatus::kNonFinite);
+  EXPECT_EQ(ati_can_to_measurement(cal, a.sample(), {0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0, 0.0, 0.0}, untouched),
+            AtiCanStatus::kNonFinite);
   EXPECT_EQ(untouched.wrench_S.norm(), 0.0);
 }
 

@@ -196,7 +196,8 @@ class AtiCanAssembler {
 
 /// wrench_S = [T; F] with [F; T] = M · (sg − bias_gauges) ./ [CPF ×3, CPT ×3]; saturated from the
 /// gauges. sequence and t_ns are left to the caller. `out` is written only on kOk.
-/// @return kBadCounts if the calibration has no counts per unit.
+/// @return kBadCounts if the calibration has no counts per unit; kNonFinite (nothing written) if
+/// the result is not finite (a non-finite bias or matrix entry).
 /// @note Real-time safe: no allocation, no locks, no throw.
 [[nodiscard]] AtiCanStatus ati_can_to_measurement(const AtiCanCalibration& cal, const AtiCanSample& sample,
                                                   const std::array<double, 6>& bias_gauges,
