@@ -40,6 +40,10 @@ GraspWorld::GraspWorld(const control::DualArmModel& model, const ObjectParams& o
       sensors_{FtSensorModel(sensor_params(model, params, Arm::kLeft, X_FS_[0])),
                FtSensorModel(sensor_params(model, params, Arm::kRight, X_FS_[1]))},
       period_s_(params.plant.period_s) {
+  // X_FS_ is declared after sensors_, so its default initialiser ran after sensor_params() wrote
+  // it above: take the values from the sensors' own parameters (found by clang's
+  // -Wuninitialized under the fuzz build; GraspWorld::X_FS() used to return the identity).
+  for (Arm arm : kArms) X_FS_[idx(arm)] = sensors_[idx(arm)].params().X_FS;
   physics_->reset(X_BO0);
   control::forward_kinematics(model_, robot_.q_true(), kin_);
   X_BT_ = kin_.X_BT;
