@@ -4,8 +4,10 @@
 
 #include <dualarm/config/robot_config.hpp>
 #include <dualarm/firmware/grasp_sim.hpp>
+#include <dualarm/firmware/locate_sim.hpp>
 #include <dualarm/firmware/sim.hpp>
 #include <dualarm/hostsim/objects.hpp>
+#include <dualarm/hostsim/tag_layout.hpp>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -35,6 +37,7 @@ struct SimArgs {
   bool wire = false;
   double link_timeout_ms = 40.0;
   std::string ft_transport = "rdt";
+  std::string object_pose, tags;  // --scenario locate
 };
 
 nlohmann::json to_json(const WireSummary& w) {
@@ -180,7 +183,103 @@ nlohmann::json to_json(const GraspSimSummary& s) {
           {"wire", s.wire ? to_json(s.wire_summary) : nlohmann::json(nullptr)}};
 }
 
+nlohmann::json to_json(const LocateSimSummary& s) {
+  nlohmann::json j = {{"status", s.status},
+                      {"scenario", "locate"},
+                      {"object", s.object},
+                      {"aligned_after_s", s.aligned_after_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.aligned_after_s)},
+                      {"object_position_m", {s.X_BO_true.p.x(), s.X_BO_true.p.y(), s.X_BO_true.p.z()}},
+                      {"estimate_error_mm", s.estimate_err_m * 1e3},
+                      {"estimate_error_rad", s.estimate_err_rad},
+                      {"vision_rate_hz", s.vision_rate_hz},
+                      {"vision_latency_ms", s.vision_latency_ms},
+                      {"vision_wall_ms_per_frame", s.processing_ms_mean},
+                      {"frames", s.frames},
+                      {"measurements", s.measurements},
+                      {"potentials_active_cycles", {{"fov", s.fov_active_cycles}, {"object", s.object_active_cycles},
+                                                    {"body", s.body_active_cycles}}},
+                      {"simulated_time_s", s.simulated_time_s},
+                      {"wall_time_s", s.wall_time_s},
+                      {"cycles", s.cycles}};
+  for (control::Arm arm : control::kArms) {
+    const auto& a = s.arms[static_cast<std::size_t>(control::arm_index(arm))];
+    j["arms"][control::arm_name(arm)] = {{"position_error_mm", a.pos_err_m * 1e3},
+                                         {"orientation_error_rad", a.rot_err_rad},
+                                         {"position_m", {a.p_BT.x(), a.p_BT.y(), a.p_BT.z()}}};
+  }
+  if (!s.fault.empty()) j["fault"] = s.fault;
+  return j;
+}
+
+control::Transform parse_object_pose(const std::string& text) {
+  std::vector<double> v;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t comma = text.find(',', pos);
+    const std::string item = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    std::size_t used = 0;
+    double x = 0.0;
+    try {
+      x = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(x))
+      throw std::invalid_argument("--object-pose '" + text + "': six numbers x,y,z [m],roll,pitch,yaw [deg], or random");
+    v.push_back(x);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  if (v.size() != 6)
+    throw std::invalid_argument("--object-pose '" + text + "': six numbers x,y,z [m],roll,pitch,yaw [deg], or random");
+  const double d = std::numbers::pi / 180.0;
+  control::Transform X;
+  X.R = (Eigen::AngleAxisd(v[5] * d, control::Vector3d::UnitZ()) * Eigen::AngleAxisd(v[4] * d, control::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(v[3] * d, control::Vector3d::UnitX()))
+            .toRotationMatrix();
+  X.p = control::Vector3d(v[0], v[1], v[2]);
+  return X;
+}
+
+int run_locate(const SimArgs& args, const control::DualArmModel& model) {
+  LocateSimOptions o;
+  const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
+  o.object = is_file ? hostsim::load_object_file(args.object) : hostsim::built_in_object(args.object);
+  if (!args.tags.empty()) {
+    o.layout = hostsim::load_tag_layout_file(args.tags);
+  } else if (!is_file) {
+    o.layout = hostsim::built_in_tag_layout(args.object);
+  } else {
+    throw std::invalid_argument("--object " + args.object + ": an object file needs --tags FILE (its tag layout)");
+  }
+  if (args.object_pose == "random") {
+    o.X_BO = random_placement(model, o.object, args.seed);
+  } else if (!args.object_pose.empty()) {
+    o.X_BO = parse_object_pose(args.object_pose);
+  }
+  o.seed = args.seed;
+  o.progress = args.quiet ? nullptr : stderr;
+  const LocateSimSummary s = run_locate_sim(model, o);
+  if (args.json) {
+    std::printf("%s\n", to_json(s).dump(2).c_str());
+  } else {
+    std::printf("dualarm sim --scenario locate --object %s: %s\n", s.object.c_str(), s.status.c_str());
+    if (s.aligned_after_s >= 0.0) std::printf("  aligned after        %.3f s (simulated)\n", s.aligned_after_s);
+    for (control::Arm arm : control::kArms) {
+      const auto& a = s.arms[static_cast<std::size_t>(control::arm_index(arm))];
+      std::printf("  %-5s tool error     %.3f mm, %.4f rad (against the true contact's pre-grasp pose)\n",
+                  control::arm_name(arm), a.pos_err_m * 1e3, a.rot_err_rad);
+    }
+    std::printf("  object estimate      %.3f mm, %.4f rad off the truth\n", s.estimate_err_m * 1e3, s.estimate_err_rad);
+    std::printf("  vision               %.1f Hz per camera, latency %.0f ms (simulated), %.1f ms wall per frame pair\n",
+                s.vision_rate_hz, s.vision_latency_ms, s.processing_ms_mean);
+    std::printf("  %.2f s simulated in %.2f s\n", s.simulated_time_s, s.wall_time_s);
+  }
+  return s.status == "aligned" ? 0 : 1;
+}
+
 int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
+  if (args.scenario == "locate") return run_locate(args, model);
   GraspSimOptions o;
   o.scenario = args.scenario;
   const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
@@ -312,8 +411,12 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_flag("--quiet", a->quiet, "no progress lines on stderr");
   cmd->add_option("--scenario", a->scenario,
                   "grasp scenario (lockstep): grasp, setpoints (Fig. 19), tilt (Fig. 21, adds the 2.3 kg plate), "
-                  "sinusoid (Fig. 22, adds the loose 0.9 kg ball)")
-      ->check(CLI::IsMember({"grasp", "setpoints", "tilt", "sinusoid"}));
+                  "sinusoid (Fig. 22, adds the loose 0.9 kg ball), locate (visual servoing to the pre-grasp alignment)")
+      ->check(CLI::IsMember({"grasp", "setpoints", "tilt", "sinusoid", "locate"}));
+  cmd->add_option("--object-pose", a->object_pose,
+                  "with --scenario locate: the object pose x,y,z [m],roll,pitch,yaw [deg] in the base frame, or "
+                  "'random' (a reachable placement drawn with --seed); default: between the pads at home");
+  cmd->add_option("--tags", a->tags, "with --scenario locate: tag layout YAML (default: the built-in object's)");
   cmd->add_option("--object", a->object,
                   "object for --scenario: cardboard_box, plastic_tub, large_ball, cooler, plastic_bucket, or a YAML file")
       ->capture_default_str();
