@@ -1,0 +1,216 @@
+// Visual servoing (control/visual_servo.hpp): the desired poses face their contacts at the
+// stand-off; each potential pushes the right way and only inside its margin; the view term turns
+// the camera so that the target comes back into the field of view; and the whole servo (pose
+// servo + potentials through TaskSpaceController::solve) converges kinematically to the desired
+// poses from an observation pose.
+#include <dualarm/control/kinematics.hpp>
+#include <dualarm/control/robot_model.hpp>
+#include <dualarm/control/task_control.hpp>
+#include <dualarm/control/visual_servo.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+namespace dualarm::control {
+namespace {
+
+const DualArmModel& sda10() {
+  static const DualArmModel model(sda10_params());
+  return model;
+}
+
+Matrix3d random_rotation(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  return q.normalized().toRotationMatrix();
+}
+
+ServoObject box_like() {
+  ServoObject o;
+  o.contacts[0] = {Vector3d(0.0, 0.17, 0.02), Vector3d::UnitY()};
+  o.contacts[1] = {Vector3d(0.0, -0.17, 0.02), -Vector3d::UnitY()};
+  for (int a = 0; a < 2; ++a) {
+    o.X_OG_target[static_cast<std::size_t>(a)].p = o.contacts[static_cast<std::size_t>(a)].p_O;
+    o.x_hint_O[static_cast<std::size_t>(a)] = Vector3d::UnitX();
+  }
+  return o;
+}
+
+TEST(VisualServo, DesiredPosesFaceTheirContactsAtTheStandoff) {
+  std::mt19937_64 rng(3);
+  const ServoObject o = box_like();
+  for (int trial = 0; trial < 50; ++trial) {
+    Transform X_BO{random_rotation(rng), Vector3d(0.5, 0.1, 1.0)};
+    const TaskTarget t = desired_tool_poses(X_BO, o, 0.025);
+    for (std::size_t a = 0; a < 2; ++a) {
+      const Vector3d n = X_BO.R * o.contacts[a].n_O;
+      const Vector3d p_C = X_BO * o.contacts[a].p_O;
+      // The pad's z axis points into its contact, the pad sits `standoff` out along the normal.
+      EXPECT_NEAR(t.X_BT[a].R.col(2).dot(-n), 1.0, 1e-12);
+      EXPECT_NEAR((t.X_BT[a].p - p_C).dot(n), 0.025, 1e-12);
+      EXPECT_NEAR((t.X_BT[a].p - p_C - 0.025 * n).norm(), 0.0, 1e-12);
+      // A proper rotation, the roll from the hint.
+      EXPECT_NEAR((t.X_BT[a].R.transpose() * t.X_BT[a].R - Matrix3d::Identity()).norm(), 0.0, 1e-12);
+      EXPECT_NEAR(t.X_BT[a].R.determinant(), 1.0, 1e-12);
+      EXPECT_GT(t.X_BT[a].R.col(0).dot(X_BO.R * Vector3d::UnitX()), 0.99);
+    }
+  }
+  // A hint along the normal still gives a valid pose.
+  ServoObject bad = o;
+  bad.x_hint_O[0] = Vector3d::UnitY();
+  const TaskTarget t = desired_tool_poses(Transform{}, bad, 0.025);
+  EXPECT_NEAR(t.X_BT[0].R.determinant(), 1.0, 1e-12);
+  EXPECT_NEAR(t.X_BT[0].R.col(2).dot(-Vector3d::UnitY()), 1.0, 1e-12);
+}
+
+TEST(VisualServo, ObjectPotentialPushesAwayOnlyInsideItsMargin) {
+  VisualServoParams p;
+  const Vector3d c(0.5, 0.2, 1.0);
+  const Vector3d n = Vector3d(0.3, 1.0, 0.1).normalized();
+  const double start = p.object_min_m + p.object_margin_m;
+  for (double d : {-0.01, 0.0, 0.005, 0.012, start - 1e-4}) {
+    const Vector3d v = object_wall_velocity(c + d * n + Vector3d(0.01, 0.0, -0.02).cross(n), c, n, p);
+    EXPECT_GT(v.dot(n), 0.0) << d;
+    EXPECT_NEAR(v.cross(n).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(v.norm(), p.gamma_object_1_s * (start - d), 1e-9);
+  }
+  for (double d : {start + 1e-6, p.standoff_m, 0.1}) EXPECT_TRUE(object_wall_velocity(c + d * n, c, n, p).isZero(0.0)) << d;
+  // At alignment the object potential is off (validate() demands it).
+  EXPECT_FALSE(validate(p).has_value());
+  VisualServoParams q = p;
+  q.object_min_m = p.standoff_m;
+  EXPECT_TRUE(validate(q).has_value());
+}
+
+TEST(VisualServo, BodyPotentialPushesRadiallyOutOnlyInsideItsMargin) {
+  VisualServoParams p;
+  const double start = p.body_radius_m + p.body_margin_m;
+  for (double r : {0.1, 0.25, start - 1e-3}) {
+    for (double phi : {0.0, 0.7, -2.0}) {
+      const Vector3d pt(r * std::cos(phi), r * std::sin(phi), 1.3);
+      const Vector3d v = body_wall_velocity(pt, p);
+      const Vector3d radial(std::cos(phi), std::sin(phi), 0.0);
+      EXPECT_NEAR(v.normalized().dot(radial), 1.0, 1e-12);
+      EXPECT_NEAR(v.norm(), p.gamma_body_1_s * (start - r), 1e-9);
+    }
+  }
+  EXPECT_TRUE(body_wall_velocity(Vector3d(start + 1e-6, 0.0, 0.4), p).isZero(0.0));
+  EXPECT_TRUE(body_wall_velocity(Vector3d(0.3, 0.5, 0.4), p).isZero(0.0));
+  EXPECT_TRUE(body_wall_velocity(Vector3d(0.0, 0.0, 1.0), p).allFinite());
+}
+
+TEST(VisualServo, ViewPotentialOffInsideTheConeAndTurnsTheCameraTowardTheTarget) {
+  VisualServoParams p;
+  CameraIntrinsics K;
+  K.width_px = 640;
+  K.height_px = 480;
+  K.fx_px = K.fy_px = 550.0;
+  K.cx_px = 319.5;
+  K.cy_px = 239.5;
+  const Eigen::Vector2d half = half_field_of_view(K);
+  EXPECT_NEAR(half.x(), std::atan(320.0 / 550.0), 1e-12);
+  EXPECT_NEAR(half.y(), std::atan(240.0 / 550.0), 1e-12);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int active = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Transform X_BC{random_rotation(rng), Vector3d(u(rng), u(rng), 1.0 + u(rng))};
+    // A target at angles (ax, ay) in C, 0.3 m away, some outside the cone, some behind.
+    const double ax = 1.2 * u(rng), ay = 1.0 * u(rng);
+    Vector3d dir_C(std::tan(ax), std::tan(ay), 1.0);
+    if (trial % 10 == 0) dir_C.z() = -1.0;
+    const Vector3d p_BG = X_BC * (0.3 * dir_C.normalized());
+    const Vector3d w = fov_angular_velocity(X_BC, p_BG, half, p);
+    const double lim_x = half.x() - p.fov_inset_rad - p.fov_band_rad;
+    const double lim_y = half.y() - p.fov_inset_rad - p.fov_band_rad;
+    const bool inside = dir_C.z() > 0 && std::abs(ax) <= lim_x && std::abs(ay) <= lim_y;
+    if (inside) {
+      EXPECT_TRUE(w.isZero(0.0)) << trial;
+      continue;
+    }
+    ++active;
+    ASSERT_GT(w.norm(), 0.0) << trial;
+    // Turning the camera by a small step of w (about its own origin) brings the target nearer the
+    // optical axis: the angle between z_C and the target direction decreases.
+    const Vector3d d_B = (p_BG - X_BC.p).normalized();
+    const double before = std::acos(std::clamp(X_BC.R.col(2).dot(d_B), -1.0, 1.0));
+    const Matrix3d R1 = Eigen::AngleAxisd(1e-3 * w.norm(), w.normalized()).toRotationMatrix() * X_BC.R;
+    const double after = std::acos(std::clamp(R1.col(2).dot(d_B), -1.0, 1.0));
+    EXPECT_LT(after, before) << trial;
+  }
+  EXPECT_GT(active, 100);
+}
+
+TEST(VisualServo, ViewPotentialBringsAnEscapingTargetBackIntoView) {
+  // Integrate the camera's rotation under the view term alone: a target outside the image
+  // re-enters the potential's inner cone and the term then switches off.
+  VisualServoParams p;
+  const Eigen::Vector2d half(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
+  Transform X_BC;
+  const Vector3d p_BG = Vector3d(0.25, -0.2, 0.3);  // ~40 deg right and ~34 deg up: out of the image
+  for (int i = 0; i < 5000; ++i) {
+    const Vector3d w = fov_angular_velocity(X_BC, p_BG, half, p);
+    if (w.isZero(0.0)) break;
+    X_BC.R = Eigen::AngleAxisd(0.002 * w.norm(), w.normalized()).toRotationMatrix() * X_BC.R;
+  }
+  const Vector3d q = X_BC.R.transpose() * (p_BG - X_BC.p);
+  EXPECT_LE(std::abs(std::atan2(q.x(), q.z())), half.x() - p.fov_inset_rad - p.fov_band_rad + 1e-3);
+  EXPECT_LE(std::abs(std::atan2(q.y(), q.z())), half.y() - p.fov_inset_rad - p.fov_band_rad + 1e-3);
+}
+
+TEST(VisualServo, ServoConvergesKinematicallyToTheDesiredPoses) {
+  const DualArmModel& model = sda10();
+  KinematicsData kin;
+  forward_kinematics(model, model.q_home(), kin);
+  ServoObject o = box_like();
+  for (std::size_t a = 0; a < 2; ++a) o.x_hint_O[a] = kin.X_BT[a].R.col(0);
+  const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
+  const Transform X_BO{Eigen::AngleAxisd(0.2, Vector3d::UnitZ()).toRotationMatrix(),
+                       mid + Vector3d(0.04, 0.01, -0.03) - Vector3d(0.0, 0.0, 0.02)};
+  TaskControlParams cp;
+  TaskSpaceController ctl(model, cp);
+  VisualServoParams p;
+  const Eigen::Vector2d half(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
+  Vector15d q = model.q_home();
+  Matrix12x15d Ja;
+  Vector12d rhs;
+  ServoTerms terms;
+  TaskControlOutput out;
+  for (int i = 0; i < 5000; ++i) {
+    forward_kinematics(model, q, kin);
+    servo_rhs(kin, X_BO, o, p, half, ctl.gains(), ctl.error_limits(), Ja, rhs, terms);
+    ASSERT_EQ(ctl.solve(kin, q, kin, Ja, rhs, out), Status::kOk);
+    q += out.dq_rad;
+  }
+  forward_kinematics(model, q, kin);
+  servo_rhs(kin, X_BO, o, p, half, ctl.gains(), ctl.error_limits(), Ja, rhs, terms);
+  for (std::size_t a = 0; a < 2; ++a) {
+    EXPECT_LT(terms.pos_err_m[a], 1e-4);
+    EXPECT_LT(terms.rot_err_rad[a], 1e-3);
+  }
+  EXPECT_FALSE(terms.object_active);
+  EXPECT_FALSE(terms.body_active);
+  EXPECT_FALSE(terms.fov_active);
+}
+
+TEST(VisualServo, PoseFilterTakesTheFirstAndBlendsTheRest) {
+  ObjectPoseFilter f(0.5);
+  EXPECT_FALSE(f.valid());
+  Transform a{Matrix3d::Identity(), Vector3d(1, 0, 0)};
+  f.update(a);
+  EXPECT_TRUE(f.valid());
+  EXPECT_NEAR((f.estimate().p - a.p).norm(), 0.0, 1e-15);
+  Transform b{Eigen::AngleAxisd(0.2, Vector3d::UnitZ()).toRotationMatrix(), Vector3d(0, 0, 0)};
+  f.update(b);
+  EXPECT_NEAR((f.estimate().p - Vector3d(0.5, 0, 0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(rotation_angle_between(f.estimate().R, Matrix3d::Identity()), 0.1, 1e-9);
+  Transform nan_pose{Matrix3d::Identity(), Vector3d(std::nan(""), 0, 0)};
+  f.update(nan_pose);
+  EXPECT_EQ(f.count(), 2U);
+}
+
+}  // namespace
+}  // namespace dualarm::control
