@@ -32,6 +32,7 @@ const char* to_string(GraspFault fault) noexcept {
     case GraspFault::kFtSaturation: return "ft_saturation";
     case GraspFault::kFtStale: return "ft_stale";
     case GraspFault::kInvalidInput: return "invalid_input";
+    case GraspFault::kForceRegulation: return "force_regulation";
     case GraspFault::kCount: break;
   }
   return "unknown";
@@ -44,6 +45,7 @@ const char* to_string(SlipCause cause) noexcept {
     case SlipCause::kFrictionRatio: return "friction_ratio";
     case SlipCause::kSupportDeficit: return "support_deficit";
     case SlipCause::kRelativeMotion: return "relative_motion";
+    case SlipCause::kInertialDeficit: return "inertial_deficit";
   }
   return "unknown";
 }
@@ -101,6 +103,20 @@ std::optional<ConfigError> validate(const GraspMonitorParams& p) {
   if (!positive(p.slip_closing_m)) return err("slip_closing_m", "must be positive [m]");
   if (!positive(p.slip_rise_min_n)) return err("slip_rise_min_n", "must be positive [N]");
   if (p.slip_cycles < 1) return err("slip_cycles", "must be >= 1 [cycles]");
+  if (!positive(p.gravity_m_s2)) return err("gravity_m_s2", "must be positive [m/s^2]");
+  if (!positive(p.balance_deficit_n)) return err("balance_deficit_n", "must be positive [N]");
+  if (!std::isfinite(p.balance_deficit_fraction) || p.balance_deficit_fraction < 0.0 || p.balance_deficit_fraction >= 1.0)
+    return err("balance_deficit_fraction", "must be in [0, 1)");
+  if (p.balance_accel_cycles < 1 || p.balance_accel_cycles > kMaxAccelCycles)
+    return err("balance_accel_cycles", "must be in 1..16 [cycles]");
+  if (!positive(p.balance_ref_time_constant_s)) return err("balance_ref_time_constant_s", "must be positive [s]");
+  if (!positive(p.balance_ref_rise_time_constant_s))
+    return err("balance_ref_rise_time_constant_s", "must be positive [s]");
+  if (!positive(p.balance_settle_s)) return err("balance_settle_s", "must be positive [s]");
+  if (!positive(p.balance_lift_speed_m_s)) return err("balance_lift_speed_m_s", "must be positive [m/s]");
+  if (!positive(p.regulation_error_n)) return err("regulation_error_n", "must be positive [N]");
+  if (!positive(p.regulation_s)) return err("regulation_s", "must be positive [s]");
+  if (!positive(p.regulation_settle_s)) return err("regulation_settle_s", "must be positive [s]");
   if (!positive(p.ft_stale_s) || p.ft_stale_s < p.period_s)
     return err("ft_stale_s", "must be finite and >= period_s [s]");
   if (p.crush_limit_n <= p.contact_lost_n)
@@ -130,6 +146,16 @@ void GraspMonitor::reset() noexcept {
   squeeze_peak_.fill(0.0);
   ratio_count_.fill(0);
   deficit_count_ = relative_motion_count_ = 0;
+  pos_hist_.fill(Vector3d::Zero());
+  pos_next_ = pos_count_ = 0;
+  self_weight_n_ = 0.0;
+  self_weight_valid_ = false;
+  inertial_count_ = 0;
+  balance_armed_ = false;
+  balance_settle_count_ = 0;
+  regulation_armed_.fill(false);
+  regulation_count_.fill(0);
+  regulation_settle_count_.fill(0);
   sep_hist_.fill(0.0);
   squeeze_hist_.fill(0.0);
   hist_next_ = hist_count_ = 0;
@@ -156,7 +182,7 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
                       std::isfinite(in.f_L_setpoint_n) && std::isfinite(in.f_R_setpoint_n) &&
                       std::isfinite(in.weight_estimate_n) && std::isfinite(in.pad_separation_m) &&
                       std::isfinite(in.pad_closing_speed_m_s) && std::isfinite(in.ft_sample_age_s[0]) &&
-                      std::isfinite(in.ft_sample_age_s[1]);
+                      std::isfinite(in.ft_sample_age_s[1]) && in.p_object_B.allFinite();
   if (!finite || !unit_enough(in.n_L_B) || !unit_enough(in.n_R_B) || !unit_enough(in.h_LR_B) ||
       !unit_enough(in.h_g_B)) {
     latch(GraspFault::kInvalidInput, std::isfinite(t) ? t : 0.0);
@@ -213,6 +239,20 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
     const double established = std::min(setpoint[u], squeeze_peak_[u]);
     slip_squeeze |= count(in.squeezing && established > 0.0 && f_filt < p.squeeze_loss_fraction * established,
                           squeeze_loss_count_[u], p.slip_cycles);
+    // force regulation: armed once the pad's squeeze has settled within 1 N of its set-point for
+    // regulation_settle_s (the first squeeze overshoots by design: "push in hard, back off slowly").
+    const double err_f = f_filt - setpoint[u];
+    diag_.squeeze_error_n[u] = err_f;
+    if (!in.squeezing) {
+      regulation_armed_[u] = false;
+      regulation_settle_count_[u] = 0;
+    } else if (count(std::abs(err_f) <= 1.0, regulation_settle_count_[u],
+                     static_cast<int>(std::ceil(p.regulation_settle_s / p.period_s - 1e-9)))) {
+      regulation_armed_[u] = true;
+    }
+    if (count(regulation_armed_[u] && std::abs(err_f) > p.regulation_error_n, regulation_count_[u],
+              static_cast<int>(std::ceil(p.regulation_s / p.period_s - 1e-9))))
+      latch(GraspFault::kForceRegulation, t);
     // slip (b): friction use near mu.
     slip_ratio |= count(in.squeezing && N_filt >= p.contact_lost_n && ratio > p.slip_ratio_fraction * p.mu_nominal,
                         ratio_count_[u], p.slip_cycles);
@@ -225,6 +265,56 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
   diag_.support_deficit_n = deficit;
   const bool slip_deficit = count(in.lifted && in.weight_estimate_n > 0.0 && deficit > p.support_deficit_n,
                                   deficit_count_, p.slip_cycles);
+
+  // slip (e): the support a rigidly held object of weight W_ref needs at the pads' acceleration.
+  const int span = p.balance_accel_cycles;
+  const int pos_len = 2 * span + 1;
+  pos_hist_[uz(pos_next_)] = in.p_object_B;
+  const Vector3d& p_mid = pos_hist_[uz((pos_next_ + pos_len - span) % pos_len)];
+  const Vector3d& p_old = pos_hist_[uz((pos_next_ + 1) % pos_len)];  // valid once the ring is full
+  const Vector3d a_O = (in.p_object_B - 2.0 * p_mid + p_old) / (static_cast<double>(span * span) * p.period_s * p.period_s);
+  pos_next_ = (pos_next_ + 1) % pos_len;
+  if (pos_count_ < pos_len) ++pos_count_;
+  bool slip_inertial = false;
+  diag_.inertial_deficit_n = 0.0;
+  const Vector3d v_O = (in.p_object_B - p_mid) / (static_cast<double>(span) * p.period_s);
+  const double v_up = -hg.dot(v_O);
+  // Carried, or being lifted (the pads rising): from then on the support may not fall short of
+  // what a rigidly held object needs.
+  const bool watch = in.squeezing && pos_count_ == pos_len && (in.lifted || v_up > p.balance_lift_speed_m_s);
+  if (watch) {
+    const double a_up = -hg.dot(a_O);
+    const double g_eff = std::max(p.gravity_m_s2 + a_up, 0.1 * p.gravity_m_s2);
+    const double w_c = support * p.gravity_m_s2 / g_eff;  // weight the support implies
+    diag_.accel_up_m_s2 = a_up;
+    if (!self_weight_valid_) {
+      self_weight_n_ = w_c;
+      self_weight_valid_ = true;
+    }
+    const double w_ref = in.weight_estimate_n > 0.0 ? in.weight_estimate_n : self_weight_n_;
+    const double threshold = p.balance_deficit_n + p.balance_deficit_fraction * std::max(w_ref, 0.0);
+    const double d_e = w_ref * g_eff / p.gravity_m_s2 - support;
+    diag_.reference_weight_n = w_ref;
+    diag_.inertial_deficit_n = d_e;
+    // Until the support has settled (|D_e| < threshold / 2 for balance_settle_s: after lift-off the
+    // object rings on the pads' shear compliance) the self-made reference follows w_c with the rise
+    // time constant both ways and the rule is disarmed. Armed, the reference follows the load onto
+    // the pads at once and drifts down only slowly, and not while the support is short.
+    if (count(std::abs(d_e) < 0.5 * threshold, balance_settle_count_,
+              static_cast<int>(std::ceil(p.balance_settle_s / p.period_s - 1e-9))))
+      balance_armed_ = true;
+    const double rise = 1.0 - std::exp(-p.period_s / p.balance_ref_rise_time_constant_s);
+    if (!balance_armed_ || w_c > self_weight_n_)
+      self_weight_n_ += rise * (w_c - self_weight_n_);
+    else if (d_e < 0.5 * threshold)
+      self_weight_n_ += (1.0 - std::exp(-p.period_s / p.balance_ref_time_constant_s)) * (w_c - self_weight_n_);
+    slip_inertial = count(balance_armed_ && d_e > threshold, inertial_count_, p.slip_cycles);
+  } else {
+    inertial_count_ = 0;
+    self_weight_valid_ = false;  // the next lift makes a new reference
+    balance_armed_ = false;
+    balance_settle_count_ = 0;
+  }
 
   // slip (d): closing without a squeeze rise over the window; the window restarts whenever the
   // squeeze controller is off, so the approach never counts.
@@ -251,12 +341,13 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
     diag_.window_closing_m = diag_.window_rise_n = 0.0;
   }
 
-  if (slip_squeeze || slip_ratio || slip_deficit || slip_motion) {
+  if (slip_squeeze || slip_ratio || slip_deficit || slip_motion || slip_inertial) {
     if (!faults_[GraspFault::kSlip]) {
-      faults_.slip_cause = slip_squeeze ? SlipCause::kSqueezeLoss
-                           : slip_ratio ? SlipCause::kFrictionRatio
-                           : slip_deficit ? SlipCause::kSupportDeficit
-                                          : SlipCause::kRelativeMotion;
+      faults_.slip_cause = slip_squeeze    ? SlipCause::kSqueezeLoss
+                           : slip_ratio    ? SlipCause::kFrictionRatio
+                           : slip_deficit  ? SlipCause::kSupportDeficit
+                           : slip_motion   ? SlipCause::kRelativeMotion
+                                           : SlipCause::kInertialDeficit;
     }
     latch(GraspFault::kSlip, t);
   }

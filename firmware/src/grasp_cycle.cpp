@@ -200,7 +200,8 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
   mi.f_L_setpoint_n = res.setpoints.f_L_n;
   mi.f_R_setpoint_n = res.setpoints.f_R_n;
   mi.weight_estimate_n = load_.latched() ? load_.weight_n() : 0.0;
-  mi.lifted = lifted_ && load_.latched();
+  mi.lifted = lifted_;  // the support rules need no latched weight (slip (e) makes its own reference)
+  mi.p_object_B = phase_ == GraspPhase::kGrasp ? X_BO_hat_.p : Vector3d(0.5 * (kin_.X_BT[0].p + kin_.X_BT[1].p));
   mi.pad_separation_m = separation;
   mi.pad_closing_speed_m_s = (separation - prev_separation_m_) / dt;
   mi.ft_saturated = saturated;

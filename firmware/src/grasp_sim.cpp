@@ -132,6 +132,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     if (o.object.sliding_mass) {
       const double ball_n = o.object.sliding_mass->mass_kg * o.world.physics.gravity_B.norm();
       copt.monitor.support_deficit_n = std::max(copt.monitor.support_deficit_n, ball_n);
+      copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);  // slip (e): its own motion
       copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
     }
   }

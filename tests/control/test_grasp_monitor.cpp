@@ -38,6 +38,7 @@ struct Truth {
   double fLd = 20.0, fRd = 20.0, W_est = 0.0;
   bool lifted = false, squeezing = false;
   double sep = 0.3;
+  Vector3d p_O = Vector3d::Zero();  // object position from the pads' kinematics
   std::array<bool, 2> sat{};
   std::array<double, 2> age{0.0005, 0.0005};
 };
@@ -140,6 +141,7 @@ RunResult run(const Story& story, double t_end, std::uint64_t seed, const GraspM
     in.weight_estimate_n = w.W_est;
     in.lifted = w.lifted;
     in.pad_separation_m = w.sep + sep_noise(rng);
+    in.p_object_B = w.p_O + Vector3d(sep_noise(rng), sep_noise(rng), sep_noise(rng));
     const auto slot = static_cast<std::size_t>(k % 6);
     const auto old = static_cast<std::size_t>((k + 1) % 6);
     sep_ring[slot] = in.pad_separation_m;
@@ -220,15 +222,42 @@ TEST(GraspMonitorNominal, RepeatedLiftsCooler) {
         Truth w = g.base(t);
         if (t < t0) return w;
         const double tau = std::fmod(t - t0, period);
-        double a = 0.0;
+        double a = 0.0, z = 0.0;
         if (tau < move) a = d * min_jerk_acc(tau / move, move);
         else if (tau >= 0.5 * period && tau < 0.5 * period + move) a = -d * min_jerk_acc((tau - 0.5 * period) / move, move);
+        if (tau < 0.5 * period) z = d * min_jerk(tau / move);
+        else z = d * (1.0 - min_jerk((tau - 0.5 * period) / move));
+        w.p_O = -z * w.hg;  // the pads' kinematics see the lift
         // Newton on the object: F_L + F_R + m g h_g = m a (up = -h_g).
         const Vector3d T = -0.5 * g.mass_kg * (kG + a) * w.hg;
         set_forces(w, g.squeeze_n, g.squeeze_n, T, T);
         return w;
       },
       "lift");
+}
+
+TEST(GraspMonitorNominal, RepeatedLiftsCoolerBeforeTheWeightIsLatched) {
+  // As RepeatedLiftsCooler, with no weight estimate at all (W_est = 0: before the latch): slip (e)
+  // runs on its own reference and must take the m a of the lifts for what it is.
+  Grasp g;
+  const double t0 = g.t_lifted() + 1.0, move = 1.5, period = 6.0, d = 0.15;
+  expect_no_fault(
+      [g, t0, move, period, d](double t) {
+        Truth w = g.base(t);
+        w.W_est = 0.0;
+        if (t < t0) return w;
+        const double tau = std::fmod(t - t0, period);
+        double a = 0.0, z = 0.0;
+        if (tau < move) a = d * min_jerk_acc(tau / move, move);
+        else if (tau >= 0.5 * period && tau < 0.5 * period + move) a = -d * min_jerk_acc((tau - 0.5 * period) / move, move);
+        if (tau < 0.5 * period) z = d * min_jerk(tau / move);
+        else z = d * (1.0 - min_jerk((tau - 0.5 * period) / move));
+        w.p_O = -z * w.hg;
+        const Vector3d T = -0.5 * g.mass_kg * (kG + a) * w.hg;
+        set_forces(w, g.squeeze_n, g.squeeze_n, T, T);
+        return w;
+      },
+      "lift_no_latch");
 }
 
 TEST(GraspMonitorNominal, Rotation36DegWithInertialSpikes) {
@@ -391,7 +420,7 @@ TEST(GraspMonitorSlip, FrictionLossWithGrowingSupportDeficit) {
   // mu(t) = 0.2 + 0.6 exp(-(t - t0) / 10 ms) (a contaminated surface); each pad's tangential force
   // saturates at mu(t) N and the object accelerates down at (W - 2 mu N) / m. Onset: the first instant
   // friction cannot carry the weight. The friction-use ratio saturates at 0.2 < 0.72: slip (b) cannot
-  // see this; slip (c) must.
+  // see this; slip (c) and (e) must.
   Grasp g;
   const double t0 = g.t_lifted() + 1.0, tau = 0.010, mu_low = 0.2, N = g.squeeze_n;
   const double t_onset = t0 + tau * std::log(0.6 / (0.5 * g.W() / N - mu_low));
@@ -406,7 +435,8 @@ TEST(GraspMonitorSlip, FrictionLossWithGrowingSupportDeficit) {
   for (auto seed : kSeeds) {
     const RunResult r = run(story, t0 + 0.5, seed, {}, true);
     ASSERT_TRUE(r.faults[GraspFault::kSlip]) << fault_list(r.faults);
-    EXPECT_EQ(r.faults.slip_cause, SlipCause::kSupportDeficit);
+    // Both support rules see it; (e), inertia-compensated with a threshold of 0.2 N + 4 % W, first.
+    EXPECT_TRUE(r.faults.slip_cause == SlipCause::kSupportDeficit || r.faults.slip_cause == SlipCause::kInertialDeficit);
     const int lat = latency_cycles(r.faults.t_detected(GraspFault::kSlip), t_onset);
     EXPECT_GE(lat, 0);
     EXPECT_LE(lat, 10) << seed;
@@ -487,6 +517,145 @@ TEST(GraspMonitorSlip, RelativeMotionDetected) {
   }
 }
 
+// A Cardboard Box (0.506 kg, 20 N per pad) lifted at 48 mm/s (the grasp scenario's lift), not yet
+// latched (W_est = 0). The pads ride up with the box; at t0 the friction drops to 0.08 (the
+// scenario's slip fault: x0.1): each pad's tangential force saturates at 0.08 x 20 = 1.6 N, so the
+// support falls 4.96 -> 3.2 N at once and the box drops out while the pads keep rising.
+TEST(GraspMonitorSlip, SupportDropDuringLiftWithoutLatchedWeight) {
+  Grasp g;
+  g.mass_kg = 0.506;
+  g.width_m = 0.353;
+  g.c = 20.0 / std::pow(0.006, 1.5);
+  const double v_lift = 0.048, t0 = g.t_lifted() + 0.4, mu_low = 0.08;
+  const auto make = [=](bool slip) -> Story {
+    return [=](double t) {
+      Truth w = g.base(t);
+      w.W_est = 0.0;
+      if (t >= g.t_lifted()) w.p_O = -v_lift * (t - g.t_lifted()) * w.hg;
+      if (t < t0 || !slip) return w;
+      const double T = std::min(0.5 * g.W(), mu_low * g.squeeze_n);
+      set_forces(w, g.squeeze_n, g.squeeze_n, -T * w.hg, -T * w.hg);
+      return w;
+    };
+  };
+  const Story story = make(true);
+  for (auto seed : kSeeds) {
+    const RunResult clean = run(make(false), t0 + 0.5, seed);
+    EXPECT_FALSE(clean.faults.any()) << "no slip, no fault: " << fault_list(clean.faults);
+    const RunResult r = run(story, t0 + 0.5, seed, {}, true);
+    ASSERT_TRUE(r.faults[GraspFault::kSlip]) << fault_list(r.faults);
+    EXPECT_EQ(r.faults.slip_cause, SlipCause::kInertialDeficit);
+    const int lat = latency_cycles(r.faults.t_detected(GraspFault::kSlip), t0);
+    EXPECT_GE(lat, 0);
+    EXPECT_LE(lat, 5) << seed;  // bound (filter_samples - 1) + (slip_cycles - 1)
+    if (seed == kSeeds[0])
+      print_latency("slip_support_drop_lift", lat, 5,
+                    std::string("cause ") + to_string(r.faults.slip_cause) + ", reference weight " +
+                        std::to_string(r.last.reference_weight_n).substr(0, 4) + " N (self-made)");
+  }
+}
+
+// The same box carried at 36 deg (h_LR tilted: the normal forces carry W sin 36 as a wedge) with a
+// latched weight; friction drops to 0.08, so the pads' friction (0.08 x (20 + 22.9) = 3.4 N) falls
+// short of the in-plane load W cos 36 = 4.0 N by 0.6 N: a vertical deficit of 0.47 N, far below
+// slip (c)'s 2 N (the old rule saw it only when the box left the pads, 440 ms later).
+TEST(GraspMonitorSlip, WedgedSlipWhileTiltedIsSeenBySmallDeficit) {
+  Grasp g;
+  g.mass_kg = 0.506;
+  g.width_m = 0.353;
+  g.c = 20.0 / std::pow(0.006, 1.5);
+  const double theta_max = 36.0 * std::numbers::pi / 180.0, t0 = g.t_lifted() + 3.0, mu_low = 0.08;
+  const auto make = [=](bool slip) -> Story {
+    return [=](double t) {
+    Truth w = g.base(t);
+    if (t < g.t_lifted()) return w;
+    const double theta = theta_max * min_jerk((t - g.t_lifted()) / 2.0);  // turned in 2 s
+    w.h = Vector3d(std::cos(theta), 0.0, -std::sin(theta));
+    w.n_L = w.h;
+    w.n_R = -w.h;
+    const double x = w.h.dot(w.hg), eta_g = g.W() * x;  // right pad below: it takes eta_g
+    w.fLd = g.squeeze_n;
+    w.fRd = g.squeeze_n + eta_g;
+    const Vector3d t_dir = -(w.hg - x * w.h).normalized();  // in the pad plane, up
+    double T = 0.5 * g.W() * std::sqrt(1.0 - x * x);
+    if (slip && t >= t0) T = std::min(T, 0.5 * mu_low * (w.fLd + w.fRd));
+    set_forces(w, w.fLd, w.fRd, T * t_dir, T * t_dir);
+    return w;
+    };
+  };
+  const Story story = make(true);
+  for (auto seed : kSeeds) {
+    const RunResult clean = run(make(false), t0 + 0.5, seed);
+    EXPECT_FALSE(clean.faults.any()) << fault_list(clean.faults);
+    const RunResult r = run(story, t0 + 0.5, seed, {}, true);
+    ASSERT_TRUE(r.faults[GraspFault::kSlip]) << fault_list(r.faults);
+    EXPECT_EQ(r.faults.slip_cause, SlipCause::kInertialDeficit);
+    const int lat = latency_cycles(r.faults.t_detected(GraspFault::kSlip), t0);
+    EXPECT_GE(lat, 0);
+    EXPECT_LE(lat, 10) << seed;  // 20 ms
+    if (seed == kSeeds[0])
+      print_latency("slip_wedged_tilted_36deg", lat, 10,
+                    "deficit " + std::to_string(r.last.inertial_deficit_n).substr(0, 4) + " N, cause " +
+                        to_string(r.faults.slip_cause));
+  }
+}
+
+// Fig. 21 uncompensated: the Plastic Tub + plate (2.93 kg) at a 40 N squeeze tilted until the lower
+// pad carries the load its set-point does not ask for: from t0 the right pad's error grows to +21 N
+// over 2 s (the scenario's numbers) while the left stays 3.5 N low.
+TEST(GraspMonitorRegulation, SustainedSqueezeErrorLatchesForceRegulation) {
+  Grasp g;
+  g.mass_kg = 0.622 + 2.3;
+  g.width_m = 0.355;
+  g.c = 40.0 / std::pow(0.012, 1.5);
+  g.squeeze_n = 40.0;
+  const double t0 = g.t_lifted() + 1.0, t_cross = t0 + 2.0 * 10.0 / 21.0;
+  const Story story = [=](double t) {
+    Truth w = g.base(t);
+    if (t < t0) return w;
+    const double s_ = std::min(1.0, (t - t0) / 2.0);
+    const Vector3d T = -0.5 * g.W() * w.hg;
+    set_forces(w, g.squeeze_n - 3.5 * s_, g.squeeze_n + 21.0 * s_, T, T);
+    return w;
+  };
+  GraspMonitorParams p;
+  p.crush_limit_n = 2.0 * 40.0 + 1.5 * g.W();  // as the scenario derives it
+  for (auto seed : kSeeds) {
+    const RunResult r = run(story, t0 + 4.0, seed, p, true);
+    ASSERT_TRUE(r.faults[GraspFault::kForceRegulation]) << fault_list(r.faults);
+    EXPECT_FALSE(r.faults[GraspFault::kSlip]);
+    EXPECT_FALSE(r.faults[GraspFault::kCrush]);
+    const int lat = latency_cycles(r.faults.t_detected(GraspFault::kForceRegulation), t_cross);
+    EXPECT_GE(lat, 250 - 5);      // regulation_s = 0.5 s = 250 cycles after the error passes 10 N ...
+    EXPECT_LE(lat, 250 + 3) << seed;  // ... + the filter's lag
+    if (seed == kSeeds[0]) print_latency("force_regulation (+21 N)", lat, 253, "(regulation_s = 0.5 s)");
+  }
+}
+
+TEST(GraspMonitorRegulation, FirstSqueezeOvershootAndShortSpikesAreNotFaults) {
+  // The first squeeze overshoots +32 N and decays over 1.5 s (as the 40 N tilt scenario's does); later
+  // +-20 N impact spikes of 30 ms (Fig. 22). Neither is a regulation failure.
+  Grasp g;
+  const double t0 = g.t_grasp();
+  const Story story = [=](double t) {
+    Truth w = g.base(t);
+    if (t < t0) return w;
+    const double tau = t - t0;
+    double f = g.squeeze_n + 32.0 * std::exp(-tau / 0.5) * std::min(1.0, tau / 0.2);
+    if (tau > 4.0) f += 20.0 * half_sine(std::fmod(tau, 3.0), 1.0, 0.03);
+    const Vector3d T = -0.5 * g.W() * std::clamp(tau / 0.3, 0.0, 1.0) * w.hg;
+    set_forces(w, f, f, T, T);
+    return w;
+  };
+  GraspMonitorParams p;
+  p.crush_limit_n = 80.0;
+  for (auto seed : kSeeds) {
+    const RunResult r = run(story, 30.0, seed, p);
+    EXPECT_FALSE(r.faults[GraspFault::kForceRegulation]) << seed;
+    EXPECT_FALSE(r.faults.any()) << fault_list(r.faults);
+  }
+}
+
 TEST(GraspMonitorContact, ContactLossDetectedWithinThreeCycles) {
   // The left pad slides off an edge: its force falls 20 -> 0 N in 4 ms (the object then hangs on the
   // right pad: the tangential load goes with it).
@@ -502,7 +671,8 @@ TEST(GraspMonitorContact, ContactLossDetectedWithinThreeCycles) {
     return w;
   };
   for (auto seed : kSeeds) {
-    const RunResult r = run(story, t0 + 0.2, seed, {}, true);
+    // Not stopped at the first fault: slip (e) sees the support halve at the same time.
+    const RunResult r = run(story, t0 + 0.2, seed, {}, false);
     ASSERT_TRUE(r.faults[GraspFault::kContactLost]) << fault_list(r.faults);
     const int lat = latency_cycles(r.faults.t_detected(GraspFault::kContactLost), t_cross);
     EXPECT_GE(lat, 0);
@@ -631,6 +801,8 @@ TEST(GraspMonitorLatch, NamesAndAny) {
   EXPECT_STREQ(to_string(GraspFault::kFtSaturation), "ft_saturation");
   EXPECT_STREQ(to_string(GraspFault::kFtStale), "ft_stale");
   EXPECT_STREQ(to_string(GraspFault::kInvalidInput), "invalid_input");
+  EXPECT_STREQ(to_string(GraspFault::kForceRegulation), "force_regulation");
+  EXPECT_STREQ(to_string(SlipCause::kInertialDeficit), "inertial_deficit");
   GraspFaults f;
   EXPECT_FALSE(f.any());
   f.active[static_cast<std::size_t>(GraspFault::kFtStale)] = true;
@@ -684,6 +856,17 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{"slip_closing_m", [](GraspMonitorParams& p) { p.slip_closing_m = 0.0; }},
         BadField{"slip_rise_min_n", [](GraspMonitorParams& p) { p.slip_rise_min_n = -0.1; }},
         BadField{"slip_cycles", [](GraspMonitorParams& p) { p.slip_cycles = 0; }},
+        BadField{"gravity_m_s2", [](GraspMonitorParams& p) { p.gravity_m_s2 = 0.0; }},
+        BadField{"balance_deficit_n", [](GraspMonitorParams& p) { p.balance_deficit_n = -0.1; }},
+        BadField{"balance_deficit_fraction", [](GraspMonitorParams& p) { p.balance_deficit_fraction = 1.0; }},
+        BadField{"balance_accel_cycles", [](GraspMonitorParams& p) { p.balance_accel_cycles = 17; }},
+        BadField{"balance_ref_time_constant_s", [](GraspMonitorParams& p) { p.balance_ref_time_constant_s = 0.0; }},
+        BadField{"balance_ref_rise_time_constant_s", [](GraspMonitorParams& p) { p.balance_ref_rise_time_constant_s = kNaN; }},
+        BadField{"balance_settle_s", [](GraspMonitorParams& p) { p.balance_settle_s = 0.0; }},
+        BadField{"balance_lift_speed_m_s", [](GraspMonitorParams& p) { p.balance_lift_speed_m_s = -1.0; }},
+        BadField{"regulation_error_n", [](GraspMonitorParams& p) { p.regulation_error_n = 0.0; }},
+        BadField{"regulation_s", [](GraspMonitorParams& p) { p.regulation_s = kNaN; }},
+        BadField{"regulation_settle_s", [](GraspMonitorParams& p) { p.regulation_settle_s = -0.3; }},
         BadField{"ft_stale_s", [](GraspMonitorParams& p) { p.ft_stale_s = 0.001; }},
         BadField{"crush_limit_n", [](GraspMonitorParams& p) { p.crush_limit_n = 1.5; }}),
     [](const ::testing::TestParamInfo<BadField>& pinfo) {

@@ -71,17 +71,22 @@ INSTANTIATE_TEST_SUITE_P(TableI, SetpointObjects,
                          ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "plastic_bucket"));
 
 // Fig. 21: the Plastic Tub with the 2.3 kg plate tilted 60 degrees, so the bottom pad carries most of
-// the weight. Compensated, the squeeze stays regulated. Uncompensated, the pads settle on a split
-// the set-points do not ask for: the squeeze error is several times larger. (The paper's
-// uncompensated run failed at ~12 s; in this simulation it holds - see docs/grasping.md.)
-TEST(GraspScenarios, TiltWithLoadCompensationKeepsTheSqueezeRegulated) {
+// the weight. Compensated, the squeeze stays regulated: ok. Uncompensated, the bottom pad settles
+// about 21 N over its set-point (the paper's run "failed ... due to force overshoot"): the
+// force-regulation monitor ends the run in a fault.
+TEST(GraspScenarios, TiltFailsWithoutLoadCompensationAndHoldsWithIt) {
   const GraspSimSummary on = run("tilt", "plastic_tub", {}, "", true);
   const GraspSimSummary off = run("tilt", "plastic_tub", {}, "", false);
   EXPECT_EQ(on.status, "ok");
   EXPECT_TRUE(on.completed);
+  EXPECT_TRUE(on.faults.empty());
   EXPECT_LT(on.squeeze_error_rms_n, 3.0);
   EXPECT_LT(on.squeeze_error_max_n, 10.0);
-  EXPECT_GT(off.squeeze_error_rms_n, 3.0 * on.squeeze_error_rms_n);
+  EXPECT_EQ(off.status, "fault");
+  ASSERT_FALSE(off.faults.empty());
+  EXPECT_EQ(off.faults.front().code, "force_regulation");
+  EXPECT_GT(off.faults.front().t_s, off.t_lift_s);  // during the tilt, not the squeeze
+  EXPECT_GT(off.squeeze_error_max_n, 10.0);
 }
 
 // Fig. 22: the Plastic Bucket with the loose 0.9 kg ball, tilted back and forth so the ball runs
@@ -117,6 +122,41 @@ TEST(GraspFaults, SlipWhileHoldingIsDetectedWithin20ms) {
   const double ms = latency_ms(s, "slip");
   EXPECT_GE(ms, 0.0);
   EXPECT_LE(ms, 20.0 + 1e-9);
+}
+
+// Friction x0.1 at 9 s: the box was lifted off at ~7.9 s and is rising with the pads; no weight is
+// latched yet. The support falls 4.96 -> 3.2 N and the box drops back to the table.
+TEST(GraspFaults, SlipDuringLiftBeforeTheLatchIsDetectedWithin20ms) {
+  for (const char* fault : {"slip@8.2", "slip@9"}) {
+    const GraspSimSummary s = run("grasp", "cardboard_box", {fault});
+    EXPECT_EQ(s.status, "fault") << fault;
+    EXPECT_GT(s.slip_m, 1e-3) << fault;  // it really slipped in the physics
+    const double ms = latency_ms(s, "slip");
+    EXPECT_GE(ms, 0.0) << fault;
+    EXPECT_LE(ms, 20.0 + 1e-9) << fault;
+  }
+}
+
+// Friction x0.1 at 16 s with the box tilted 36 deg: wedged by the normal forces it slides slowly,
+// with a 0.5-0.6 N deficit in the support.
+TEST(GraspFaults, SlipWhileTiltedIsDetectedWithin20ms) {
+  const GraspSimSummary s = run("setpoints", "cardboard_box", {"slip@16"});
+  EXPECT_EQ(s.status, "fault");
+  EXPECT_GT(s.slip_m, 1e-3);
+  const double ms = latency_ms(s, "slip");
+  EXPECT_GE(ms, 0.0);
+  EXPECT_LE(ms, 20.0 + 1e-9);
+}
+
+// The heavier Plastic Bucket in each phase of the sequence (before the latch, held, turning, turned).
+TEST(GraspFaults, BucketSlipIsDetectedWithin20msInEveryPhase) {
+  for (const char* fault : {"slip@9", "slip@12", "slip@16", "slip@22", "slip@30"}) {
+    const GraspSimSummary s = run("setpoints", "plastic_bucket", {fault});
+    EXPECT_GT(s.slip_m, 1e-3) << fault;
+    const double ms = latency_ms(s, "slip");
+    EXPECT_GE(ms, 0.0) << fault;
+    EXPECT_LE(ms, 20.0 + 1e-9) << fault;
+  }
 }
 
 TEST(GraspFaults, StaleSensorIsDetectedWithin12ms) {

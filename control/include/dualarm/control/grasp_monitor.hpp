@@ -51,6 +51,25 @@
 ///               (filter_samples - 1) + (slip_cycles - 1) cycles (5 cycles = 10 ms with the defaults);
 ///               for a ramp, count from the cycle the filtered value crosses. (d): the time to close
 ///               slip_closing_m plus slip_cycles - 1 cycles (<= 7 cycles = 14 ms at 10 mm/s).
+///   slip (e)    inertia-compensated support deficit (needs no latched weight): squeezing, and lifted or
+///               the object rising faster than balance_lift_speed_m_s (a lift in progress); a_O, v_O the
+///               object's acceleration and velocity from the pads' kinematics (differences of p_object_B
+///               over balance_accel_cycles cycles), a_up = -h_g . a_O; the reference weight W_ref = W_hat
+///               when latched, else the monitor's own: w_c = S g / (g + a_up), followed with
+///               balance_ref_rise_time_constant_s when rising and balance_ref_time_constant_s when
+///               falling (frozen while the deficit exceeds half the threshold), restarted at each lift;
+///               the rule arms once |D_e| < threshold / 2 for balance_settle_s (until then the reference
+///               follows w_c both ways: after lift-off the object rings on the pads' shear compliance);
+///               D_e = W_ref (g + a_up) / g - S; fires when D_e > balance_deficit_n +
+///               balance_deficit_fraction x W_ref for slip_cycles cycles: the pads fail to give the
+///               force a rigidly held object needs, i.e. the object accelerates relative to the pads.
+///               Same bound as (a)-(c) after a step of the support. Blind to a slide at constant
+///               speed (no force is missing) and to a grasp that never carried the weight.
+///   force_regulation  the squeeze is no longer regulated (the paper's uncompensated tilt "failed ...
+///               due to force overshoot", Fig. 21): squeezing, the pad's filtered squeeze has once stayed
+///               within 1 N of its set-point for regulation_settle_s since squeezing began (so the first
+///               squeeze and its overshoot are not counted), and then |f_i - f_i^d| > regulation_error_n
+///               for regulation_s (bound: regulation_s + 3 cycles after the raw error steps past it).
 ///   contact_lost  squeezing and raw N_i < contact_lost_n for contact_lost_cycles cycles (3 = 6 ms).
 ///   ft_saturation either sensor reports saturation: the same cycle (bound 1 cycle).
 ///   ft_stale    either sample older than ft_stale_s: the first cycle it is (bound 1 cycle after the age
@@ -78,15 +97,23 @@ enum class GraspFault : std::uint8_t {
   kFtSaturation,
   kFtStale,
   kInvalidInput,  ///< addition: non-finite input or a non-unit direction
+  kForceRegulation,  ///< the squeeze error stays beyond a bound (Fig. 21's overshoot failure)
   kCount,
 };
 inline constexpr std::size_t kNumGraspFaults = static_cast<std::size_t>(GraspFault::kCount);
 
-/// "slip", "crush", "contact_lost", "ft_saturation", "ft_stale", "invalid_input".
+/// "slip", "crush", "contact_lost", "ft_saturation", "ft_stale", "invalid_input", "force_regulation".
 const char* to_string(GraspFault fault) noexcept;
 
 /// Which sub-rule latched slip / crush first (telemetry and docs).
-enum class SlipCause : std::uint8_t { kNone = 0, kSqueezeLoss, kFrictionRatio, kSupportDeficit, kRelativeMotion };
+enum class SlipCause : std::uint8_t {
+  kNone = 0,
+  kSqueezeLoss,
+  kFrictionRatio,
+  kSupportDeficit,
+  kRelativeMotion,
+  kInertialDeficit,  ///< slip (e)
+};
 enum class CrushCause : std::uint8_t { kNone = 0, kForceLimit, kStiffness };
 const char* to_string(SlipCause cause) noexcept;
 const char* to_string(CrushCause cause) noexcept;
@@ -107,6 +134,7 @@ struct GraspFaults {
 
 inline constexpr int kMaxFilterSamples = 4;    ///< moving-average length limit
 inline constexpr int kMaxSlipWindowCycles = 32;  ///< slip (d) window limit
+inline constexpr int kMaxAccelCycles = 16;     ///< slip (e) second-difference span limit
 
 /// Thresholds; defaults tuned for the Table I objects (0.17-1.34 kg, up to +0.9 kg of internal load)
 /// at a 20 N squeeze and a 500 Hz cycle. Raise crush_limit_n with the setpoint (the paper squeezes
@@ -136,6 +164,18 @@ struct GraspMonitorParams {
   double slip_closing_m = 1e-4;            ///< slip (d): closing over the window at least [m]
   double slip_rise_min_n = 0.06;           ///< slip (d): mean squeeze rise over the window below [N]
   int slip_cycles = 3;                     ///< consecutive cycles for every slip sub-rule [cycles]
+  double gravity_m_s2 = 9.81;              ///< |g| [m/s^2]
+  double balance_deficit_n = 0.2;          ///< slip (e): threshold floor [N]
+  double balance_deficit_fraction = 0.04;  ///< slip (e): threshold part proportional to W_ref [-], in [0, 1)
+  int balance_accel_cycles = 5;            ///< slip (e): second-difference span [cycles], 1..16
+  double balance_ref_time_constant_s = 0.5;  ///< slip (e): the self-made reference weight drifts down [s]
+  double balance_ref_rise_time_constant_s = 0.02;  ///< ... and follows a rising support [s]
+  double balance_settle_s = 0.05;          ///< slip (e) arms after |D_e| < threshold / 2 this long [s]
+  double balance_lift_speed_m_s = 0.005;   ///< slip (e) watches while lifted or rising faster than this [m/s]
+  // force regulation
+  double regulation_error_n = 10.0;        ///< |f_i - f_i^d| beyond this ... [N]
+  double regulation_s = 0.5;               ///< ... for this long latches force_regulation [s]
+  double regulation_settle_s = 0.3;        ///< armed after the squeeze stays within 1 N this long [s]
   // sensor health
   double ft_stale_s = 0.01;                ///< maximum sample age [s], >= period_s
 };
@@ -156,7 +196,8 @@ struct GraspMonitorInput {
   double f_L_setpoint_n = 0.0;                 ///< squeeze setpoint of the left pad [N]
   double f_R_setpoint_n = 0.0;                 ///< squeeze setpoint of the right pad [N]
   double weight_estimate_n = 0.0;              ///< |F_g| estimate, 0 before lift [N]
-  bool lifted = false;                         ///< object carried by the pads (after lift-off)
+  bool lifted = false;                         ///< object carried by the pads (after lift-off), latched or not
+  Vector3d p_object_B = Vector3d::Zero();      ///< object position from the pads' kinematics (eq. 12) [m]
   double pad_separation_m = 0.0;               ///< |p_TR - p_TL| from kinematics [m]
   double pad_closing_speed_m_s = 0.0;          ///< d/dt of the separation (negative when closing) [m/s]
   std::array<bool, 2> ft_saturated{};          ///< sensor status, [left, right]
@@ -176,6 +217,10 @@ struct GraspMonitorDiagnostics {
   double stiffness_grasp_n_m = 0.0;         ///< k_grasp, 0 until set [N/m]
   double window_closing_m = 0.0;            ///< slip (d): closing over the window [m]
   double window_rise_n = 0.0;               ///< slip (d): mean squeeze rise over the window [N]
+  double accel_up_m_s2 = 0.0;               ///< slip (e): -h_g . a_O [m/s^2]
+  double reference_weight_n = 0.0;          ///< slip (e): W_ref, 0 until lifted [N]
+  double inertial_deficit_n = 0.0;          ///< slip (e): D_e (0 unless evaluated) [N]
+  std::array<double, 2> squeeze_error_n{};  ///< filtered f_i - f_i^d [N]
 };
 
 /// The monitor: construct at start-up (validates, throws std::invalid_argument naming the field);
@@ -217,6 +262,21 @@ class GraspMonitor {
   std::array<int, 2> ratio_count_{};
   int deficit_count_ = 0;
   int relative_motion_count_ = 0;
+
+  // Slip (e): object positions for the second difference, and the self-made reference weight.
+  std::array<Vector3d, 2 * kMaxAccelCycles + 1> pos_hist_{};
+  int pos_next_ = 0;
+  int pos_count_ = 0;
+  double self_weight_n_ = 0.0;
+  bool self_weight_valid_ = false;
+  int inertial_count_ = 0;
+  bool balance_armed_ = false;
+  int balance_settle_count_ = 0;
+
+  // Force regulation.
+  std::array<bool, 2> regulation_armed_{};
+  std::array<int, 2> regulation_count_{};
+  std::array<int, 2> regulation_settle_count_{};
 
   // Slip (d) window: separation and filtered mean squeeze, while squeezing.
   std::array<double, kMaxSlipWindowCycles + 1> sep_hist_{};
