@@ -1,0 +1,115 @@
+// `dualarm sim --scenario locate` (firmware/locate_sim.hpp): both arms servo by vision to the
+// pre-grasp alignment for every Table I object at random reachable placements, the alignment
+// judged against the desired poses from the TRUE object pose; and a run repeats bit for bit.
+//
+// Placements per object in this suite: kPlacements = 1. One locate run renders and detects two
+// 640x480 frames per 34 ms of simulated time until aligned (~4-5 s simulated, ~130 frame pairs):
+// measured 18-22 s of wall time per run in Release on this shared 2-core host (load ~8), i.e. ~35
+// min for the 20 placements x 5 objects, and ASan is slower still. So the suite runs one
+// random placement per object, and the full sweep runs behind DUALARM_LOCATE_SWEEP=20 or
+// scripts/locate_sweep.sh (docs/vision.md, "Visual servoing", has the command and its result).
+#include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/hostsim/tag_layout.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+#include <string>
+
+namespace dualarm::firmware {
+namespace {
+
+constexpr int kPlacements = 1;
+
+int placements() {
+  const char* env = std::getenv("DUALARM_LOCATE_SWEEP");
+  if (env == nullptr) return kPlacements;
+  const int n = std::atoi(env);
+  return n > 0 ? n : kPlacements;
+}
+
+LocateSimSummary run(const control::DualArmModel& model, const std::string& object, std::uint64_t seed,
+                     double max_time_s = 12.0) {
+  LocateSimOptions o;
+  o.max_time_s = max_time_s;
+  o.object = hostsim::built_in_object(object);
+  o.layout = hostsim::built_in_tag_layout(object);
+  o.X_BO = random_placement(model, o.object, seed);
+  o.seed = seed;
+  return run_locate_sim(model, o);
+}
+
+class LocateEveryObject : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(LocateEveryObject, AlignsAtRandomReachablePlacements) {
+  const control::DualArmModel model(control::sda10_params());
+  const int n = placements();
+  double worst_t = 0.0, worst_pos = 0.0, worst_rot = 0.0, wall = 0.0;
+  int aligned = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto seed = static_cast<std::uint64_t>(1000 + i);
+    const LocateSimSummary s = run(model, GetParam(), seed);
+    wall += s.wall_time_s;
+    EXPECT_EQ(s.status, "aligned") << GetParam() << " seed " << seed << " at (" << s.X_BO_true.p.transpose()
+                                   << "): errors L " << s.arms[0].pos_err_m * 1e3 << " mm " << s.arms[0].rot_err_rad
+                                   << " rad, R " << s.arms[1].pos_err_m * 1e3 << " mm " << s.arms[1].rot_err_rad;
+    if (s.status != "aligned") continue;
+    ++aligned;
+    EXPECT_LT(s.aligned_after_s, 8.0) << seed;
+    for (const auto& a : s.arms) {
+      EXPECT_LE(a.pos_err_m, 0.002);
+      EXPECT_LE(a.rot_err_rad, 0.02);
+      worst_pos = std::max(worst_pos, a.pos_err_m);
+      worst_rot = std::max(worst_rot, a.rot_err_rad);
+    }
+    worst_t = std::max(worst_t, s.aligned_after_s);
+    EXPECT_GT(s.vision_rate_hz, 10.0);
+    EXPECT_GT(s.measurements, 10U);
+  }
+  std::printf("[ info     ] %s: %d of %d aligned, slowest %.2f s, worst final %.2f mm / %.4f rad, %.1f s wall "
+              "per run\n", GetParam().c_str(), aligned, n, worst_t, worst_pos * 1e3, worst_rot, wall / n);
+}
+
+INSTANTIATE_TEST_SUITE_P(TableI, LocateEveryObject,
+                         ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"));
+
+TEST(Locate, RepeatsBitForBit) {
+  const control::DualArmModel model(control::sda10_params());
+  // 1.5 s of simulated time (44 frame pairs through the pipeline threads) is enough to compare.
+  const LocateSimSummary a = run(model, "cardboard_box", 7, 1.5);
+  const LocateSimSummary b = run(model, "cardboard_box", 7, 1.5);
+  EXPECT_GT(a.measurements, 10U);
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.cycles, b.cycles);
+  EXPECT_EQ(a.aligned_after_s, b.aligned_after_s);
+  EXPECT_EQ(a.measurements, b.measurements);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(a.arms[i].pos_err_m, b.arms[i].pos_err_m);
+    EXPECT_EQ(a.arms[i].rot_err_rad, b.arms[i].rot_err_rad);
+    EXPECT_EQ(a.arms[i].p_BT, b.arms[i].p_BT);
+  }
+  EXPECT_EQ(a.estimate_err_m, b.estimate_err_m);
+}
+
+TEST(Locate, RandomPlacementsStayInTheirRange) {
+  const control::DualArmModel model(control::sda10_params());
+  const hostsim::ObjectParams obj = hostsim::built_in_object("cooler");
+  const control::Transform X0 = default_placement(model, obj);
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    const control::Transform X = random_placement(model, obj, seed);
+    const control::Vector3d c0 = X0 * (0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O));
+    const control::Vector3d c = X * (0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O));
+    EXPECT_LE(std::abs(c.x() - c0.x()), 0.06 + 1e-12);
+    EXPECT_LE(std::abs(c.y() - c0.y()), 0.02 + 1e-12);
+    EXPECT_LE(std::abs(c.z() - c0.z()), 0.05 + 1e-12);
+    EXPECT_LE(control::rotation_angle_between(X.R, X0.R), 15.0 * std::numbers::pi / 180.0 + 1e-12);
+    EXPECT_NEAR(X.R.col(2).dot(control::Vector3d::UnitZ()), 1.0, 1e-12);  // upright
+  }
+}
+
+}  // namespace
+}  // namespace dualarm::firmware
