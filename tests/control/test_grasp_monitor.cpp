@@ -113,6 +113,7 @@ struct RunResult {
   GraspMonitorDiagnostics last;
   double max_ratio = 0.0, max_deficit = 0.0, min_squeeze = 1e9, max_squeeze = 0.0;
   double max_stiffness_ratio = 0.0;
+  double max_inertial_margin = -1e9;  // slip (e): max D_e / threshold
 };
 
 // Runs a story at 500 Hz with sensor noise; the closing speed is a 5-cycle difference of the
@@ -153,6 +154,8 @@ RunResult run(const Story& story, double t_end, std::uint64_t seed, const GraspM
     const auto& d = mon.diagnostics();
     r.max_ratio = std::max({r.max_ratio, d.slip_ratio[0], d.slip_ratio[1]});
     r.max_deficit = std::max(r.max_deficit, d.support_deficit_n);
+    if (d.reference_weight_n > 0.0 && d.inertial_deficit_n != 0.0)
+      r.max_inertial_margin = std::max(r.max_inertial_margin, d.inertial_deficit_n / (params.balance_deficit_n + params.balance_deficit_fraction * d.reference_weight_n));
     if (w.squeezing) r.min_squeeze = std::min({r.min_squeeze, d.squeeze_filt_n[0], d.squeeze_filt_n[1]});
     r.max_squeeze = std::max({r.max_squeeze, d.squeeze_n[0], d.squeeze_n[1]});
     if (d.stiffness_grasp_n_m > 0.0)
@@ -197,9 +200,9 @@ void expect_no_fault(const Story& story, const char* name) {
     if (seed == kSeeds[0])
       std::printf("[nominal] %-16s 60 s x %zu seeds: faults none; max slip ratio %.2f (limit %.2f), max "
                   "support deficit %.2f N (limit %.1f), squeeze %.1f..%.1f N (limits %.1f, %.1f), "
-                  "max k/k_grasp %.2f (limit %.1f)\n",
+                  "max k/k_grasp %.2f (limit %.1f), max D_e / threshold %.2f (limit 1)\n",
                   name, kSeeds.size(), r.max_ratio, 0.9 * 0.8, r.max_deficit, 2.0, r.min_squeeze, r.max_squeeze,
-                  10.0, 60.0, r.max_stiffness_ratio, 3.0);
+                  10.0, 60.0, r.max_stiffness_ratio, 3.0, r.max_inertial_margin);
   }
 }
 
