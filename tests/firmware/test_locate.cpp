@@ -4,7 +4,7 @@
 //
 // Placements per object in this suite: kPlacements = 1. One locate run renders and detects two
 // 640x480 frames per 34 ms of simulated time until aligned (~4-5 s simulated, ~130 frame pairs):
-// measured 18-22 s of wall time per run in Release on this shared 2-core host (load ~8), i.e. ~35
+// measured 18-40 s of wall time per run in Release on this shared 2-core host (load ~8), i.e. ~35-60
 // min for the 20 placements x 5 objects, and ASan is slower still. So the suite runs one
 // random placement per object, and the full sweep runs behind DUALARM_LOCATE_SWEEP=20 or
 // scripts/locate_sweep.sh (docs/vision.md, "Visual servoing", has the command and its result).
