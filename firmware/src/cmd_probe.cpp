@@ -79,7 +79,8 @@ int run_probe_robot(const ProbeRobotArgs& a) {
   const ProbeRobotResult r = probe_robot(o);
   std::printf("%s\n", a.json ? probe_robot_json(r).c_str() : probe_robot_text(r).c_str());
   const bool alarm = (r.status & (drivers::kHscStatusError | drivers::kHscStatusEstop)) != 0;
-  return r.link_state == "ok" && !alarm ? 0 : 1;
+  const bool link_ok = r.link_state == "ok" || r.link_state == "missed";  // missed: just the last period
+  return link_ok && !alarm ? 0 : 1;
 }
 
 }  // namespace

@@ -191,7 +191,9 @@ ProbeRobotResult probe_robot(const ProbeRobotOptions& o) {
 std::string probe_robot_json(const ProbeRobotResult& r) {
   const auto& c = r.counters;
   const bool alarm = (r.status & (drivers::kHscStatusError | drivers::kHscStatusEstop)) != 0;
-  nlohmann::json j = {{"status", r.link_state != "ok" ? "link_" + r.link_state : (alarm ? "robot_alarm" : "ok")},
+  // "missed" (no state in the very last period) is not a failure; loss or a dropped session is.
+  const bool link_ok = r.link_state == "ok" || r.link_state == "missed";
+  nlohmann::json j = {{"status", !link_ok ? "link_" + r.link_state : (alarm ? "robot_alarm" : "ok")},
                       {"robot", r.robot},
                       {"keepalives_sent", r.keepalives_sent},
                       {"states", r.states},

@@ -46,6 +46,12 @@ LocateSimSummary run(const control::DualArmModel& model, const std::string& obje
 class LocateEveryObject : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(LocateEveryObject, AlignsAtRandomReachablePlacements) {
+#if defined(DUALARM_SANITIZE)
+  // Under ASan + UBSan the instrumented renderer makes one locate run take minutes: the sanitizer
+  // suite checks memory safety on one object (and Locate.RepeatsBitForBit); the Release suite runs
+  // every object. Keeps the whole CI run well under its 30 minutes.
+  if (GetParam() != "cardboard_box") GTEST_SKIP() << "under the sanitizers only the cardboard box runs (every object runs in Release)";
+#endif
   const control::DualArmModel model(control::sda10_params());
   const int n = placements();
   double worst_t = 0.0, worst_pos = 0.0, worst_rot = 0.0, wall = 0.0;
