@@ -147,6 +147,7 @@ void GraspMonitor::reset() noexcept {
   ratio_count_.fill(0);
   deficit_count_ = relative_motion_count_ = 0;
   pos_hist_.fill(Vector3d::Zero());
+  pos_t_hist_.fill(0.0);
   pos_next_ = pos_count_ = 0;
   self_weight_n_ = 0.0;
   self_weight_valid_ = false;
@@ -269,15 +270,25 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
   // slip (e): the support a rigidly held object of weight W_ref needs at the pads' acceleration.
   const int span = p.balance_accel_cycles;
   const int pos_len = 2 * span + 1;
-  pos_hist_[uz(pos_next_)] = in.p_object_B;
-  const Vector3d& p_mid = pos_hist_[uz((pos_next_ + pos_len - span) % pos_len)];
-  const Vector3d& p_old = pos_hist_[uz((pos_next_ + 1) % pos_len)];  // valid once the ring is full
-  const Vector3d a_O = (in.p_object_B - 2.0 * p_mid + p_old) / (static_cast<double>(span * span) * p.period_s * p.period_s);
-  pos_next_ = (pos_next_ + 1) % pos_len;
-  if (pos_count_ < pos_len) ++pos_count_;
+  // Positions enter the ring only when their measurement is new; the second difference uses their
+  // own times (uniform in lockstep, jittered on a real link).
+  const double t_pos = std::isfinite(in.p_object_t_s) ? in.p_object_t_s : in.t_s;
+  const int newest_prev = (pos_next_ + pos_len - 1) % pos_len;
+  if (pos_count_ == 0 || t_pos > pos_t_hist_[uz(newest_prev)]) {
+    pos_hist_[uz(pos_next_)] = in.p_object_B;
+    pos_t_hist_[uz(pos_next_)] = t_pos;
+    pos_next_ = (pos_next_ + 1) % pos_len;
+    if (pos_count_ < pos_len) ++pos_count_;
+  }
+  const int i2 = (pos_next_ + pos_len - 1) % pos_len;  // newest
+  const int i1 = (pos_next_ + pos_len - 1 - span) % pos_len;
+  const int i0 = pos_next_ % pos_len;                  // oldest, valid once the ring is full
+  const double dt_a = std::max(pos_t_hist_[uz(i2)] - pos_t_hist_[uz(i1)], 1e-6);
+  const double dt_b = std::max(pos_t_hist_[uz(i1)] - pos_t_hist_[uz(i0)], 1e-6);
+  const Vector3d v_O = (pos_hist_[uz(i2)] - pos_hist_[uz(i1)]) / dt_a;
+  const Vector3d a_O = 2.0 * (v_O - (pos_hist_[uz(i1)] - pos_hist_[uz(i0)]) / dt_b) / (dt_a + dt_b);
   bool slip_inertial = false;
   diag_.inertial_deficit_n = 0.0;
-  const Vector3d v_O = (in.p_object_B - p_mid) / (static_cast<double>(span) * p.period_s);
   const double v_up = -hg.dot(v_O);
   // Carried, or being lifted (the pads rising): from then on the support may not fall short of
   // what a rigidly held object needs.

@@ -57,6 +57,8 @@ bool GraspCycle::initialize() {
     ft_last_fresh_ns_[a] = ft_meas_[a].t_ns;
   }
   prev_separation_m_ = (kin_.X_BT[1].p - kin_.X_BT[0].p).norm();
+  last_robot_sequence_ = meas_.sequence;
+  robot_ticks_ = 0;
   return true;
 }
 
@@ -202,6 +204,11 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
   mi.weight_estimate_n = load_.latched() ? load_.weight_n() : 0.0;
   mi.lifted = lifted_;  // the support rules need no latched weight (slip (e) makes its own reference)
   mi.p_object_B = phase_ == GraspPhase::kGrasp ? X_BO_hat_.p : Vector3d(0.5 * (kin_.X_BT[0].p + kin_.X_BT[1].p));
+  // The measurement's time on the robot's clock (its sequence counts robot periods), not its
+  // receive time: a state delayed or reordered on the wire still carries the right time.
+  robot_ticks_ += static_cast<std::uint32_t>(meas_.sequence - last_robot_sequence_);
+  last_robot_sequence_ = meas_.sequence;
+  mi.p_object_t_s = static_cast<double>(robot_ticks_) * options_.cycle.control.period_s;
   mi.pad_separation_m = separation;
   mi.pad_closing_speed_m_s = (separation - prev_separation_m_) / dt;
   mi.ft_saturated = saturated;

@@ -84,6 +84,7 @@
 #include <dualarm/control/types.hpp>
 
 #include <array>
+#include <limits>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -198,6 +199,12 @@ struct GraspMonitorInput {
   double weight_estimate_n = 0.0;              ///< |F_g| estimate, 0 before lift [N]
   bool lifted = false;                         ///< object carried by the pads (after lift-off), latched or not
   Vector3d p_object_B = Vector3d::Zero();      ///< object position from the pads' kinematics (eq. 12) [m]
+  /// Time of the joint measurement p_object_B was computed from [s] (on the robot's clock; NaN:
+  /// t_s).
+  /// Slip (e) differentiates over these times and takes a position only when it is newer than the
+  /// last one, so a held measurement (no new robot state this cycle) or two states arriving in one
+  /// cycle, as on a real UDP link, make no spurious acceleration.
+  double p_object_t_s = std::numeric_limits<double>::quiet_NaN();
   double pad_separation_m = 0.0;               ///< |p_TR - p_TL| from kinematics [m]
   double pad_closing_speed_m_s = 0.0;          ///< d/dt of the separation (negative when closing) [m/s]
   std::array<bool, 2> ft_saturated{};          ///< sensor status, [left, right]
@@ -265,6 +272,7 @@ class GraspMonitor {
 
   // Slip (e): object positions for the second difference, and the self-made reference weight.
   std::array<Vector3d, 2 * kMaxAccelCycles + 1> pos_hist_{};
+  std::array<double, 2 * kMaxAccelCycles + 1> pos_t_hist_{};
   int pos_next_ = 0;
   int pos_count_ = 0;
   double self_weight_n_ = 0.0;

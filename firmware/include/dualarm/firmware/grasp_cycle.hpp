@@ -115,6 +115,9 @@ class GraspCycle {
   std::array<bool, control::kNumArms> in_contact_{};
   bool lifted_ = false;
   double prev_separation_m_ = 0.0;
+  // The robot's own clock: its state sequence, unwrapped (one count per robot period).
+  std::uint32_t last_robot_sequence_ = 0;
+  std::uint64_t robot_ticks_ = 0;
   TelemetryRow row_{};
   std::unique_ptr<TimingStats> timing_;
   CycleFault fault_ = CycleFault::kNone;
