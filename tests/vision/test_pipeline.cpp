@@ -7,7 +7,7 @@
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/pipeline.hpp>
-#include <dualarm/vision/spsc_queue.hpp>
+#include <dualarm/control/spsc_ring.hpp>
 #include <dualarm/vision/v4l2_camera.hpp>
 
 #include <gtest/gtest.h>
@@ -21,8 +21,8 @@ namespace {
 using control::Transform;
 constexpr double kDeg = M_PI / 180.0;
 
-TEST(SpscQueue, FifoBoundedAndSafeAcrossThreads) {
-  SpscQueue<int, 4> q;
+TEST(SpscRing, FifoBoundedAndSafeAcrossThreads) {
+  control::SpscRing<int, 4> q;
   for (int i = 0; i < 4; ++i) EXPECT_TRUE(q.try_push(i));
   EXPECT_FALSE(q.try_push(99));  // full: refused, nothing overwritten
   int v = -1;
@@ -32,7 +32,7 @@ TEST(SpscQueue, FifoBoundedAndSafeAcrossThreads) {
   }
   EXPECT_FALSE(q.try_pop(v));
 
-  SpscQueue<std::uint64_t, 64> big;
+  control::SpscRing<std::uint64_t, 64> big;
   constexpr std::uint64_t kN = 200000;
   std::thread producer([&] {
     for (std::uint64_t i = 0; i < kN;)

@@ -4,7 +4,7 @@
 /// row and counts it; the cycle never waits.
 
 #include <dualarm/control/types.hpp>
-#include <dualarm/firmware/spsc_ring.hpp>
+#include <dualarm/control/spsc_ring.hpp>
 
 #include <atomic>
 #include <cstdint>
@@ -48,7 +48,7 @@ struct TelemetryRow {
 };
 
 inline constexpr std::size_t kTelemetryCapacity = 8192;  ///< 16 s of rows at 500 Hz
-using TelemetryRing = SpscRing<TelemetryRow, kTelemetryCapacity>;
+using TelemetryRing = control::SpscRing<TelemetryRow, kTelemetryCapacity>;
 
 /// The CSV header line (no newline) matching write_csv_row().
 std::string csv_header();

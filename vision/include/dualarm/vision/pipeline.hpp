@@ -9,7 +9,7 @@
 #include <dualarm/control/types.hpp>
 #include <dualarm/vision/detector.hpp>
 #include <dualarm/vision/plane_pose.hpp>
-#include <dualarm/vision/spsc_queue.hpp>
+#include <dualarm/control/spsc_ring.hpp>
 
 #include <atomic>
 #include <cstdint>
@@ -46,7 +46,7 @@ struct VisionResult {
   std::size_t num_planes = 0;              ///< = min(layout planes, kMaxPlanes)
 };
 
-using ResultQueue = SpscQueue<VisionResult, 8>;
+using ResultQueue = control::SpscRing<VisionResult, 8>;
 
 struct PipelineParams {
   control::Arm arm = control::Arm::kLeft;

@@ -1,12 +1,15 @@
 #pragma once
 /// @file A fixed-capacity, lock-free single-producer single-consumer ring (after ETL's
-/// queue_spsc_atomic): the cycle pushes, a lower-priority thread pops. Never blocks, never allocates.
+/// queue_spsc_atomic), shared by both directions between the cycle and its helper threads: the
+/// cycle pushes telemetry for the logger (firmware), a vision pipeline pushes results for the
+/// cycle (vision). A data structure, not threading code: it creates no thread, never blocks,
+/// never allocates.
 
 #include <array>
 #include <atomic>
 #include <cstddef>
 
-namespace dualarm::firmware {
+namespace dualarm::control {
 
 /// @tparam T trivially copyable element. @tparam N capacity, a power of two.
 template <typename T, std::size_t N>
@@ -47,4 +50,4 @@ class SpscRing {
   alignas(64) std::array<T, N> buffer_{};
 };
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::control
