@@ -18,6 +18,7 @@ const char* to_string(GraspPhase p) noexcept {
     case GraspPhase::kHold: return "hold";
     case GraspPhase::kApproach: return "approach";
     case GraspPhase::kGrasp: return "grasp";
+    case GraspPhase::kRelease: return "release";
   }
   return "unknown";
 }
@@ -69,6 +70,39 @@ void GraspCycle::start_approach(const Transform& X_BO_at_grasp) noexcept {
   phase_ = GraspPhase::kApproach;
 }
 
+void GraspCycle::take_over(const control::JointMeasurement& meas, const control::Vector15d& q_cmd) noexcept {
+  meas_ = meas;
+  q_cmd_ = q_cmd;
+  control::forward_kinematics(model_, meas_.q_rad, kin_);
+  control::forward_kinematics(model_, q_cmd_, kin_cmd_);
+  X_hold_ = kin_cmd_.X_BT;
+  for (Arm arm : kArms) {
+    const auto a = static_cast<std::size_t>(control::arm_index(arm));
+    (void)ft_.read(arm, ft_meas_[a]);
+    ft_last_fresh_ns_[a] = ft_meas_[a].t_ns;
+  }
+  prev_separation_m_ = (kin_.X_BT[1].p - kin_.X_BT[0].p).norm();
+  last_robot_sequence_ = meas_.sequence;
+  stale_cycles_ = 0;
+  phase_ = GraspPhase::kHold;
+}
+
+void GraspCycle::hold_here() noexcept {
+  X_hold_ = kin_.X_BT;
+  phase_ = GraspPhase::kHold;
+}
+
+void GraspCycle::start_release(double distance_m) noexcept {
+  for (Arm arm : kArms) {
+    const auto a = static_cast<std::size_t>(control::arm_index(arm));
+    X_release_[a] = kin_.X_BT[a];
+    X_release_[a].p -= distance_m * kin_.X_BT[a].R.col(2);  // away from the object
+  }
+  lifted_ = false;
+  load_.set_lifted(false);
+  phase_ = GraspPhase::kRelease;
+}
+
 void GraspCycle::set_lifted(bool lifted) noexcept {
   lifted_ = lifted;
   load_.set_lifted(lifted);
@@ -114,10 +148,12 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
     control::Matrix12x15d Ja = kin_.J;
     Vector12d rhs = Vector12d::Zero();
     Status st = Status::kOk;
-    if (phase_ == GraspPhase::kHold) {
+    if (phase_ == GraspPhase::kHold || phase_ == GraspPhase::kRelease) {
       control::TaskTarget target;
-      target.X_BT = X_hold_;
+      target.X_BT = phase_ == GraspPhase::kHold ? X_hold_ : X_release_;
       st = controller_.step(kin_, q_cmd_, kin_cmd_, target, out_);
+      if (phase_ == GraspPhase::kRelease)
+        res.release_error_m = std::max((kin_.X_BT[0].p - X_release_[0].p).norm(), (kin_.X_BT[1].p - X_release_[1].p).norm());
     } else {
       Vector12d e = Vector12d::Zero();
       Vector12d v = Vector12d::Zero();  // desired task velocity added to -K e
@@ -256,6 +292,11 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
     row_.weight_estimate_n = load_.weight_n();
     put_pose(row_.X_BO_hat, X_BO_hat_);
     put_pose(row_.X_BO_true, X_BO_true_);
+    if (annotated_) {
+      row_.cycle = ann_cycle_;
+      row_.sup_state = ann_state_;
+      put_pose(row_.X_BO_cmd, ann_X_cmd_);
+    }
     if (!ring_->try_push(row_)) ++telemetry_dropped_;
   }
   return res;

@@ -24,6 +24,8 @@ std::string csv_header() {
   h += ",squeeze_setpoint_l_n,squeeze_setpoint_r_n,weight_estimate_n";
   for (const char* prefix : {"obj_est", "obj_true"})
     for (const char* c : {"x", "y", "z", "qw", "qx", "qy", "qz"}) h.append(",").append(prefix).append("_").append(c);
+  h += ",sup_state";
+  for (const char* c : {"x", "y", "z", "qw", "qx", "qy", "qz"}) h.append(",obj_cmd_").append(c);
   return h;
 }
 
@@ -53,6 +55,8 @@ void write_csv_row(std::FILE* out, const TelemetryRow& r) {
   put(out, r.weight_estimate_n);
   for (double v : r.X_BO_hat) put(out, v);
   for (double v : r.X_BO_true) put(out, v);
+  std::fprintf(out, ",%u", static_cast<unsigned>(r.sup_state));
+  for (double v : r.X_BO_cmd) put(out, v);
   std::fputc('\n', out);
 }
 

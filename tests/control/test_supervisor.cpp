@@ -181,6 +181,8 @@ TEST(Supervisor, EveryLoopBreakHasItsReaction) {
        BreakCause::kForceRegulation, S::kSafeHold, Reaction::kHoldPosition},
       {"link lost in ready", S::kReady, [](SupervisorInput& i) { i.robot_link_lost = true; },
        BreakCause::kRobotLinkLost, S::kStopped, Reaction::kStop},
+      {"controller failed in home", S::kHome, [](SupervisorInput& i) { i.control_fault = true; },
+       BreakCause::kControlFault, S::kStopped, Reaction::kStop},
       {"link lost in locate", S::kLocate, [](SupervisorInput& i) { i.robot_link_lost = true; },
        BreakCause::kRobotLinkLost, S::kStopped, Reaction::kStop},
   };

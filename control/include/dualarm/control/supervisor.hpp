@@ -61,6 +61,7 @@ enum class BreakCause : std::uint8_t {
   kForceRegulation, ///< the squeeze error stayed beyond its bound
   kRobotLinkLost,
   kTargetNotReached,///< lift, home or release did not finish within motion_timeout_s
+  kControlFault,    ///< the controller failed (non-finite or singular solve): stop
   kCount,
 };
 const char* to_string(BreakCause c) noexcept;
@@ -95,7 +96,7 @@ struct SupervisorInput {
   bool operator_tracked = true;    ///< the operator's skeleton is tracked (kTeleop needs it)
   // Loop breaks (latched by the monitors and links; the first one wins).
   bool slip = false, crush = false, contact_lost = false, sensor_fault = false;
-  bool force_regulation = false, robot_link_lost = false;
+  bool force_regulation = false, robot_link_lost = false, control_fault = false;
 };
 
 struct SupervisorOutput {

@@ -19,7 +19,9 @@
 
 namespace dualarm::firmware {
 
-enum class GraspPhase : std::uint8_t { kHold = 0, kApproach, kGrasp };
+/// kHold: tool poses held (no force control). kRelease: the pads back off along their normals to
+/// the poses start_release() set, without force control.
+enum class GraspPhase : std::uint8_t { kHold = 0, kApproach, kGrasp, kRelease };
 const char* to_string(GraspPhase p) noexcept;
 
 struct GraspCycleOptions {
@@ -46,6 +48,7 @@ struct GraspCycleResult {
   double object_position_error_m = 0.0;
   double object_rotation_error_rad = 0.0;
   bool grasp_fault = false;
+  double release_error_m = 0.0;  ///< kRelease: largest pad distance from its release pose [m]
 };
 
 class GraspCycle {
@@ -69,6 +72,28 @@ class GraspCycle {
   void latch_weight() noexcept { load_.latch(); }
   /// Simulation only: the true object pose, copied into telemetry next to the estimate.
   void set_truth(const control::Transform& X_BO_true) noexcept { X_BO_true_ = X_BO_true; }
+
+  // For the supervisor (firmware/mission.hpp). @note Real-time safe.
+  /// Takes over a robot another cycle has been driving: its last measurement and command become
+  /// this cycle's; the tool poses are held where commanded. Reads each F/T sensor once.
+  void take_over(const control::JointMeasurement& meas, const control::Vector15d& q_cmd) noexcept;
+  /// Holds the tool poses where they are measured now (phase kHold: no force control).
+  void hold_here() noexcept;
+  /// Release: phase kRelease, each pad backs off `distance_m` along its normal from where it is.
+  void start_release(double distance_m) noexcept;
+  /// The squeeze set-point eta_s [N] (eq. 16) from now on (the crush reaction eases it).
+  void set_squeeze_setpoint(double setpoint_n) noexcept { options_.squeeze.setpoint_n = setpoint_n; }
+  double squeeze_setpoint_n() const noexcept { return options_.squeeze.setpoint_n; }
+  /// What the next telemetry rows carry besides the cycle's own data: the run's cycle index (a
+  /// mission counts cycles across its sub-cycles), the supervisor state and the object's command.
+  void annotate(std::uint64_t cycle, std::uint8_t sup_state, const control::Transform& X_BO_cmd) noexcept {
+    annotated_ = true;
+    ann_cycle_ = cycle;
+    ann_state_ = sup_state;
+    ann_X_cmd_ = X_BO_cmd;
+  }
+  const control::Vector15d& q_command() const noexcept { return q_cmd_; }
+  const control::JointMeasurement& measurement() const noexcept { return meas_; }
 
   /// One cycle. @note Real-time safe: no allocation, no locks, no throw.
   [[nodiscard]] GraspCycleResult step(const CycleClock& clock, bool log_compute_time) noexcept;
@@ -112,6 +137,11 @@ class GraspCycle {
   control::Transform X_BO_hat_{};
   control::Transform X_BO_true_{};
   GraspPhase phase_ = GraspPhase::kHold;
+  std::array<control::Transform, control::kNumArms> X_release_{};
+  bool annotated_ = false;
+  std::uint64_t ann_cycle_ = 0;
+  std::uint8_t ann_state_ = 0;
+  control::Transform ann_X_cmd_{};
   std::array<bool, control::kNumArms> in_contact_{};
   bool lifted_ = false;
   double prev_separation_m_ = 0.0;

@@ -69,6 +69,8 @@ class LocateCycle {
                                        vision::ResultQueue& right) noexcept;
 
   const control::KinematicsData& kinematics() const noexcept { return kin_; }
+  const control::JointMeasurement& measurement() const noexcept { return meas_; }
+  const control::Vector15d& q_command() const noexcept { return q_cmd_; }
   const control::ServoTerms& terms() const noexcept { return terms_; }
   const control::ObjectPoseFilter& filter() const noexcept { return filter_; }
   const control::TaskControlOutput& last_output() const noexcept { return out_; }

@@ -45,6 +45,9 @@ struct TelemetryRow {
   double weight_estimate_n = 0.0;                ///< load estimate |F_g| [N]
   std::array<double, 7> X_BO_hat{};              ///< estimated object pose: x y z [m], qw qx qy qz
   std::array<double, 7> X_BO_true{};             ///< true object pose (simulation only)
+  // Supervisor (zero outside mission runs).
+  std::uint8_t sup_state = 0;                    ///< control::MissionState
+  std::array<double, 7> X_BO_cmd{};              ///< the object's commanded pose (its target): x y z [m], qw qx qy qz
 };
 
 inline constexpr std::size_t kTelemetryCapacity = 8192;  ///< 16 s of rows at 500 Hz

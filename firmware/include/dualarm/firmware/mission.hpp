@@ -1,0 +1,184 @@
+#pragma once
+/// @file The paper's whole scenario (Sec. V.D, VI, Figs. 11, 12, 23): the supervisor
+/// (control/supervisor.hpp) sequences visual servoing (LocateCycle), approach, squeeze, lift and
+/// home (GraspCycle), then the operator's teleoperation, pause, home and release, and breaks out
+/// on any fault with the reaction of docs/operator.md. `dualarm sim` with no scenario runs it.
+///
+/// MissionCycle is the 500 Hz cycle: it reads the two vision queues and the operator queue (all
+/// lock-free, filled by lower-priority threads), runs the sub-cycle of the current state, feeds
+/// the supervisor and commits its transition on the cycle. Everything a transition needs (the
+/// home pose, the lift height, the release distance) is fixed at construction, so a mode switch is
+/// a few assignments. Real-time safe after construction.
+
+#include <dualarm/control/supervisor.hpp>
+#include <dualarm/firmware/faults.hpp>
+#include <dualarm/firmware/grasp_cycle.hpp>
+#include <dualarm/firmware/grasp_sim.hpp>
+#include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/hostsim/grasp_world.hpp>
+#include <dualarm/vision/operator_pipeline.hpp>
+#include <dualarm/vision/teleop.hpp>
+
+#include <cstdio>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dualarm::firmware {
+
+struct MissionParams {
+  control::SupervisorParams supervisor{};
+  vision::TeleopParams teleop{};
+  double align_tol_pos_m = 0.003;   ///< locate -> approach: both tools within this of the estimate's pre-grasp poses
+  double align_tol_rot_rad = 0.03;
+  double align_settle_s = 0.3;      ///< ... for this long [s]
+  double squeeze_band_n = 1.0;      ///< squeeze settled: |e| below this for squeeze_settle_s
+  double squeeze_settle_s = 0.3;
+  double squeeze_max_s = 4.0;       ///< lift anyway after this long in squeeze (as the grasp scenarios)
+  double lift_m = 0.10;             ///< lift height over the grasp pose [m]
+  double at_target_m = 0.004, at_target_rad = 0.015, at_target_settle_s = 0.3;
+  double release_distance_m = 0.03; ///< pads back off this far along their normals [m]
+  double release_tol_m = 0.004;
+  /// Home: where the object is carried after the lift and between teleoperation sessions.
+  control::Transform X_BO_home{};
+  /// Where the object is set down before the pads open (its height on the table) [m]
+  double table_z_m = 0.0;
+};
+
+/// Per-cycle result, for the runner's logic and statistics.
+struct MissionStep {
+  control::SupervisorOutput sup{};
+  bool grasp_cycle = false;          ///< the grasp cycle ran (else the locate cycle)
+  GraspCycleResult grasp{};
+  LocateCycleResult locate{};
+  bool tracked = false;              ///< the operator is tracked (last command)
+  control::Transform X_BO_cmd{};     ///< the object's command (grasp states)
+};
+
+/// The whole scenario's cycle. Construct at start-up (may throw); step() is real-time safe.
+class MissionCycle {
+ public:
+  MissionCycle(const control::DualArmModel& model, control::RobotLink& link, control::FtSource& ft,
+               const control::TagLayout& layout, const control::ServoObject& object,
+               const control::VisualServoParams& servo, const GraspCycleOptions& grasp_options,
+               const std::array<control::CameraIntrinsics, control::kNumArms>& intrinsics, const MissionParams& params,
+               TelemetryRing* ring, LocateGate gate = {});
+
+  /// Reads the first measurement. @return false if the link gave none.
+  [[nodiscard]] bool initialize();
+
+  /// One cycle at time `clock.t_s` (t_ns the same in ns).
+  /// @note Real-time safe: no allocation, no locks, no throw.
+  [[nodiscard]] MissionStep step(const CycleClock& clock, std::int64_t t_ns, vision::ResultQueue& left,
+                                 vision::ResultQueue& right, vision::OperatorQueue& operator_commands,
+                                 bool log_compute_time) noexcept;
+
+  void set_truth(const control::Transform& X_BO_true) noexcept { grasp_.set_truth(X_BO_true); }
+  const control::Supervisor& supervisor() const noexcept { return sup_; }
+  const GraspCycle& grasp() const noexcept { return grasp_; }
+  const LocateCycle& locate() const noexcept { return locate_; }
+  const vision::TeleopMapper& teleop() const noexcept { return teleop_; }
+  std::uint64_t cycles() const noexcept { return cycles_; }
+  std::uint64_t telemetry_dropped() const noexcept { return telemetry_dropped_ + grasp_.telemetry_dropped(); }
+  std::uint64_t operator_commands() const noexcept { return operator_commands_; }
+
+ private:
+  void enter(control::MissionState s, const control::SupervisorOutput& out) noexcept;
+  void react(control::Reaction r) noexcept;
+  void locate_row(const CycleClock& clock, const LocateCycleResult& r, double compute_us) noexcept;
+
+  const control::DualArmModel& model_;
+  control::ServoObject object_;
+  control::VisualServoParams servo_;
+  MissionParams p_;
+  double dt_;
+  TelemetryRing* ring_;
+  LocateCycle locate_;
+  GraspCycle grasp_;
+  control::Supervisor sup_;
+  vision::TeleopMapper teleop_;
+  vision::HandsPose hands_{};
+  bool tracked_ = false;
+  control::OperatorEvent pending_event_ = control::OperatorEvent::kNone;
+  control::Transform X_cmd_{};       ///< the object's command in the grasp states
+  control::Transform X_lift_{};
+  double since_s_ = -1.0;            ///< start of the current settle streak [s]
+  double release_since_s_ = -1.0;
+  bool release_opening_ = false;     ///< release: set down, now opening
+  bool lift_latched_ = false;
+  double latch_at_s_ = -1.0;
+  bool stopped_ = false;             ///< Reaction::kStop: nothing more is sent
+  bool grasp_active_ = false;        ///< the grasp cycle drives the robot (after locate)
+  TelemetryRow row_{};
+  std::uint64_t cycles_ = 0;
+  std::uint64_t telemetry_dropped_ = 0;
+  std::uint64_t operator_commands_ = 0;
+};
+
+/// The operator in a lockstep run: a skeleton source and the hook that moves its clock (the
+/// simulated operator, or a replayed recording). Its time starts when the supervisor first
+/// reaches kReady (the operator steps in once the object is held at home).
+struct OperatorFeed {
+  control::SkeletonSource* source = nullptr;
+  std::function<void(std::int64_t)> advance_to;  ///< the feed's own time [ns]
+  double duration_s = 0.0;                        ///< the script's length [s]
+  std::string name;                               ///< for the summary
+};
+
+struct MissionSimOptions {
+  hostsim::ObjectParams object{};
+  control::TagLayout layout{};
+  std::optional<control::Transform> X_BO;  ///< placement; default_placement() if unset
+  std::uint64_t seed = 1;
+  OperatorFeed operator_feed{};
+  std::vector<InjectedFault> faults;
+  bool compensation = true;
+  hostsim::GraspWorldParams world{};
+  GraspCycleOptions cycle{};
+  MissionParams mission{};
+  vision::OperatorPipelineParams operator_pipeline{};
+  double back_m = 0.12;
+  control::VisualServoParams servo{};
+  LocateGate gate{};
+  hostsim::CameraEffects effects{};
+  int frame_cycles = 17;
+  double latency_s = 0.060;
+  double operator_latency_s = 0.040;  ///< capture to the cycle, on top of the stream's own
+  double max_time_s = 150.0;
+  double linger_s = 0.5;              ///< keep cycling this long after exit or a loop break [s]
+  std::string log_path;
+  std::FILE* progress = nullptr;
+  MissionSimOptions() { effects.supersample = 2; }
+};
+
+struct MissionTransition {
+  double t_s = 0.0;
+  std::string from, to, event, cause;
+};
+
+struct MissionSummary {
+  std::string status = "incomplete";  ///< completed | loop_break | incomplete
+  std::string object, operator_name;
+  std::string final_state, cause = "none", reaction = "none";
+  std::vector<MissionTransition> transitions;
+  std::array<double, control::kNumMissionStates> time_in_state_s{};
+  std::vector<DetectedFault> faults;
+  double squeeze_error_rms_n = 0.0, squeeze_error_max_n = 0.0;  ///< while carried (lift .. release)
+  double tracking_error_rms_m = 0.0, tracking_error_max_m = 0.0;     ///< teleop: true object vs command
+  double tracking_error_rms_rad = 0.0, tracking_error_max_rad = 0.0;
+  double operator_travel_m = 0.0;     ///< how far the command moved the object in teleoperation
+  std::array<std::uint32_t, static_cast<std::size_t>(control::OperatorEvent::kCount)> gestures{};
+  std::uint32_t gestures_ignored = 0;
+  double weight_estimate_n = 0.0, weight_true_n = 0.0;
+  double estimate_err_m = 0.0;        ///< vision's object estimate at the end of locate vs truth
+  double simulated_time_s = 0.0, wall_time_s = 0.0;
+  std::uint64_t cycles = 0, telemetry_written = 0, telemetry_dropped = 0;
+  double compute_p50_us = 0.0, compute_p99_us = 0.0;
+};
+
+/// Runs the whole scenario in lockstep. @throws std::invalid_argument / std::runtime_error at
+/// start-up, or if a vision or operator thread stops delivering.
+[[nodiscard]] MissionSummary run_mission_sim(const control::DualArmModel& model, const MissionSimOptions& options);
+
+}  // namespace dualarm::firmware
