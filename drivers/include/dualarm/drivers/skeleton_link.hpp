@@ -104,6 +104,7 @@ class UdpSkeletonSource final : public control::SkeletonSource {
   std::uint32_t last_sequence_ = 0;
   SkeletonJointSet last_set_ = SkeletonJointSet::kCanonical;
   SkeletonDatagram datagram_{};
+  control::SkeletonFrame frame_{};
   std::array<std::uint8_t, kSkeletonMaxDatagramSize + 1> rx_{};
 };
 

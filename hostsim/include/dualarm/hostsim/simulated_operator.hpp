@@ -55,7 +55,8 @@ struct OperatorStep {
   double duration_s = 1.0;      ///< > 0
   double transition_s = 0.3;    ///< min-jerk blend from the previous posture, in [0, duration]
   double amplitude_m = 0.35;    ///< kick_left: rise of the left ankle at the top of the kick
-  double width_m = 1.5;         ///< hands_apart: hand-to-hand distance; move_hands: holding width
+  double width_m = 1.5;         ///< hands_apart: hand-to-hand distance [m]
+  double hold_width_m = 0.4;    ///< move_hands: hand-to-hand distance while holding (YAML width_m)
   double gap_m = 0.05;          ///< hands_together: hand-to-hand distance
   control::Vector3d translation_m = control::Vector3d::Zero();  ///< move_hands / walk, in K
   control::Vector3d rotation_deg = control::Vector3d::Zero();   ///< move_hands: rotation vector in K
@@ -147,6 +148,14 @@ class SimulatedOperator final : public control::SkeletonSource {
     control::Vector3d d_ankle_l_K = control::Vector3d::Zero();  ///< left ankle off its rest
     control::Vector3d d_ankle_r_K = control::Vector3d::Zero();  ///< right ankle off its rest
   };
+  /// Internal: the holding pose carried from step to step (the hands' midpoint from the pelvis,
+  /// the rotation of the hand-to-hand axis from x_K, the width) and whether the arms are in it.
+  struct HoldPose {
+    bool holding = false;
+    control::Vector3d m_P = control::Vector3d::Zero();
+    control::Matrix3d R = control::Matrix3d::Identity();
+    double width = 0.4;
+  };
 
  private:
   [[nodiscard]] Posture posture_at(double t_s, double& confidence, bool& visible,
@@ -163,6 +172,7 @@ class SimulatedOperator final : public control::SkeletonSource {
   std::vector<Posture> step_from_;       // the posture each step starts from
   std::vector<Posture> step_end_;        // the posture each step ends in
   std::vector<std::uint32_t> step_body_; // body id offset per step
+  std::vector<HoldPose> step_hold_;      // the holding pose each step starts from
   std::vector<std::uint8_t> dropped_;    // per frame in [0, num_frames)
   std::vector<std::int64_t> last_present_;  // newest delivered frame <= k, -1 none
   std::int64_t last_returned_ = -1;

@@ -30,13 +30,18 @@ class SkeletonStreamServer {
   SkeletonStreamServer(const SimulatedOperator& op, const SkeletonServerConfig& config);
 
   /// Sends every not-yet-sent delivered frame with capture + latency <= now_ns (at most
-  /// max_frames_per_poll), send_ns = now_ns (+ offset). @return datagrams sent.
+  /// max_frames_per_poll; when more are due the older ones are skipped, as a tracker sends no
+  /// backlog), send_ns = now_ns (+ offset). @return datagrams sent.
   /// @note Real-time safe: no allocation, no locks, no throw.
   int poll(std::int64_t now_ns) noexcept;
 
   [[nodiscard]] const drivers::UdpEndpoint& local() const noexcept { return socket_.local(); }
   [[nodiscard]] std::uint64_t sent() const noexcept { return sent_; }
   [[nodiscard]] std::uint64_t send_errors() const noexcept { return send_errors_; }
+  /// Frames not sent because poll() fell more than max_frames_per_poll frames behind.
+  [[nodiscard]] std::uint64_t skipped() const noexcept { return skipped_; }
+  /// The next frame index to be sent.
+  [[nodiscard]] std::uint32_t next_frame() const noexcept { return next_; }
   /// True when every frame of the script has been handled (frames past the end keep coming).
   [[nodiscard]] bool script_done() const noexcept { return next_ >= op_.num_frames(); }
 
@@ -47,6 +52,7 @@ class SkeletonStreamServer {
   std::uint32_t next_ = 0;
   std::uint64_t sent_ = 0;
   std::uint64_t send_errors_ = 0;
+  std::uint64_t skipped_ = 0;
   std::array<std::uint8_t, drivers::kSkeletonMaxDatagramSize> tx_{};
 };
 
