@@ -5,6 +5,12 @@ list(REMOVE_ITEM DUALARM_FIRMWARE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.c
 add_library(dualarm_firmware ${DUALARM_FIRMWARE_SOURCES})
 add_library(dualarm::firmware ALIAS dualarm_firmware)
 target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The built-in operator script of `dualarm sim` (the whole scenario), from config/operators/.
+file(READ ${PROJECT_SOURCE_DIR}/config/operators/mission.yaml DUALARM_MISSION_OPERATOR_YAML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/operators/mission.yaml)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/builtin_operator.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/dualarm/firmware/builtin_operator.hpp @ONLY)
+target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(dualarm_firmware
   PUBLIC dualarm::control dualarm::drivers dualarm::hostsim dualarm::config dualarm::vision Threads::Threads
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json dualarm_warnings)

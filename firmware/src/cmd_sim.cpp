@@ -4,9 +4,12 @@
 
 #include <dualarm/config/robot_config.hpp>
 #include <dualarm/firmware/grasp_sim.hpp>
+#include <dualarm/firmware/builtin_operator.hpp>
 #include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/firmware/mission.hpp>
 #include <dualarm/firmware/sim.hpp>
 #include <dualarm/hostsim/objects.hpp>
+#include <dualarm/hostsim/simulated_operator.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
 
 #include <CLI/CLI.hpp>
@@ -37,7 +40,8 @@ struct SimArgs {
   bool wire = false;
   double link_timeout_ms = 40.0;
   std::string ft_transport = "rdt";
-  std::string object_pose, tags;  // --scenario locate
+  std::string object_pose, tags;  // --scenario locate and the whole scenario
+  std::string operator_file, record_operator;  // the whole scenario
 };
 
 nlohmann::json to_json(const WireSummary& w) {
@@ -278,8 +282,111 @@ int run_locate(const SimArgs& args, const control::DualArmModel& model) {
   return s.status == "aligned" ? 0 : 1;
 }
 
+// The whole scenario (no --scenario): locate, grasp, home, the operator, release, exit.
+int run_mission(const SimArgs& args, const control::DualArmModel& model) {
+  MissionSimOptions o;
+  const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
+  o.object = is_file ? hostsim::load_object_file(args.object) : hostsim::built_in_object(args.object);
+  if (!args.tags.empty()) o.layout = hostsim::load_tag_layout_file(args.tags);
+  else if (!is_file) o.layout = hostsim::built_in_tag_layout(args.object);
+  else throw std::invalid_argument("--object " + args.object + ": an object file needs --tags FILE (its tag layout)");
+  if (args.object_pose == "random") o.X_BO = random_placement(model, o.object, args.seed);
+  else if (!args.object_pose.empty()) o.X_BO = parse_object_pose(args.object_pose);
+  o.seed = args.seed;
+  o.compensation = args.compensation == "on";
+  o.cycle.squeeze.setpoint_n = args.squeeze_n > 0.0 ? args.squeeze_n : 20.0;
+  o.cycle.squeeze.gain_m_s_n = args.squeeze_gain;
+  o.cycle.squeeze.open_loop = args.squeeze_gain == 0.0;
+  o.cycle.load.mode = args.load_estimate == "online" ? control::LoadEstimatorMode::kOnline : control::LoadEstimatorMode::kConstant;
+  o.cycle.cycle.control.joint_velocity_limit_rad_s = args.joint_speed_deg_s * std::numbers::pi / 180.0;
+  o.world.plant.dead_time_min_s = args.dead_time_min_ms * 1e-3;
+  o.world.plant.dead_time_max_s = args.dead_time_max_ms * 1e-3;
+  o.world.plant.time_constant_s = args.time_constant_ms * 1e-3;
+  o.world.plant.noise_std_rad = args.noise_rad;
+  for (auto& sensor : o.world.sensors) sensor.seed = args.seed;
+  for (const auto& f : args.faults) o.faults.push_back(parse_fault(f));
+  std::sort(o.faults.begin(), o.faults.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+  o.log_path = args.log;
+  o.progress = args.quiet ? nullptr : stderr;
+
+  // The operator: a script (YAML), a recording (CSV), or the built-in script.
+  std::unique_ptr<hostsim::SimulatedOperator> simulated;
+  std::unique_ptr<hostsim::ReplayedOperator> replayed;
+  const std::string& f = args.operator_file;
+  if (!f.empty() && f.size() > 4 && f.compare(f.size() - 4, 4, ".csv") == 0) {
+    replayed = std::make_unique<hostsim::ReplayedOperator>(hostsim::load_skeleton_recording(f));
+    const auto& rec = replayed->recording();
+    o.operator_feed = {replayed.get(), [p = replayed.get()](std::int64_t t) { p->advance_to(t); },
+                       rec.t_available_ns.empty() ? 0.0 : static_cast<double>(rec.t_available_ns.back() - rec.start_ns) * 1e-9, f};
+  } else {
+    hostsim::OperatorScript script = f.empty() ? hostsim::parse_operator_script(kBuiltInMissionOperatorYaml, "built-in operator (config/operators/mission.yaml)")
+                                               : hostsim::load_operator_script(f);
+    simulated = std::make_unique<hostsim::SimulatedOperator>(script);
+    o.operator_feed = {simulated.get(), [p = simulated.get()](std::int64_t t) { p->advance_to(t); }, simulated->duration_s(),
+                       f.empty() ? std::string("built-in") : f};
+    if (!args.record_operator.empty()) hostsim::write_skeleton_recording(args.record_operator, simulated->record());
+  }
+  const MissionSummary s = run_mission_sim(model, o);
+  nlohmann::json j;
+  j["scenario"] = "mission";
+  j["status"] = s.status;
+  j["object"] = s.object;
+  j["operator"] = s.operator_name;
+  j["final_state"] = s.final_state;
+  j["loop_break"] = {{"cause", s.cause}, {"reaction", s.reaction}};
+  for (std::size_t i = 0; i < control::kNumMissionStates; ++i)
+    j["time_in_state_s"][control::to_string(static_cast<control::MissionState>(i))] = s.time_in_state_s[i];
+  for (const auto& tr : s.transitions)
+    j["transitions"].push_back({{"t_s", tr.t_s}, {"from", tr.from}, {"to", tr.to}, {"gesture", tr.event}, {"cause", tr.cause}});
+  j["squeeze_error_n"] = {{"rms", s.squeeze_error_rms_n}, {"max", s.squeeze_error_max_n}};
+  j["tracking_error"] = {{"rms_m", s.tracking_error_rms_m}, {"max_m", s.tracking_error_max_m},
+                         {"rms_rad", s.tracking_error_rms_rad}, {"max_rad", s.tracking_error_max_rad},
+                         {"commanded_travel_m", s.operator_travel_m}};
+  for (std::size_t i = 1; i < s.gestures.size(); ++i)
+    j["gestures"][control::to_string(static_cast<control::OperatorEvent>(i))] = s.gestures[i];
+  j["gestures"]["ignored_by_state"] = s.gestures_ignored;
+  j["faults"] = nlohmann::json::array();
+  for (const auto& fault : s.faults) {
+    nlohmann::json fj = {{"code", fault.code}, {"t_s", fault.t_s}};
+    if (!fault.cause.empty()) fj["cause"] = fault.cause;
+    if (fault.detected_after_ms >= 0.0) fj["detected_after_ms"] = fault.detected_after_ms;
+    j["faults"].push_back(fj);
+  }
+  j["weight_n"] = {{"estimate", s.weight_estimate_n}, {"true", s.weight_true_n}};
+  j["vision_estimate_error_m"] = s.estimate_err_m;
+  j["simulated_time_s"] = s.simulated_time_s;
+  j["wall_time_s"] = s.wall_time_s;
+  j["cycles"] = s.cycles;
+  j["cycle"] = {{"compute_p50_us", s.compute_p50_us}, {"compute_p99_us", s.compute_p99_us}};
+  j["telemetry"] = {{"rows_written", s.telemetry_written}, {"rows_dropped", s.telemetry_dropped}};
+  if (args.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("dualarm sim --object %s (the whole scenario, operator %s): %s, final state %s\n", s.object.c_str(),
+                s.operator_name.c_str(), s.status.c_str(), s.final_state.c_str());
+    if (s.cause != "none") std::printf("  loop break           %s -> %s\n", s.cause.c_str(), s.reaction.c_str());
+    std::printf("  time in state       ");
+    for (std::size_t i = 0; i < control::kNumMissionStates; ++i)
+      if (s.time_in_state_s[i] > 0.0)
+        std::printf(" %s %.1f s", control::to_string(static_cast<control::MissionState>(i)), s.time_in_state_s[i]);
+    std::printf("\n");
+    for (const auto& tr : s.transitions)
+      std::printf("  %7.2f s  %-9s -> %-9s%s%s\n", tr.t_s, tr.from.c_str(), tr.to.c_str(),
+                  tr.event != "none" ? "  gesture " : "", tr.event != "none" ? tr.event.c_str() : "");
+    std::printf("  squeeze error        rms %.2f N, max %.2f N (while carried)\n", s.squeeze_error_rms_n, s.squeeze_error_max_n);
+    std::printf("  tracking error       rms %.1f mm / %.3f rad, max %.1f mm / %.3f rad (object against the operator's command)\n",
+                s.tracking_error_rms_m * 1e3, s.tracking_error_rms_rad, s.tracking_error_max_m * 1e3, s.tracking_error_max_rad);
+    std::printf("  weight               estimate %.2f N, true %.2f N\n", s.weight_estimate_n, s.weight_true_n);
+    for (const auto& fault : s.faults) std::printf("  FAULT %-14s at %.3f s\n", fault.code.c_str(), fault.t_s);
+    std::printf("  %.1f s simulated in %.1f s, %llu cycles\n", s.simulated_time_s, s.wall_time_s,
+                static_cast<unsigned long long>(s.cycles));
+  }
+  return s.status == "completed" ? 0 : 1;
+}
+
 int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
   if (args.scenario == "locate") return run_locate(args, model);
+  if (args.scenario == "mission") return run_mission(args, model);
   GraspSimOptions o;
   o.scenario = args.scenario;
   const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
@@ -334,7 +441,9 @@ int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
 
 int run(const SimArgs& args) {
   const control::DualArmModel model(load_robot(args.robot));
-  if (!args.scenario.empty()) return run_scenario(args, model);
+  if (!args.scenario.empty() && args.scenario != "reach") return run_scenario(args, model);
+  // No scenario: the whole scenario, unless a reach is asked for (--target, --realtime, or --wire alone).
+  if (args.scenario.empty() && args.target.empty() && !args.realtime && !args.wire) return run_mission(args, model);
   SimOptions o;
   if (args.target.empty()) {
     o.target = default_target(model);
@@ -385,8 +494,8 @@ int run(const SimArgs& args) {
 void add_sim_command(CLI::App& app, CommandContext& ctx) {
   auto a = std::make_shared<SimArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "sim", "Drive both tools from home to a target pose pair through the real 500 Hz cycle, against the simulated "
-             "robot (lockstep by default)");
+      "sim", "The paper's whole scenario through the real 500 Hz cycle against the simulated robot, object, "
+             "sensors, cameras and operator (lockstep); or one part of it with --scenario");
   cmd->add_option("--target", a->target, "target YAML file: left/right tool poses in the base frame (default: built-in)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--robot", a->robot, "robot model YAML file (default: the built-in Motoman SDA10)")
@@ -410,9 +519,16 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_flag("--enforce-rt", a->enforce_rt, "with --realtime: refuse to run if any real-time set-up step fails");
   cmd->add_flag("--quiet", a->quiet, "no progress lines on stderr");
   cmd->add_option("--scenario", a->scenario,
-                  "grasp scenario (lockstep): grasp, setpoints (Fig. 19), tilt (Fig. 21, adds the 2.3 kg plate), "
+                  "default (no --scenario): the paper's whole scenario (locate, grasp, home, the scripted operator's "
+                  "teleoperation, pause, home, release, exit; = mission). Else: reach (home to --target, the default "
+                  "with --target, --realtime or --wire), grasp, setpoints (Fig. 19), tilt (Fig. 21, adds the 2.3 kg plate), "
                   "sinusoid (Fig. 22, adds the loose 0.9 kg ball), locate (visual servoing to the pre-grasp alignment)")
-      ->check(CLI::IsMember({"grasp", "setpoints", "tilt", "sinusoid", "locate"}));
+      ->check(CLI::IsMember({"mission", "reach", "grasp", "setpoints", "tilt", "sinusoid", "locate"}));
+  cmd->add_option("--operator", a->operator_file,
+                  "the whole scenario: the operator, a script (YAML, config/operators/) or a recorded stream (CSV); "
+                  "default: the built-in config/operators/mission.yaml");
+  cmd->add_option("--record-operator", a->record_operator,
+                  "the whole scenario: write the scripted operator's stream to this CSV (replay it with --operator)");
   cmd->add_option("--object-pose", a->object_pose,
                   "with --scenario locate: the object pose x,y,z [m],roll,pitch,yaw [deg] in the base frame, or "
                   "'random' (a reachable placement drawn with --seed); default: between the pads at home");
