@@ -12,3 +12,15 @@ target_link_libraries(dualarm_firmware
 add_executable(dualarm src/main.cpp)
 target_link_libraries(dualarm PRIVATE dualarm::firmware CLI11::CLI11 dualarm_warnings)
 install(TARGETS dualarm RUNTIME DESTINATION bin)
+
+# The systemd service unit (config/systemd/dualarm.service.in, docs/realtime.md): starts
+# `dualarm run --config /etc/dualarm/dualarm.yaml` with LimitRTPRIO, LimitMEMLOCK=infinity,
+# CPUAffinity and Restart=no. Its own component, so `cmake --install BUILD --component systemd`
+# installs it alone.
+set(DUALARM_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
+    "Where the systemd unit is installed, relative to the install prefix")
+set(DUALARM_INSTALL_BINDIR "${CMAKE_INSTALL_PREFIX}/bin")
+configure_file(${PROJECT_SOURCE_DIR}/config/systemd/dualarm.service.in
+               ${PROJECT_BINARY_DIR}/config/systemd/dualarm.service @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/config/systemd/dualarm.service
+        DESTINATION ${DUALARM_SYSTEMD_UNIT_DIR} COMPONENT systemd)

@@ -1,12 +1,16 @@
 // `dualarm jitter`: measures the executive's periodic loop against the wall clock.
 #include <CLI/CLI.hpp>
 #include <dualarm/firmware/jitter.hpp>
+#include <dualarm/firmware/load.hpp>
 
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 
 #include "commands.hpp"
 
@@ -36,7 +40,32 @@ struct JitterArgs {
   bool no_mlock = false;
   int prefault_kib = 256;
   bool default_system = false;
+  std::string load;  // "" = no load; cpu | io | net
+  int load_workers = 0;
+  double load_warmup_s = 1.0;
+  bool load_only = false;
 };
+
+// --load-only: the load alone for --duration-s, to run cyclictest beside it.
+int run_load_only(const JitterArgs& args, LoadGenerator& load) {
+  g_stop.store(false);
+  auto* previous_handler = std::signal(SIGINT, on_interrupt);
+  try {
+    load.start();
+  } catch (const std::exception& e) {
+    std::signal(SIGINT, previous_handler);
+    std::fprintf(stderr, "dualarm jitter: error: %s\n", e.what());
+    return 1;
+  }
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(args.duration_s);
+  while (std::chrono::steady_clock::now() < end && !g_stop.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  load.stop();
+  std::signal(SIGINT, previous_handler);
+  std::printf("load %s: %s\n", args.load.c_str(), load.description().c_str());
+  return 0;
+}
 
 int fail(int code, const std::string& reason) {
   std::fprintf(stderr, "dualarm jitter: %s\n", reason.c_str());
@@ -71,6 +100,32 @@ int run(const JitterArgs& args) {
     return fail(kExitBadInput, "error: " + reason);
   }
 
+  std::unique_ptr<LoadGenerator> load;
+  std::optional<LoadKind> load_kind;
+  if (!args.load.empty()) {
+    load_kind = parse_load_kind(args.load);
+    if (!load_kind) {
+      return fail(kExitBadInput, "error: --load must be cpu, io or net (got \"" + args.load + "\")");
+    }
+    if (args.load_workers < 0 || !(args.load_warmup_s >= 0.0)) {
+      return fail(kExitBadInput, "error: --load-workers and --load-warmup-s must be >= 0");
+    }
+    LoadOptions lo;
+    lo.kind = *load_kind;
+    lo.workers = args.load_workers;
+    lo.timeout_s = args.duration_s + args.load_warmup_s + 5.0;
+    try {
+      load = make_load(lo);
+    } catch (const std::exception& e) {
+      return fail(kExitFailure, std::string("error: ") + e.what());
+    }
+    if (args.load_only) {
+      return run_load_only(args, *load);
+    }
+  } else if (args.load_only) {
+    return fail(kExitBadInput, "error: --load-only needs --load cpu|io|net");
+  }
+
   std::unique_ptr<CyclePayload> payload;
   if (args.payload == "cycle") {
     payload = make_simulated_cycle_payload();
@@ -91,16 +146,29 @@ int run(const JitterArgs& args) {
 
   g_stop.store(false);
   auto* previous_handler = std::signal(SIGINT, on_interrupt);
-  JitterReport report;
+  JitterReport single;
+  LoadedJitterReport both;
   try {
-    report = run_jitter(options, *payload);
+    if (load) {
+      both = run_jitter_under_load(options, *payload, *load, args.load_warmup_s);
+    } else {
+      single = run_jitter(options, *payload);
+    }
   } catch (const std::exception& e) {
     std::signal(SIGINT, previous_handler);
     return fail(kExitFailure, std::string("error: ") + e.what());
   }
   std::signal(SIGINT, previous_handler);
 
-  if (args.json) {
+  // With --load the histogram file gets the loaded run.
+  const JitterReport& report = load ? (both.loaded_ran ? both.loaded : both.idle) : single;
+  if (load) {
+    if (args.json) {
+      std::printf("%s\n", format_load_json(both, options, *load_kind, true).c_str());
+    } else {
+      std::printf("%s", format_load_text(both, options, *load_kind).c_str());
+    }
+  } else if (args.json) {
     std::printf("%s\n", format_jitter_json(report, options, true).c_str());
   } else {
     std::printf("%s", format_jitter_text(report, options).c_str());
@@ -133,7 +201,8 @@ void add_jitter_command(CLI::App& app, CommandContext& ctx) {
       "p50/p99/p99.9/max [us], plus missed deadlines and the result of each real-time set-up step "
       "(mlockall, stack prefault, /dev/cpu_dma_latency, SCHED_FIFO, CPU affinity). Compare with "
       "`cyclictest -m -p P -i PERIOD -a CPU -h 1000 -D S -q`. Exit status: 0 ok, 2 bad input, "
-      "3 real-time set-up refused under --enforce, 1 other failure.");
+      "3 real-time set-up refused under --enforce, 1 other failure. With --load cpu|io|net it runs twice, "
+      "idle then beside a generated load (stress-ng, or a loopback UDP flood), and reports both side by side.");
   cmd->add_option("--period-us", args->period_us, "Cycle period [us], > 0")->capture_default_str();
   cmd->add_option("--duration-s", args->duration_s, "Run length [s], > 0")->required();
   cmd->add_option("--priority", args->priority,
@@ -156,6 +225,17 @@ void add_jitter_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_flag("--no-mlock", args->no_mlock, "Skip mlockall(MCL_CURRENT|MCL_FUTURE)");
   cmd->add_flag("--default-system", args->default_system,
                 "Do not hold /dev/cpu_dma_latency at 0 us (as cyclictest --default-system)");
+  cmd->add_option("--load", args->load,
+                  "Run twice, idle then loaded, each --duration-s: 'cpu' = stress-ng --cpu <online CPUs>, "
+                  "'io' = stress-ng --hdd 1 --hdd-bytes 64m --io 1 (in /tmp), 'net' = a loopback UDP flood "
+                  "(1 sender + 1 receiver thread); stress-ng is the Debian package stress-ng");
+  cmd->add_option("--load-workers", args->load_workers,
+                  "stress-ng workers (cpu, io) or flood sender threads (net); 0 = the default above")
+      ->capture_default_str();
+  cmd->add_option("--load-warmup-s", args->load_warmup_s, "Wait this long [s] after starting the load")
+      ->capture_default_str();
+  cmd->add_flag("--load-only", args->load_only,
+                "Run only the --load for --duration-s, no measurement (to run cyclictest beside the same load)");
   cmd->callback([args, &ctx] { ctx.exit_code = run(*args); });
 }
 
