@@ -1,0 +1,693 @@
+// `dualarm doctor` against fake hosts (a fake /sys, /proc, /etc, /dev tree and fake HostCalls),
+// `dualarm jitter --load` orchestration through a fake load, the UDP flood, and the installed
+// systemd unit. No stress-ng, no jitter run longer than 0.1 s.
+
+#include <dualarm/firmware/cli.hpp>
+#include <dualarm/firmware/doctor.hpp>
+#include <dualarm/firmware/load.hpp>
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace dualarm::firmware {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& tag) {
+  static std::atomic<int> counter{0};
+  const fs::path dir = fs::temp_directory_path() /
+                       ("dualarm_doctor_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read_all(const fs::path& p) {
+  std::ifstream f(p);
+  std::ostringstream o;
+  o << f.rdbuf();
+  return o.str();
+}
+
+// /proc/PID/stat with `rt_priority` in field 40 and SCHED_FIFO (1) in field 41.
+std::string proc_stat(int pid, const std::string& comm, int rt_priority) {
+  std::string s = std::to_string(pid) + " (" + comm + ")";
+  for (int field = 3; field <= 52; ++field) {
+    s.append(" ").append(field == 3 ? "S" : field == 40 ? std::to_string(rt_priority) : field == 41 ? "1" : "0");
+  }
+  return s + "\n";
+}
+
+// A host on which every check passes: PREEMPT_RT, CPU 1 isolated, eth1 and can0 with threaded
+// IRQs above the cycle on CPU 0, limits in place. Tests then break one thing at a time.
+class FakeHost {
+ public:
+  FakeHost() : root_(fresh_dir("root")) {
+    in.root = root_.string();
+    write("/sys/kernel/realtime", "1\n");
+    write("/proc/timer_list", "cpu: 0\n  .hres_active    : 1\ncpu: 1\n  .hres_active    : 1\n");
+    write("/sys/devices/system/clocksource/clocksource0/current_clocksource", "tsc\n");
+    write("/sys/devices/system/clocksource/clocksource0/available_clocksource", "tsc hpet acpi_pm\n");
+    write("/proc/cmdline", "BOOT_IMAGE=/vmlinuz isolcpus=managed_irq,domain,1 nohz_full=1 rcu_nocbs=1 quiet\n");
+    write("/sys/devices/system/cpu/online", "0-1\n");
+    write("/sys/devices/system/cpu/isolated", "1\n");
+    write("/sys/devices/system/cpu/nohz_full", "1\n");
+    for (int cpu = 0; cpu < 2; ++cpu) {
+      const std::string d = "/sys/devices/system/cpu/cpu" + std::to_string(cpu);
+      write(d + "/cpufreq/scaling_governor", "performance\n");
+      write(d + "/topology/thread_siblings_list", std::to_string(cpu) + "\n");
+      write(d + "/cpuidle/state0/name", "POLL\n");
+      write(d + "/cpuidle/state0/latency", "0\n");
+      write(d + "/cpuidle/state1/name", "C1\n");
+      write(d + "/cpuidle/state1/latency", "1\n");
+    }
+    write("/dev/cpu_dma_latency", "");
+    // eth1: two MSI vectors; can0: a legacy IRQ and a /proc/interrupts line.
+    write("/sys/class/net/eth1/device/msi_irqs/40", "msix\n");
+    write("/sys/class/net/eth1/device/msi_irqs/41", "msix\n");
+    write("/sys/class/net/eth1/type", "1\n");
+    write("/sys/class/net/can0/type", "280\n");
+    write("/proc/interrupts", "           CPU0       CPU1\n  40:   100   0  PCI-MSIX eth1-TxRx-0\n"
+                              "  41:   100   0  PCI-MSIX eth1-TxRx-1\n  50:   7   0  IO-APIC can0\n");
+    irq(40, "0", 90, "eth1");
+    irq(41, "0", 90, "eth1");
+    irq(50, "0", 90, "can0");
+    calls.uname_version = [] { return std::string("#1 SMP PREEMPT_RT Debian 6.1.0-rt"); };
+    calls.uname_release = [] { return std::string("6.1.0-27-rt-amd64"); };
+    calls.get_rlimit = [this](int resource) {
+      return resource == RLIMIT_RTPRIO ? rtprio : memlock;
+    };
+    calls.try_sched_fifo = [this](int priority) {
+      probed_priority = priority;
+      return fifo_error;
+    };
+    calls.try_mlockall = [this] { return mlock_error; };
+    calls.interface_flags = [this](const std::string& name) -> std::optional<InterfaceFlags> {
+      const auto it = ifaces.find(name);
+      if (it == ifaces.end()) return std::nullopt;
+      return it->second;
+    };
+    calls.af_can_available = [this] { return af_can; };
+    calls.can_link_info = [this](const std::string&) { return can_info; };
+    in.calls = calls;
+    opt.cpu = 1;
+    opt.robot_iface = "eth1";
+    opt.can_iface = "can0";
+    opt.jitter_s = 0.0;
+  }
+  ~FakeHost() {
+    std::error_code ec;
+    fs::remove_all(root_, ec);
+  }
+  FakeHost(const FakeHost&) = delete;
+  FakeHost& operator=(const FakeHost&) = delete;
+
+  void write(const std::string& path, const std::string& text) {
+    const fs::path p = root_ / path.substr(1);
+    fs::create_directories(p.parent_path());
+    std::ofstream(p) << text;
+  }
+  void remove(const std::string& path) { fs::remove_all(root_ / path.substr(1)); }
+  // IRQ `n` with its affinity, served by the thread irq/n-name at FIFO `priority`.
+  void irq(int n, const std::string& affinity, int priority, const std::string& name) {
+    write("/proc/irq/" + std::to_string(n) + "/smp_affinity_list", affinity + "\n");
+    const int pid = 1000 + n;
+    const std::string comm = "irq/" + std::to_string(n) + "-" + name;
+    write("/proc/" + std::to_string(pid) + "/comm", comm + "\n");
+    write("/proc/" + std::to_string(pid) + "/stat", proc_stat(pid, comm, priority));
+  }
+
+  CheckResult find(const std::vector<CheckResult>& results, const std::string& id) const {
+    for (const CheckResult& r : results) {
+      if (r.id == id) return r;
+    }
+    ADD_FAILURE() << "no check " << id;
+    return {};
+  }
+  // Runs everything (no jitter run) and returns the check `id`.
+  CheckResult check(const std::string& id) {
+    in.calls = calls;
+    last = run_doctor(in, opt, nullptr);
+    return find(last.checks, id);
+  }
+
+  DoctorInputs in;
+  HostCalls calls;
+  DoctorOptions opt;
+  DoctorReport last;
+  Rlimit rtprio{80, 80};
+  Rlimit memlock{Rlimit::kUnlimited, Rlimit::kUnlimited};
+  int fifo_error = 0;
+  int mlock_error = 0;
+  int probed_priority = -1;
+  bool af_can = true;
+  std::map<std::string, InterfaceFlags> ifaces{{"eth1", {true, true}}, {"can0", {true, true}}};
+  std::optional<CanLinkInfo> can_info = CanLinkInfo{500000, 100, "ERROR-ACTIVE"};
+
+ private:
+  fs::path root_;
+};
+
+// ---- the rule and the parsing ----
+
+TEST(DoctorExitStatus, FollowsTheRule) {
+  const auto r = [](CheckStatus s, bool requested = false) { return CheckResult{"x.y", s, "", "", requested}; };
+  EXPECT_EQ(doctor_exit_status({}), 0);
+  EXPECT_EQ(doctor_exit_status({r(CheckStatus::kPass), r(CheckStatus::kPass)}), 0);
+  EXPECT_EQ(doctor_exit_status({r(CheckStatus::kPass), r(CheckStatus::kSkip)}), 0);  // not asked for
+  EXPECT_EQ(doctor_exit_status({r(CheckStatus::kPass), r(CheckStatus::kSkip, true)}), 1);
+  EXPECT_EQ(doctor_exit_status({r(CheckStatus::kWarn), r(CheckStatus::kPass)}), 1);
+  EXPECT_EQ(doctor_exit_status({r(CheckStatus::kWarn), r(CheckStatus::kFail), r(CheckStatus::kSkip, true)}), 2);
+  EXPECT_EQ(doctor_exit_status({r(CheckStatus::kFail)}), 2);
+}
+
+TEST(DoctorCpuList, ParsesKernelListsAndIsolcpusFlags) {
+  EXPECT_EQ(parse_cpu_list("0-3,8,10-11\n"), (std::vector<int>{0, 1, 2, 3, 8, 10, 11}));
+  EXPECT_EQ(parse_cpu_list("managed_irq,domain,2-3"), (std::vector<int>{2, 3}));
+  EXPECT_EQ(parse_cpu_list("5,1"), (std::vector<int>{1, 5}));
+  EXPECT_TRUE(parse_cpu_list("").empty());
+  EXPECT_THROW((void)parse_cpu_list("3-1"), std::invalid_argument);
+  EXPECT_THROW((void)parse_cpu_list("1-x"), std::invalid_argument);
+}
+
+TEST(DoctorRoot, PrefixesPaths) {
+  EXPECT_EQ(under_root("/", "/proc/cmdline"), "/proc/cmdline");
+  EXPECT_EQ(under_root("/tmp/fake/", "/proc/cmdline"), "/tmp/fake/proc/cmdline");
+}
+
+// ---- the whole good host ----
+
+TEST(DoctorHost, EveryCheckPassesOnAGoodHost) {
+  FakeHost h;
+  (void)h.check("kernel.preempt_rt");
+  for (const CheckResult& c : h.last.checks) {
+    if (c.id == "jitter.run") {
+      EXPECT_EQ(c.status, CheckStatus::kSkip);
+      EXPECT_FALSE(c.requested);
+      continue;
+    }
+    EXPECT_EQ(c.status, CheckStatus::kPass) << c.id << ": " << c.found << " | " << c.fix;
+  }
+  EXPECT_EQ(h.last.checks.size(), 20u);
+  EXPECT_EQ(h.last.exit_status(), 0);
+  EXPECT_EQ(h.probed_priority, 80);
+  std::set<std::string> ids;
+  for (const CheckResult& c : h.last.checks) ids.insert(c.id);
+  EXPECT_EQ(ids.size(), h.last.checks.size()) << "ids are unique";
+}
+
+// ---- kernel ----
+
+TEST(DoctorKernel, PreemptRtFromFileOrUname) {
+  FakeHost h;
+  h.remove("/sys/kernel/realtime");
+  EXPECT_EQ(h.check("kernel.preempt_rt").status, CheckStatus::kPass);  // uname -v says PREEMPT_RT
+  h.calls.uname_version = [] { return std::string("#1 SMP PREEMPT_DYNAMIC @0"); };
+  const CheckResult c = h.check("kernel.preempt_rt");
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_NE(c.found.find("absent"), std::string::npos) << c.found;
+  EXPECT_NE(c.fix.find("linux-image-rt-amd64"), std::string::npos);
+  EXPECT_EQ(h.last.exit_status(), 2);
+  h.write("/sys/kernel/realtime", "1\n");
+  EXPECT_EQ(h.check("kernel.preempt_rt").status, CheckStatus::kPass);
+}
+
+TEST(DoctorKernel, HighResolutionTimers) {
+  FakeHost h;
+  h.write("/proc/timer_list", "cpu: 0\n  .hres_active    : 1\ncpu: 1\n  .hres_active    : 0\n");
+  const CheckResult c = h.check("kernel.hrtimers");
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_NE(c.found.find("1 of 2"), std::string::npos) << c.found;
+  h.remove("/proc/timer_list");
+  const CheckResult skipped = h.check("kernel.hrtimers");
+  EXPECT_EQ(skipped.status, CheckStatus::kSkip);
+  EXPECT_FALSE(skipped.requested);
+}
+
+TEST(DoctorKernel, ClockSource) {
+  FakeHost h;
+  h.write("/sys/devices/system/clocksource/clocksource0/current_clocksource", "kvm-clock\n");
+  const CheckResult c = h.check("kernel.clocksource");
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_NE(c.found.find("kvm-clock"), std::string::npos);
+  EXPECT_EQ(h.last.exit_status(), 1);
+}
+
+// ---- privileges ----
+
+TEST(DoctorPrivileges, SchedFifoRefused) {
+  FakeHost h;
+  h.fifo_error = EPERM;
+  h.rtprio = Rlimit{0, 0};
+  const CheckResult fifo = h.check("privileges.sched_fifo");
+  EXPECT_EQ(fifo.status, CheckStatus::kFail);
+  EXPECT_NE(fifo.found.find("Operation not permitted"), std::string::npos) << fifo.found;
+  EXPECT_EQ(h.find(h.last.checks, "privileges.rlimit_rtprio").status, CheckStatus::kFail);
+}
+
+TEST(DoctorPrivileges, RtprioBelowPriorityWarnsWhenRootMakesItWork) {
+  FakeHost h;
+  h.rtprio = Rlimit{0, 0};  // root: SCHED_FIFO works through CAP_SYS_NICE
+  const CheckResult c = h.check("privileges.rlimit_rtprio");
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_NE(c.found.find("CAP_SYS_NICE"), std::string::npos) << c.found;
+  h.rtprio = Rlimit{79, 99};
+  h.opt.priority = 80;
+  EXPECT_EQ(h.check("privileges.rlimit_rtprio").status, CheckStatus::kWarn);
+  h.rtprio = Rlimit{99, 99};
+  EXPECT_EQ(h.check("privileges.rlimit_rtprio").status, CheckStatus::kPass);
+}
+
+TEST(DoctorPrivileges, LimitSourcesAndTheServiceUnit) {
+  FakeHost h;
+  h.fifo_error = EPERM;
+  h.rtprio = Rlimit{0, 0};
+  h.write("/etc/security/limits.d/99-realtime.conf", "# comment\n@realtime - rtprio 95\n@realtime - memlock unlimited\n");
+  h.write("/lib/systemd/system/dualarm.service", "[Service]\nLimitRTPRIO=80\nLimitMEMLOCK=infinity\n");
+  const CheckResult c = h.check("privileges.rlimit_rtprio");
+  EXPECT_EQ(c.status, CheckStatus::kWarn) << "this shell lacks it, the service sets it";
+  EXPECT_NE(c.found.find("@realtime - rtprio 95"), std::string::npos) << c.found;
+  EXPECT_NE(c.found.find("LimitRTPRIO=80"), std::string::npos) << c.found;
+}
+
+TEST(DoctorPrivileges, Memlock) {
+  FakeHost h;
+  h.memlock = Rlimit{65536, 65536};
+  EXPECT_EQ(h.check("privileges.rlimit_memlock").status, CheckStatus::kWarn);  // mlockall still works
+  h.mlock_error = ENOMEM;
+  EXPECT_EQ(h.check("privileges.rlimit_memlock").status, CheckStatus::kFail);
+  const CheckResult m = h.find(h.last.checks, "privileges.mlockall");
+  EXPECT_EQ(m.status, CheckStatus::kFail);
+  EXPECT_NE(m.found.find("Cannot allocate memory"), std::string::npos) << m.found;
+}
+
+// ---- CPUs ----
+
+TEST(DoctorCpus, Isolation) {
+  FakeHost h;
+  h.remove("/sys/devices/system/cpu/isolated");
+  h.remove("/sys/devices/system/cpu/nohz_full");
+  EXPECT_EQ(h.check("cpus.isolation").status, CheckStatus::kPass);  // from /proc/cmdline
+  EXPECT_EQ(h.find(h.last.checks, "cpus.cycle_cpu").status, CheckStatus::kPass);
+  h.write("/proc/cmdline", "BOOT_IMAGE=/vmlinuz isolcpus=1 quiet -- isolcpus=0\n");
+  EXPECT_EQ(h.check("cpus.isolation").status, CheckStatus::kWarn);  // no nohz_full / rcu_nocbs
+  EXPECT_EQ(h.find(h.last.checks, "cpus.cycle_cpu").status, CheckStatus::kWarn);
+  h.write("/proc/cmdline", "quiet\n");
+  const CheckResult none = h.check("cpus.isolation");
+  EXPECT_EQ(none.status, CheckStatus::kWarn);
+  EXPECT_NE(none.fix.find("isolcpus="), std::string::npos);
+  EXPECT_NE(h.find(h.last.checks, "cpus.cycle_cpu").found.find("not isolated"), std::string::npos);
+}
+
+TEST(DoctorCpus, CycleCpu) {
+  FakeHost h;
+  h.opt.cpu = 7;
+  EXPECT_EQ(h.check("cpus.cycle_cpu").status, CheckStatus::kFail);  // not online
+  h.opt.cpu = 0;
+  EXPECT_EQ(h.check("cpus.cycle_cpu").status, CheckStatus::kWarn);  // online, not isolated
+  h.opt.cpu = -1;
+  EXPECT_EQ(h.check("cpus.cycle_cpu").status, CheckStatus::kWarn);  // not pinned
+}
+
+TEST(DoctorCpus, Governor) {
+  FakeHost h;
+  h.write("/sys/devices/system/cpu/cpu1/cpufreq/scaling_governor", "powersave\n");
+  const CheckResult c = h.check("cpus.governor");
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_NE(c.found.find("powersave"), std::string::npos);
+  h.remove("/sys/devices/system/cpu/cpu1/cpufreq");
+  const CheckResult none = h.check("cpus.governor");
+  EXPECT_EQ(none.status, CheckStatus::kSkip);
+  EXPECT_FALSE(none.requested);
+  EXPECT_EQ(h.last.exit_status(), 0);
+}
+
+TEST(DoctorCpus, DeepCStates) {
+  FakeHost h;
+  h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/name", "C6\n");
+  h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/latency", "133\n");
+  const CheckResult held = h.check("cpus.cstates");
+  EXPECT_EQ(held.status, CheckStatus::kPass);
+  EXPECT_NE(held.found.find("C6 (133 us)"), std::string::npos) << held.found;
+  h.remove("/dev/cpu_dma_latency");
+  EXPECT_EQ(h.check("cpus.cstates").status, CheckStatus::kWarn);
+  h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/disable", "1\n");
+  EXPECT_EQ(h.check("cpus.cstates").status, CheckStatus::kPass);
+}
+
+TEST(DoctorCpus, SmtSibling) {
+  FakeHost h;
+  h.write("/sys/devices/system/cpu/cpu1/topology/thread_siblings_list", "0-1\n");
+  const CheckResult c = h.check("cpus.smt_sibling");
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_NE(c.found.find("CPU 0"), std::string::npos) << c.found;
+  h.write("/sys/devices/system/cpu/isolated", "0-1\n");
+  EXPECT_EQ(h.check("cpus.smt_sibling").status, CheckStatus::kPass);
+}
+
+// ---- interrupts ----
+
+TEST(DoctorInterrupts, AffinityOfTheRobotNic) {
+  FakeHost h;
+  h.irq(41, "0-1", 90, "eth1");
+  const CheckResult c = h.check("interrupts.robot_nic_affinity");
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_NE(c.found.find("IRQ 41 may run on the cycle CPU 1"), std::string::npos) << c.found;
+  EXPECT_NE(c.found.find("IRQ 40 -> CPU 0"), std::string::npos) << c.found;
+}
+
+TEST(DoctorInterrupts, IrqThreadPriorityRelativeToTheCycle) {
+  FakeHost h;
+  h.irq(40, "0", 50, "eth1");  // below the cycle, but off its CPU: fine
+  EXPECT_EQ(h.check("interrupts.robot_nic_irq_thread").status, CheckStatus::kPass);
+  h.irq(40, "1", 50, "eth1");  // below the cycle and on its CPU
+  const CheckResult c = h.check("interrupts.robot_nic_irq_thread");
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_NE(c.fix.find("chrt -f -p 81 1040"), std::string::npos) << c.fix;
+  h.irq(40, "1", 81, "eth1");  // above the cycle
+  EXPECT_EQ(h.check("interrupts.robot_nic_irq_thread").status, CheckStatus::kPass);
+}
+
+TEST(DoctorInterrupts, CanIrqFoundThroughProcInterrupts) {
+  FakeHost h;
+  h.irq(50, "1", 10, "can0");
+  EXPECT_EQ(h.check("interrupts.can_affinity").status, CheckStatus::kWarn);
+  EXPECT_EQ(h.find(h.last.checks, "interrupts.can_irq_thread").status, CheckStatus::kWarn);
+}
+
+TEST(DoctorInterrupts, NotThreadedOrNotFoundIsARequestedSkip) {
+  FakeHost h;
+  h.remove("/proc/1040");
+  h.remove("/proc/1041");
+  const CheckResult t = h.check("interrupts.robot_nic_irq_thread");
+  EXPECT_EQ(t.status, CheckStatus::kSkip);
+  EXPECT_TRUE(t.requested);
+  EXPECT_EQ(h.last.exit_status(), 1);
+  h.opt.robot_iface = "eth9";  // no IRQ anywhere
+  h.ifaces["eth9"] = {true, true};
+  const CheckResult a = h.check("interrupts.robot_nic_affinity");
+  EXPECT_EQ(a.status, CheckStatus::kSkip);
+  EXPECT_TRUE(a.requested);
+  h.opt.robot_iface.clear();  // not asked for: a skip that does not count
+  h.opt.can_iface.clear();
+  const CheckResult none = h.check("interrupts.robot_nic_affinity");
+  EXPECT_EQ(none.status, CheckStatus::kSkip);
+  EXPECT_FALSE(none.requested);
+  EXPECT_EQ(h.last.exit_status(), 0);
+}
+
+// ---- network and CAN ----
+
+TEST(DoctorNetwork, RobotInterface) {
+  FakeHost h;
+  h.ifaces["eth1"] = {true, false};
+  const CheckResult carrier = h.check("network.robot_iface");
+  EXPECT_EQ(carrier.status, CheckStatus::kFail);
+  EXPECT_NE(carrier.found.find("no carrier"), std::string::npos);
+  h.ifaces["eth1"] = {false, false};
+  EXPECT_NE(h.check("network.robot_iface").fix.find("ip link set eth1 up"), std::string::npos);
+  h.ifaces.erase("eth1");
+  EXPECT_EQ(h.check("network.robot_iface").status, CheckStatus::kFail);
+  EXPECT_EQ(h.last.exit_status(), 2);
+}
+
+TEST(DoctorNetwork, CanInterfaceAndBitrate) {
+  FakeHost h;
+  h.can_info = CanLinkInfo{250000, 100, "ERROR-ACTIVE"};
+  EXPECT_EQ(h.check("can.bitrate").status, CheckStatus::kWarn);
+  h.can_info = CanLinkInfo{125000, 100, "ERROR-ACTIVE"};
+  EXPECT_EQ(h.check("can.bitrate").status, CheckStatus::kFail);
+  h.can_info = CanLinkInfo{1000000, 0, "ERROR-ACTIVE"};
+  const CheckResult restart = h.check("can.bitrate");
+  EXPECT_EQ(restart.status, CheckStatus::kWarn);
+  EXPECT_NE(restart.found.find("restart-ms 0"), std::string::npos);
+  h.can_info = CanLinkInfo{1000000, 100, "BUS-OFF"};
+  EXPECT_EQ(h.check("can.bitrate").status, CheckStatus::kFail);
+  h.can_info = CanLinkInfo{0, 0, ""};  // vcan
+  const CheckResult vcan = h.check("can.bitrate");
+  EXPECT_EQ(vcan.status, CheckStatus::kSkip);
+  EXPECT_TRUE(vcan.requested);
+  h.write("/sys/class/net/can0/type", "1\n");
+  EXPECT_EQ(h.check("can.iface").status, CheckStatus::kFail);
+}
+
+TEST(DoctorNetwork, NoAfCanSaysSo) {
+  FakeHost h;
+  h.af_can = false;
+  const CheckResult c = h.check("can.iface");
+  EXPECT_EQ(c.status, CheckStatus::kSkip);
+  EXPECT_TRUE(c.requested);
+  EXPECT_NE(c.found.find("AF_CAN"), std::string::npos);
+  EXPECT_EQ(h.last.exit_status(), 1);
+}
+
+// ---- the jitter run ----
+
+JitterReport synthetic_jitter(int n, std::int64_t latency_ns, int outliers, std::int64_t outlier_ns) {
+  JitterReport r;
+  r.stats = std::make_unique<TimingStats>();
+  r.stats->reset();
+  for (int i = 0; i < n; ++i) r.stats->wake.add(i < outliers ? outlier_ns : latency_ns);
+  r.cycles = static_cast<std::uint64_t>(n);
+  r.elapsed_s = 2.0;
+  return r;
+}
+
+TEST(DoctorJitter, JudgedAgainstTheBudget) {
+  DoctorOptions opt;  // p99 <= 100 us, max <= 500 us
+  EXPECT_EQ(judge_jitter(synthetic_jitter(1000, 40'000, 0, 0), opt).status, CheckStatus::kPass);
+  // One 800 us wake in 1000: p99 still 41 us, the max over budget.
+  const CheckResult one = judge_jitter(synthetic_jitter(1000, 40'000, 1, 800'000), opt);
+  EXPECT_EQ(one.status, CheckStatus::kWarn) << one.found;
+  EXPECT_NE(one.found.find("max 800 us"), std::string::npos) << one.found;
+  // 2 % at 200 us: p99 over budget.
+  EXPECT_EQ(judge_jitter(synthetic_jitter(1000, 40'000, 20, 200'000), opt).status, CheckStatus::kFail);
+  JitterReport missed = synthetic_jitter(1000, 40'000, 0, 0);
+  missed.stats->misses = 1;
+  EXPECT_EQ(judge_jitter(missed, opt).status, CheckStatus::kFail);
+}
+
+TEST(DoctorJitter, RunsRunJitterWhenAsked) {
+  FakeHost h;
+  h.opt.jitter_s = 0.1;
+  h.opt.priority = 80;
+  h.opt.cpu = -1;
+  const CheckResult c = h.check("jitter.run");
+  ASSERT_TRUE(h.last.jitter.has_value());
+  ASSERT_TRUE(h.last.jitter->stats);
+  EXPECT_GT(h.last.jitter->cycles, 0u);
+  EXPECT_EQ(c.status, judge_jitter(*h.last.jitter, h.opt).status) << c.found;
+  EXPECT_NE(c.found.find(std::to_string(h.last.jitter->cycles) + " cycles"), std::string::npos) << c.found;
+}
+
+// ---- output ----
+
+TEST(DoctorFormat, OneLinePerCheckAndJsonAgree) {
+  FakeHost h;
+  h.ifaces["eth1"] = {false, false};
+  (void)h.check("network.robot_iface");
+  const std::string text = format_doctor_text(h.last, h.in, h.opt);
+  std::istringstream lines(text);
+  std::string line;
+  std::size_t check_lines = 0;
+  while (std::getline(lines, line)) {
+    for (const char* s : {"pass  ", "warn  ", "fail  ", "skip  "}) {
+      if (line.rfind(s, 0) == 0) ++check_lines;
+    }
+  }
+  EXPECT_EQ(check_lines, h.last.checks.size());
+  EXPECT_NE(text.find("fail  network.robot_iface"), std::string::npos) << text;
+  EXPECT_NE(text.find("-> exit 2"), std::string::npos);
+  const auto j = nlohmann::json::parse(format_doctor_json(h.last, h.in, h.opt));
+  EXPECT_EQ(j["exit_status"].get<int>(), 2);
+  EXPECT_EQ(j["checks"].size(), h.last.checks.size());
+  EXPECT_EQ(j["summary"]["fail"].get<int>(), h.last.count(CheckStatus::kFail));
+}
+
+TEST(DoctorCli, ExitStatusMatchesItsJson) {
+  FakeHost h;
+  const std::string root = h.in.root;
+  std::vector<std::string> args{"dualarm", "doctor", "--root", root, "--jitter-s", "0", "--json", "--cpu", "1"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  testing::internal::CaptureStdout();
+  const int status = run_cli(static_cast<int>(argv.size()), argv.data());
+  const std::string out = testing::internal::GetCapturedStdout();
+  const auto j = nlohmann::json::parse(out);
+  EXPECT_EQ(status, j["exit_status"].get<int>());
+  EXPECT_EQ(j["settings"]["root"].get<std::string>(), root);
+  // The fake tree's files are read: CPU 1 is isolated there.
+  bool saw = false;
+  for (const auto& c : j["checks"]) {
+    if (c["id"] == "cpus.cycle_cpu") {
+      saw = true;
+      EXPECT_EQ(c["status"], "pass") << c.dump();
+    }
+  }
+  EXPECT_TRUE(saw);
+
+  std::vector<std::string> bad{"dualarm", "doctor", "--priority", "0"};
+  std::vector<char*> bad_argv;
+  for (std::string& a : bad) bad_argv.push_back(a.data());
+  EXPECT_EQ(run_cli(static_cast<int>(bad_argv.size()), bad_argv.data()), 2);
+}
+
+// ---- jitter under load ----
+
+TEST(JitterLoad, MissingStressNgNamesThePackage) {
+  const fs::path empty = fresh_dir("path");
+  EXPECT_EQ(find_program("stress-ng", empty.string()), "");
+  LoadOptions lo;
+  lo.kind = LoadKind::kCpu;
+  lo.path_env = empty.string();
+  try {
+    (void)make_load(lo);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("apt-get install stress-ng"), std::string::npos) << e.what();
+  }
+  // A program that is there is found.
+  std::ofstream(empty / "stress-ng") << "#!/bin/sh\n";
+  fs::permissions(empty / "stress-ng", fs::perms::owner_all);
+  EXPECT_EQ(find_program("stress-ng", "/nonexistent:" + empty.string()), (empty / "stress-ng").string());
+  fs::remove_all(empty);
+}
+
+TEST(JitterLoad, StressNgArguments) {
+  LoadOptions lo;
+  lo.kind = LoadKind::kCpu;
+  lo.workers = 3;
+  lo.timeout_s = 16.2;
+  EXPECT_EQ(stress_ng_args(lo), (std::vector<std::string>{"-q", "--cpu", "3", "--timeout", "17s"}));
+  lo.kind = LoadKind::kIo;
+  lo.workers = 0;
+  lo.temp_dir = "/var/tmp";
+  EXPECT_EQ(stress_ng_args(lo), (std::vector<std::string>{"-q", "--hdd", "1", "--hdd-bytes", "64m", "--io", "1",
+                                                          "--temp-path", "/var/tmp", "--timeout", "17s"}));
+  EXPECT_EQ(parse_load_kind("net"), LoadKind::kNet);
+  EXPECT_FALSE(parse_load_kind("disk").has_value());
+}
+
+TEST(JitterLoad, UdpFloodSendsAndStops) {
+  UdpFloodLoad flood(1);
+  flood.start();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  flood.stop();
+  const std::uint64_t sent = flood.sent();
+  EXPECT_GT(sent, 0u);
+  EXPECT_GT(flood.received(), 0u);
+  EXPECT_LE(flood.received(), sent);
+  EXPECT_NE(flood.description().find("sent"), std::string::npos) << flood.description();
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(flood.sent(), sent) << "nothing is sent after stop()";
+  flood.stop();  // twice is fine
+}
+
+// Records whether the load was running while the payload ran.
+struct FakeLoad final : LoadGenerator {
+  std::atomic<bool> running{false};
+  int starts = 0;
+  int stops = 0;
+  void start() override {
+    ++starts;
+    running = true;
+  }
+  void stop() override {
+    ++stops;
+    running = false;
+  }
+  std::string description() const override { return "fake load"; }
+};
+
+struct ProbePayload final : CyclePayload {
+  explicit ProbePayload(const FakeLoad& l) : load(l) {}
+  void run_once() noexcept override { (load.running ? with_load : without_load).fetch_add(1); }
+  const FakeLoad& load;
+  std::atomic<int> with_load{0};
+  std::atomic<int> without_load{0};
+};
+
+TEST(JitterLoad, IdleThenLoadedSideBySide) {
+  FakeLoad load;
+  ProbePayload payload(load);
+  JitterOptions jo;
+  jo.period_ns = 1'000'000;
+  jo.duration_s = 0.05;
+  jo.realtime.lock_memory = false;
+  const LoadedJitterReport r = run_jitter_under_load(jo, payload, load, 0.0);
+  ASSERT_TRUE(r.loaded_ran);
+  EXPECT_EQ(load.starts, 1);
+  EXPECT_EQ(load.stops, 1);
+  EXPECT_FALSE(load.running.load());
+  EXPECT_EQ(static_cast<std::uint64_t>(payload.without_load.load()), r.idle.cycles);
+  EXPECT_EQ(static_cast<std::uint64_t>(payload.with_load.load()), r.loaded.cycles);
+  EXPECT_GT(r.idle.cycles, 0u);
+  EXPECT_GT(r.loaded.cycles, 0u);
+
+  const std::string text = format_load_text(r, jo, LoadKind::kNet);
+  EXPECT_NE(text.find("loaded (net)"), std::string::npos) << text;
+  EXPECT_NE(text.find("load net: fake load"), std::string::npos) << text;
+  EXPECT_NE(text.find("wake latency p99.9 [us]"), std::string::npos) << text;
+  const auto j = nlohmann::json::parse(format_load_json(r, jo, LoadKind::kNet, false));
+  EXPECT_EQ(j["load"]["kind"], "net");
+  EXPECT_EQ(j["idle"]["cycles"].get<std::uint64_t>(), r.idle.cycles);
+  EXPECT_EQ(j["loaded"]["cycles"].get<std::uint64_t>(), r.loaded.cycles);
+}
+
+// ---- the systemd unit ----
+
+TEST(SystemdUnit, InstalledWithRestartNoAndTheLimits) {
+  const fs::path prefix = fresh_dir("prefix");
+  const std::string cmd = std::string("cmake --install \"") + DUALARM_BINARY_DIR +
+                          "\" --component systemd --prefix \"" + prefix.string() + "\" > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const fs::path unit = prefix / "lib/systemd/system/dualarm.service";
+  ASSERT_TRUE(fs::exists(unit)) << unit;
+  const std::string text = read_all(unit);
+  std::istringstream lines(text);
+  std::string line;
+  std::vector<std::string> restart, exec;
+  while (std::getline(lines, line)) {
+    if (line.rfind("Restart", 0) == 0) restart.push_back(line);
+    if (line.rfind("ExecStart=", 0) == 0) exec.push_back(line);
+  }
+  EXPECT_EQ(restart, (std::vector<std::string>{"Restart=no"}));
+  ASSERT_EQ(exec.size(), 1u);
+  const std::string tail = "/bin/dualarm run --config /etc/dualarm/dualarm.yaml";
+  ASSERT_GE(exec[0].size(), tail.size());
+  EXPECT_EQ(exec[0].substr(exec[0].size() - tail.size()), tail) << exec[0];
+  for (const char* want : {"\nLimitRTPRIO=80\n", "\nLimitMEMLOCK=infinity\n", "\nCPUAffinity=", "[Install]"}) {
+    EXPECT_NE(text.find(want), std::string::npos) << want;
+  }
+  EXPECT_EQ(text.find('@'), std::string::npos) << "every @VAR@ substituted";
+  EXPECT_EQ(text.find("CPUSchedulingPolicy="), std::string::npos) << "would make every thread SCHED_FIFO";
+
+  // DESTDIR staging puts it under DESTDIR/prefix.
+  const fs::path stage = fresh_dir("destdir");
+  const std::string staged = "DESTDIR=\"" + stage.string() + "\" cmake --install \"" + DUALARM_BINARY_DIR +
+                             "\" --component systemd --prefix /opt/dualarm > /dev/null";
+  ASSERT_EQ(std::system(staged.c_str()), 0) << staged;
+  EXPECT_TRUE(fs::exists(stage / "opt/dualarm/lib/systemd/system/dualarm.service"));
+  fs::remove_all(prefix);
+  fs::remove_all(stage);
+}
+
+}  // namespace
+}  // namespace dualarm::firmware
