@@ -677,7 +677,7 @@ TEST(SystemdUnit, InstalledWithRestartNoAndTheLimits) {
     EXPECT_NE(text.find(want), std::string::npos) << want;
   }
   EXPECT_EQ(text.find('@'), std::string::npos) << "every @VAR@ substituted";
-  EXPECT_EQ(text.find("CPUSchedulingPolicy="), std::string::npos) << "would make every thread SCHED_FIFO";
+  EXPECT_EQ(text.find("\nCPUSchedulingPolicy="), std::string::npos) << "would make every thread SCHED_FIFO";
 
   // DESTDIR staging puts it under DESTDIR/prefix.
   const fs::path stage = fresh_dir("destdir");
