@@ -227,6 +227,19 @@ std::vector<int> interface_irqs(const DoctorInputs& in, const std::string& iface
   if (const auto legacy = read_text(in, dev + "/irq"); legacy && all_digits(*legacy) && *legacy != "0") {
     irqs.insert(std::stoi(*legacy));
   }
+  // A virtio NIC (a VM): the device is virtioN under a PCI function that holds the MSI vectors,
+  // and /proc/interrupts names them "virtioN-input.0", "virtioN-output.0", ...
+  std::string virtio;
+  {
+    std::error_code ec;
+    const fs::path real = fs::canonical(under_root(in.root, dev), ec);
+    if (!ec && real.filename().string().rfind("virtio", 0) == 0) {
+      virtio = real.filename().string();
+      for (fs::directory_iterator it(real.parent_path() / "msi_irqs", ec), end; !ec && it != end; it.increment(ec)) {
+        if (all_digits(it->path().filename().string())) irqs.insert(std::stoi(it->path().filename().string()));
+      }
+    }
+  }
   std::ifstream f(under_root(in.root, "/proc/interrupts"));
   std::string line;
   while (std::getline(f, line)) {
@@ -238,7 +251,8 @@ std::vector<int> interface_irqs(const DoctorInputs& in, const std::string& iface
     std::string field;
     while (fields >> field) {
       // The device name is the last field; match it whole or as "iface-..." / "iface:...".
-      if (field == iface || field.rfind(iface + "-", 0) == 0 || field.rfind(iface + ":", 0) == 0) {
+      if (field == iface || field.rfind(iface + "-", 0) == 0 || field.rfind(iface + ":", 0) == 0 ||
+          (!virtio.empty() && field.rfind(virtio + "-", 0) == 0)) {
         irqs.insert(std::stoi(number));
       }
     }
@@ -897,7 +911,7 @@ std::string format_doctor_text(const DoctorReport& report, const DoctorInputs& i
   int requested_skips = 0;
   for (const CheckResult& c : report.checks) {
     char head[64];
-    std::snprintf(head, sizeof head, "%-4s  %-30s ", to_string(c.status), c.id.c_str());
+    std::snprintf(head, sizeof head, "%-4s  %-32s ", to_string(c.status), c.id.c_str());
     o.append(head).append(c.found);
     if (!c.fix.empty()) o.append("  | fix: ").append(c.fix);
     o.append("\n");

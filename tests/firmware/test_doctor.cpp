@@ -392,6 +392,25 @@ TEST(DoctorInterrupts, CanIrqFoundThroughProcInterrupts) {
   EXPECT_EQ(h.find(h.last.checks, "interrupts.can_irq_thread").status, CheckStatus::kWarn);
 }
 
+TEST(DoctorInterrupts, VirtioNicIrqsFromItsPciFunction) {
+  FakeHost h;
+  const std::string pci = "/sys/devices/pci0000:00/0000:00:03.0";
+  h.write(pci + "/msi_irqs/37", "msix\n");
+  h.write(pci + "/virtio2/vendor", "0x1af4\n");
+  h.write("/sys/class/net/eth2/type", "1\n");
+  fs::create_directory_symlink(fs::path(h.in.root) / pci.substr(1) / "virtio2",
+                               fs::path(h.in.root) / "sys/class/net/eth2/device");
+  h.write("/proc/interrupts", " 37:  0  0  PCI-MSIX-0000:00:03.0   0-edge  virtio2-config\n"
+                              " 38:  0  9  PCI-MSIX-0000:00:03.0   1-edge  virtio2-input.0\n");
+  h.irq(37, "0", 90, "virtio2");
+  h.irq(38, "1", 90, "virtio2");
+  h.opt.robot_iface = "eth2";
+  h.ifaces["eth2"] = {true, true};
+  const CheckResult c = h.check("interrupts.robot_nic_affinity");
+  EXPECT_EQ(c.status, CheckStatus::kWarn) << c.found;
+  EXPECT_NE(c.found.find("IRQ 37 -> CPU 0, IRQ 38 -> CPU 1"), std::string::npos) << c.found;
+}
+
 TEST(DoctorInterrupts, NotThreadedOrNotFoundIsARequestedSkip) {
   FakeHost h;
   h.remove("/proc/1040");
