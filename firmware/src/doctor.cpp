@@ -306,6 +306,12 @@ void check_device_irqs(const DoctorInputs& in, const DoctorOptions& opt, const s
     out.push_back(make(thr_id, CheckStatus::kSkip, "no " + option + " given"));
     return;
   }
+  if (!path_exists(in, "/sys/class/net/" + iface)) {
+    const std::string why = "no interface " + iface + " (no /sys/class/net/" + iface + ")";
+    out.push_back(make(aff_id, CheckStatus::kSkip, why, "check the name (`ip link`)", true));
+    out.push_back(make(thr_id, CheckStatus::kSkip, why, "check the name (`ip link`)", true));
+    return;
+  }
   const std::vector<int> irqs = interface_irqs(in, iface);
   if (irqs.empty()) {
     const std::string why = "no IRQ found for " + iface +

@@ -419,11 +419,17 @@ TEST(DoctorInterrupts, NotThreadedOrNotFoundIsARequestedSkip) {
   EXPECT_EQ(t.status, CheckStatus::kSkip);
   EXPECT_TRUE(t.requested);
   EXPECT_EQ(h.last.exit_status(), 1);
-  h.opt.robot_iface = "eth9";  // no IRQ anywhere
+  h.opt.robot_iface = "eth9";  // no such interface
+  const CheckResult missing = h.check("interrupts.robot_nic_affinity");
+  EXPECT_EQ(missing.status, CheckStatus::kSkip);
+  EXPECT_TRUE(missing.requested);
+  EXPECT_NE(missing.found.find("no interface eth9"), std::string::npos) << missing.found;
+  h.write("/sys/class/net/eth9/type", "1\n");  // there, but no IRQ anywhere
   h.ifaces["eth9"] = {true, true};
   const CheckResult a = h.check("interrupts.robot_nic_affinity");
   EXPECT_EQ(a.status, CheckStatus::kSkip);
   EXPECT_TRUE(a.requested);
+  EXPECT_NE(a.found.find("no IRQ found for eth9"), std::string::npos) << a.found;
   h.opt.robot_iface.clear();  // not asked for: a skip that does not count
   h.opt.can_iface.clear();
   const CheckResult none = h.check("interrupts.robot_nic_affinity");
