@@ -381,8 +381,25 @@ TEST(DoctorInterrupts, IrqThreadPriorityRelativeToTheCycle) {
   const CheckResult c = h.check("interrupts.robot_nic_irq_thread");
   EXPECT_EQ(c.status, CheckStatus::kWarn);
   EXPECT_NE(c.fix.find("chrt -f -p 81 1040"), std::string::npos) << c.fix;
+  h.irq(40, "1", 80, "eth1");  // equal to the cycle: FIFO at one priority runs in turn, still a warning
+  EXPECT_EQ(h.check("interrupts.robot_nic_irq_thread").status, CheckStatus::kWarn);
   h.irq(40, "1", 81, "eth1");  // above the cycle
   EXPECT_EQ(h.check("interrupts.robot_nic_irq_thread").status, CheckStatus::kPass);
+}
+
+TEST(DoctorInterrupts, IrqsNamedOnlyInProcInterrupts) {
+  FakeHost h;
+  h.write("/sys/class/net/eth3/type", "1\n");  // no device/msi_irqs, no device/irq
+  h.write("/proc/interrupts", " 60:  5  0  PCI-MSIX  eth3-TxRx-0\n 61:  5  0  PCI-MSIX  eth30-TxRx-0\n"
+                              " 62:  5  0  PCI-MSIX  eth3\n");
+  h.irq(60, "0", 90, "eth3");
+  h.irq(61, "1", 90, "eth30");  // another interface: must not be counted
+  h.irq(62, "0", 90, "eth3");
+  h.opt.robot_iface = "eth3";
+  h.ifaces["eth3"] = {true, true};
+  const CheckResult c = h.check("interrupts.robot_nic_affinity");
+  EXPECT_EQ(c.status, CheckStatus::kPass) << c.found;
+  EXPECT_NE(c.found.find("IRQ 60 -> CPU 0, IRQ 62 -> CPU 0;"), std::string::npos) << c.found;
 }
 
 TEST(DoctorInterrupts, CanIrqFoundThroughProcInterrupts) {
