@@ -685,7 +685,7 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
                        "cpupower frequency-set -g performance (or echo performance > "
                        "/sys/devices/system/cpu/cpuN/cpufreq/scaling_governor at boot)"));
   }
-  // Deep C-states on the cycle CPU (or CPU 0): kept off by /dev/cpu_dma_latency while held.
+  // Deep C-states on the cycle CPU (or CPU 0): kept off by /dev/cpu_dma_latency only while held.
   {
     const int cpu = opt.cpu >= 0 ? opt.cpu : 0;
     std::string deep;
@@ -699,18 +699,30 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
           .append(*latency).append(" us)");
     }
     const bool qos = path_exists(in, "/dev/cpu_dma_latency");
+    // Reading the device gives the current PM QoS target [us] (int32): what the holders ask for.
+    std::optional<std::int32_t> target;
+    if (std::ifstream f(under_root(in.root, "/dev/cpu_dma_latency"), std::ios::binary); f) {
+      std::int32_t value = 0;
+      if (f.read(reinterpret_cast<char*>(&value), sizeof value)) target = value;
+    }
     const std::string id = "cpus.cstates";
+    const std::string where = "CPU " + std::to_string(cpu);
+    const std::string now = target ? "; /dev/cpu_dma_latency now " + std::to_string(*target) + " us" : "";
+    const std::string boot_cstate_fix =
+        "boot with intel_idle.max_cstate=1 processor.max_cstate=1 (or write 1 to .../cpuidle/stateK/disable), or run "
+        "the executive with its cpu_dma_latency step (dualarm jitter does by default)";
     if (deep.empty()) {
-      out.push_back(make(id, CheckStatus::kPass, "CPU " + std::to_string(cpu) + ": no enabled idle state with exit "
-                                                 "latency > 10 us" + (qos ? "; /dev/cpu_dma_latency present" : "")));
+      out.push_back(make(id, CheckStatus::kPass, where + ": no enabled idle state with exit latency > 10 us" + now));
+    } else if (target && *target <= 10) {
+      out.push_back(make(id, CheckStatus::kPass, where + " deep states " + deep + now +
+                                                     ": held off by a running process (the cycle's set-up)"));
     } else if (qos) {
-      out.push_back(make(id, CheckStatus::kPass,
-                         "CPU " + std::to_string(cpu) + " deep states " + deep +
-                             "; /dev/cpu_dma_latency present: the executive's real-time set-up holds it at 0 us "
-                             "while it runs (step cpu_dma_latency)"));
-    } else {
       out.push_back(make(id, CheckStatus::kWarn,
-                         "CPU " + std::to_string(cpu) + " deep states " + deep + "; no /dev/cpu_dma_latency",
+                         where + " deep states " + deep + now +
+                             ": kept off only while a process holds /dev/cpu_dma_latency (nobody does now)",
+                         boot_cstate_fix));
+    } else {
+      out.push_back(make(id, CheckStatus::kWarn, where + " deep states " + deep + "; no /dev/cpu_dma_latency",
                          "boot with intel_idle.max_cstate=1 processor.max_cstate=1 (or write 1 to "
                          ".../cpuidle/stateK/disable for the deep states)"));
     }

@@ -343,9 +343,13 @@ TEST(DoctorCpus, DeepCStates) {
   FakeHost h;
   h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/name", "C6\n");
   h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/latency", "133\n");
-  const CheckResult held = h.check("cpus.cstates");
-  EXPECT_EQ(held.status, CheckStatus::kPass);
-  EXPECT_NE(held.found.find("C6 (133 us)"), std::string::npos) << held.found;
+  h.write("/dev/cpu_dma_latency", std::string("\x00\x94\x35\x77", 4));  // 2000000000: nobody holds it
+  const CheckResult free = h.check("cpus.cstates");
+  EXPECT_EQ(free.status, CheckStatus::kWarn) << free.found;
+  EXPECT_NE(free.found.find("C6 (133 us)"), std::string::npos) << free.found;
+  EXPECT_NE(free.found.find("now 2000000000 us"), std::string::npos) << free.found;
+  h.write("/dev/cpu_dma_latency", std::string(4, '\0'));  // held at 0 us
+  EXPECT_EQ(h.check("cpus.cstates").status, CheckStatus::kPass);
   h.remove("/dev/cpu_dma_latency");
   EXPECT_EQ(h.check("cpus.cstates").status, CheckStatus::kWarn);
   h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/disable", "1\n");
