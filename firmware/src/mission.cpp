@@ -323,7 +323,22 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   // The world: the robot at the observation pose, the object on its table.
   hostsim::GraspWorldParams wp = o.world;
   wp.plant.seed = o.seed;
-  const control::Vector15d q0 = observation_pose(model, o.back_m);
+  control::Vector15d q0 = observation_pose(model, o.back_m);
+  if (o.start_aligned) {
+    // Kinematic iteration from the observation pose to the true object's pre-grasp poses.
+    const control::TaskTarget target = control::desired_tool_poses(X_BO0, servo_obj, o.servo.standoff_m);
+    control::TaskControlParams tp;
+    tp.joint_velocity_limit_rad_s = 1.0;
+    control::TaskSpaceController ctl(model, tp);
+    control::KinematicsData kin;
+    control::TaskControlOutput out;
+    for (int i = 0; i < 20000; ++i) {
+      control::forward_kinematics(model, q0, kin);
+      if (ctl.step(kin, q0, kin, target, out) != control::Status::kOk) break;
+      q0 += out.dq_rad;
+      if (out.error.norm() < 1e-8) break;
+    }
+  }
   hostsim::GraspWorld world(model, o.object, wp, q0, X_BO0);
 
   std::vector<InjectedFault> pending;
@@ -435,11 +450,13 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   clock.period_us = dt * 1e6;
   control::SkeletonFrame frame;
 
+  double fault_t0 = o.faults_from == MissionState::kLocate ? 0.0 : -1.0;
   for (; n < max_cycles; ++n) {
     const std::int64_t t_ns = static_cast<std::int64_t>(n) * period_ns;
     const double t = static_cast<double>(n) * dt;
-    apply_world_faults(t);
     const MissionState state = cycle->supervisor().state();
+    if (fault_t0 < 0.0 && state == o.faults_from) fault_t0 = t;
+    if (fault_t0 >= 0.0) apply_world_faults(t - fault_t0);
 
     // Vision, while locating: publish the scene, wait for both pipelines (deterministic).
     if (state == MissionState::kLocate && n % static_cast<std::uint64_t>(o.frame_cycles) == 0) {
@@ -567,7 +584,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     if (static_cast<control::GraspFault>(i) == control::GraspFault::kCrush)
       f.cause = control::to_string(cycle->grasp().grasp_faults().crush_cause);
     f.t_s = cycle->grasp().grasp_faults().t_detected_s[i];
-    if (first_fault_t >= 0.0) f.detected_after_ms = (f.t_s - first_fault_t) * 1e3;
+    if (first_fault_t >= 0.0 && fault_t0 >= 0.0) f.detected_after_ms = (f.t_s - fault_t0 - first_fault_t) * 1e3;
     s.faults.push_back(f);
   }
   if (cycle->grasp().fault() != CycleFault::kNone) s.faults.push_back({to_string(cycle->grasp().fault()), "", -1.0, -1.0});

@@ -139,6 +139,11 @@ struct MissionSimOptions {
   MissionParams mission{};
   vision::OperatorPipelineParams operator_pipeline{};
   double back_m = 0.12;
+  /// Tests of the later states: the arms start at the pre-grasp alignment of the true object (so
+  /// locate only has to see it), instead of the observation pose.
+  bool start_aligned = false;
+  /// Fault times (InjectedFault::t_s) count from the first entry into this state.
+  control::MissionState faults_from = control::MissionState::kLocate;
   control::VisualServoParams servo{};
   LocateGate gate{};
   hostsim::CameraEffects effects{};
