@@ -141,7 +141,7 @@ const std::initializer_list<ActionInfo>& actions() {
       {"hands_apart", OperatorAction::kHandsApart, {"transition_s", "width_m"}},
       {"move_hands", OperatorAction::kMoveHands, {"transition_s", "translation_m", "rotation_deg", "width_m"}},
       {"hold", OperatorAction::kHold, {}},
-      {"lost", OperatorAction::kLost, {}},
+      {"lost", OperatorAction::kLost, {"new_body"}},
       {"low_confidence", OperatorAction::kLowConfidence, {"confidence"}},
       {"walk", OperatorAction::kWalk, {"transition_s", "translation_m"}},
   };
@@ -208,6 +208,11 @@ OperatorScript parse_operator_script(const std::string& yaml_text, const std::st
     if (n["translation_m"]) step.translation_m = ps.vector3(n["translation_m"], child(path, "translation_m"));
     if (n["rotation_deg"]) step.rotation_deg = ps.vector3(n["rotation_deg"], child(path, "rotation_deg"));
     if (n["confidence"]) step.confidence = ps.number(n["confidence"], child(path, "confidence"));
+    if (const YAML::Node b = n["new_body"]) {
+      if (!b.IsScalar() || (b.Scalar() != "true" && b.Scalar() != "false"))
+        ps.fail(child(path, "new_body"), "expected true or false", b.Mark());
+      step.new_body = b.Scalar() == "true";
+    }
     s.steps.push_back(step);
   }
   // The operator's own checks (ranges, reach) name the field; prefix the file.

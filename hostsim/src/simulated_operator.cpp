@@ -271,7 +271,7 @@ void validate(const OperatorScript& s) {
   for (std::size_t i = 0; i < s.steps.size(); ++i) {
     const OperatorStep& st = s.steps[i];
     check_range(step_field(i, "duration_s"), st.duration_s, 0.0, 3600.0, true);
-    check_range(step_field(i, "transition_s"), st.transition_s, 0.0, st.duration_s, false);
+    check_range(step_field(i, "transition_s"), st.transition_s, 0.0, 3600.0, false);  // used up to the duration
     if (!st.translation_m.allFinite()) invalid(step_field(i, "translation_m"), "must be finite");
     if (!st.rotation_deg.allFinite()) invalid(step_field(i, "rotation_deg"), "must be finite");
     switch (st.action) {
@@ -357,7 +357,7 @@ SimulatedOperator::SimulatedOperator(OperatorScript script, std::optional<std::u
       case OperatorAction::kHandsApart: hold.holding = false; break;
       default: break;  // hold, lost, low_confidence, walk, kick: the arms keep what they had
     }
-    if (st.action == OperatorAction::kLost) ++body;
+    if (st.action == OperatorAction::kLost && st.new_body) ++body;
     t += st.duration_s;
   }
   step_start_s_[n] = t;
@@ -414,7 +414,8 @@ SimulatedOperator::Posture SimulatedOperator::posture_at(double t_s, double& con
   const double tau = local / st.duration_s;
   const Evaluator ev{script_, Body{script_.height_m}};
   const Posture tgt = ev.target(st, step_from_[i], step_hold_[i], tau);
-  const double b = st.transition_s > 0.0 ? min_jerk(local / st.transition_s) : 1.0;
+  const double tr = std::min(st.transition_s, st.duration_s);
+  const double b = tr > 0.0 ? min_jerk(local / tr) : 1.0;
   return lerp(step_from_[i], tgt, b);
 }
 

@@ -17,8 +17,8 @@
 ///
 /// Timing. Frame k is captured at t0 + k / rate_hz and becomes available (is "received") at its
 /// capture time + latency_s. Every frame has sequence k (dropped frames leave gaps). The body id
-/// starts at `body_id` and increases by one after every `lost` step (the tracker re-acquires a
-/// new body, as Kinect does). After the last step the operator keeps the final posture and
+/// starts at `body_id` and increases by one after every `lost` step with new_body (the tracker
+/// re-acquires the operator as a new body, as Kinect does; `new_body: false` for a brief occlusion). After the last step the operator keeps the final posture and
 /// frames keep coming (if the last step is `lost`, none do).
 ///
 /// Start-up (construction, loading) allocates and throws; advance_to(), read(),
@@ -53,7 +53,9 @@ enum class OperatorAction : std::uint8_t {
 struct OperatorStep {
   OperatorAction action = OperatorAction::kStand;
   double duration_s = 1.0;      ///< > 0
-  double transition_s = 0.3;    ///< min-jerk blend from the previous posture, in [0, duration]
+  /// min-jerk blend from the previous posture [s], clamped to the duration. 0.5 s keeps the hands'
+  /// peak speed under ~3 m/s for the largest change (hands far apart -> together).
+  double transition_s = 0.5;
   double amplitude_m = 0.35;    ///< kick_left: rise of the left ankle at the top of the kick
   double width_m = 1.5;         ///< hands_apart: hand-to-hand distance [m]
   double hold_width_m = 0.4;    ///< move_hands: hand-to-hand distance while holding (YAML width_m)
@@ -61,6 +63,7 @@ struct OperatorStep {
   control::Vector3d translation_m = control::Vector3d::Zero();  ///< move_hands / walk, in K
   control::Vector3d rotation_deg = control::Vector3d::Zero();   ///< move_hands: rotation vector in K
   double confidence = 0.1;      ///< low_confidence: every joint's confidence
+  bool new_body = true;         ///< lost: the tracker gives the operator a new body id afterwards
 };
 
 struct OperatorScript {
