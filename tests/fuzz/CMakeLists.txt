@@ -4,7 +4,7 @@
 #    target, bin/fuzz_<name>.
 #  - otherwise: dualarm_fuzz_replay_tests runs every seed and regression input through the same
 #    target bodies as a normal test; dualarm_fuzz_make_corpus regenerates corpus/.
-set(DUALARM_FUZZ_TARGETS hsc hsc_session rdt ati_can robot_config object_config target_config)
+set(DUALARM_FUZZ_TARGETS hsc hsc_session rdt ati_can robot_config object_config target_config skeleton)
 set(DUALARM_FUZZ_LIBS dualarm::drivers dualarm::config dualarm::hostsim)
 
 if(DUALARM_FUZZ)

@@ -7,6 +7,8 @@
 #include <dualarm/drivers/ati_can.hpp>
 #include <dualarm/drivers/ati_rdt.hpp>
 #include <dualarm/drivers/hsc_protocol.hpp>
+#include <dualarm/drivers/skeleton_layouts.hpp>
+#include <dualarm/drivers/skeleton_protocol.hpp>
 #include <dualarm/hostsim/objects.hpp>
 
 #include <array>
@@ -447,6 +449,72 @@ void configs(const fs::path& src) {
 
 }  // namespace
 
+// fuzz_skeleton: one datagram. A valid frame in every joint set (made with the layouts' inverse
+// mapping from a plausible canonical frame), then one datagram per decode error code.
+Bytes skeleton_datagram(SkeletonJointSet set, std::uint32_t seq) {
+  dualarm::control::SkeletonFrame f;
+  for (std::size_t j = 0; j < f.p_KJ_K.size(); ++j) {
+    const double v = static_cast<double>(j);
+    f.p_KJ_K[j] = dualarm::control::Vector3d(0.02 * v - 0.15, 1.6 - 0.1 * v, 2.4 + 0.01 * v);
+    f.confidence[j] = j % 4 == 0 ? 0.5 : 1.0;
+  }
+  f.sequence = seq;
+  f.body_id = 1;
+  f.t_capture_ns = 1'000'000'000;
+  SkeletonDatagram d;
+  if (!canonical_to_skeleton(f, set, d)) std::exit(1);
+  d.send_ns = 1'040'000'000;
+  Bytes b(kSkeletonMaxDatagramSize);
+  std::size_t n = 0;
+  if (encode_skeleton(d, b, n) != SkeletonStatus::kOk) std::exit(1);
+  b.resize(n);
+  return b;
+}
+
+void skeleton() {
+  write("skeleton", "valid_canonical.bin", skeleton_datagram(SkeletonJointSet::kCanonical, 7));
+  write("skeleton", "valid_kinect_v2.bin", skeleton_datagram(SkeletonJointSet::kKinectV2, 8));
+  write("skeleton", "valid_azure_kinect.bin", skeleton_datagram(SkeletonJointSet::kAzureKinect, 9));
+  write("skeleton", "valid_mediapipe_pose.bin", skeleton_datagram(SkeletonJointSet::kMediaPipePose, 0xFFFFFFFFU));
+  write("skeleton", "valid_openni_nite.bin", skeleton_datagram(SkeletonJointSet::kOpenNiNite, 0));
+  const Bytes good = skeleton_datagram(SkeletonJointSet::kCanonical, 7);
+  write("skeleton", "too_short.bin", Bytes(good.begin(), good.begin() + 35));
+  Bytes b = good;
+  b[0] = 'X';
+  write("skeleton", "bad_magic.bin", b);
+  b = good;
+  b[4] = 2;
+  recrc(b);
+  write("skeleton", "bad_version.bin", b);
+  b = good;
+  b[6] = 9;
+  recrc(b);
+  write("skeleton", "unknown_joint_set.bin", b);
+  b = good;
+  b[6] = 1;  // kinect_v2 with 16 joints
+  recrc(b);
+  write("skeleton", "count_mismatch.bin", b);
+  b = good;
+  b.push_back(0);
+  recrc(b);
+  write("skeleton", "size_mismatch.bin", b);
+  b = good;
+  b[60] ^= 0x04;
+  write("skeleton", "bad_checksum.bin", b);
+  b = good;
+  b[10] = 1;
+  recrc(b);
+  write("skeleton", "reserved_flags.bin", b);
+  b = good;
+  put_le32(b.data() + 36 + 16 * 3 + 4, 0x7FC00000U);  // joint 3's y = NaN
+  recrc(b);
+  write("skeleton", "non_finite.bin", b);
+  b = good;
+  put_le32(b.data() + 36 + 16 * 5 + 12, 0x3F900000U);  // joint 5's confidence = 1.125
+  recrc(b);
+  write("skeleton", "bad_confidence.bin", b);
+}
+
 int main(int argc, char** argv) {
   if (argc != 3) {
     std::fprintf(stderr, "usage: %s <source dir> <output dir>\n", argv[0]);
@@ -457,6 +525,7 @@ int main(int argc, char** argv) {
   hsc_session();
   rdt();
   ati_can();
+  skeleton();
   configs(argv[1]);
   std::printf("make_corpus: wrote %s\n", g_out.c_str());
   return 0;

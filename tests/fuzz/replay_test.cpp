@@ -6,6 +6,7 @@
 
 #include <dualarm/config/robot_config.hpp>
 #include <dualarm/drivers/hsc_protocol.hpp>
+#include <dualarm/drivers/skeleton_protocol.hpp>
 #include <dualarm/hostsim/objects.hpp>
 
 #include <gtest/gtest.h>
@@ -24,6 +25,7 @@ void fuzz_ati_can(const std::uint8_t*, std::size_t);
 void fuzz_robot_config(const std::uint8_t*, std::size_t);
 void fuzz_object_config(const std::uint8_t*, std::size_t);
 void fuzz_target_config(const std::uint8_t*, std::size_t);
+void fuzz_skeleton(const std::uint8_t*, std::size_t);
 }  // namespace dualarm::fuzz
 
 namespace {
@@ -45,6 +47,7 @@ const Target kTargets[] = {
     {"robot_config", &dualarm::fuzz::fuzz_robot_config},
     {"object_config", &dualarm::fuzz::fuzz_object_config},
     {"target_config", &dualarm::fuzz::fuzz_target_config},
+    {"skeleton", &dualarm::fuzz::fuzz_skeleton},
 };
 
 // Test names and failure messages show the target's name.
@@ -132,6 +135,18 @@ TEST(FuzzCorpus, HscSeedsNamedValidDecode) {
     ++n;
   }
   EXPECT_GE(n, 4);
+}
+
+TEST(FuzzCorpus, SkeletonSeedsNamedValidDecode) {
+  int n = 0;
+  for (const auto& f : files_in(fuzz_dir() / "corpus" / "skeleton")) {
+    if (f.filename().string().rfind("valid_", 0) != 0) continue;
+    const std::vector<std::uint8_t> b = read_bytes(f);
+    dualarm::drivers::SkeletonDatagram d;
+    EXPECT_EQ(dualarm::drivers::decode_skeleton(b, d), dualarm::drivers::SkeletonStatus::kOk) << f;
+    ++n;
+  }
+  EXPECT_GE(n, 5);  // one per joint set
 }
 
 TEST(FuzzCorpus, ConfigSeedsNamedValidLoad) {
