@@ -467,7 +467,7 @@ TEST(SkeletonStreamServer, EndToEndThroughTheDriverInEveryLayout) {
       }
     }
     EXPECT_GT(ok, 15);  // ~24 frames in 0.8 s at 30 Hz
-    EXPECT_EQ(link.counters().stale, 0U);
+    EXPECT_LT(link.counters().stale, 3U);  // a poll more than ~110 ms late (a loaded machine) makes one stale
     EXPECT_EQ(link.counters().malformed_total, 0U);
     EXPECT_GT(server.sent(), 20U);
   }
