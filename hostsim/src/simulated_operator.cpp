@@ -282,11 +282,10 @@ void validate(const OperatorScript& s) {
         check_range(step_field(i, "gap_m"), st.gap_m, 0.0, 0.6, false);
         break;
       case OperatorAction::kHandsApart: {
-        const double lateral = 0.5 * st.width_m - body.shoulder_half();
+        // The widest the hands reach at shoulder height, apart_forward() in front.
         const double max_w = 2.0 * (body.shoulder_half() +
                                     std::sqrt(std::pow(0.98 * body.arm_reach(), 2) - std::pow(body.apart_forward(), 2)));
         check_range(step_field(i, "width_m"), st.width_m, 0.0, max_w, true);
-        (void)lateral;
         break;
       }
       case OperatorAction::kMoveHands:
