@@ -35,6 +35,23 @@ bool settled(bool ok, double t, double& since, double settle_s) noexcept {
   return t - since >= settle_s;
 }
 
+// Moves X towards the goal by at most step_p [m] and step_r [rad]. @return true once there.
+bool move_toward(Transform& X, const Transform& goal, double step_p, double step_r) noexcept {
+  const Vector3d dp = goal.p - X.p;
+  const double d = dp.norm();
+  X.p = d > step_p ? Vector3d(X.p + dp * (step_p / d)) : goal.p;
+  Eigen::AngleAxisd aa(control::Matrix3d(goal.R * X.R.transpose()));
+  const bool rot_there = aa.angle() <= step_r;
+  if (rot_there) {
+    X.R = goal.R;
+  } else {
+    aa.angle() = step_r;
+    X.R = aa.toRotationMatrix() * X.R;
+    X.R = Eigen::Quaterniond(X.R).normalized().toRotationMatrix();
+  }
+  return d <= step_p && rot_there;
+}
+
 }  // namespace
 
 MissionCycle::MissionCycle(const control::DualArmModel& model, control::RobotLink& link, control::FtSource& ft,
@@ -64,7 +81,7 @@ void MissionCycle::react(Reaction r) noexcept {
     case Reaction::kHoldKeepSqueeze:
     case Reaction::kEaseSqueeze:
       if (grasp_.phase() == GraspPhase::kGrasp) {
-        X_cmd_ = grasp_.object_estimate();
+        X_cmd_ = X_goal_ = grasp_.object_estimate();
         grasp_.set_object_target(X_cmd_);
         if (r == Reaction::kEaseSqueeze)
           grasp_.set_squeeze_setpoint(grasp_.squeeze_setpoint_n() * p_.supervisor.ease_fraction);
@@ -86,24 +103,28 @@ void MissionCycle::enter(MissionState s, const control::SupervisorOutput& out) n
       X_cmd_ = locate_.filter().estimate();
       grasp_.start_approach(X_cmd_);
       break;
-    case MissionState::kSqueeze: X_cmd_ = grasp_.object_target(); break;
+    case MissionState::kSqueeze: X_cmd_ = X_goal_ = grasp_.object_target(); break;
     case MissionState::kLift:
-      X_lift_ = grasp_.object_estimate();
+      X_cmd_ = grasp_.object_target();
+      X_lift_ = X_cmd_;
       X_lift_.p.z() += p_.lift_m;
-      X_cmd_ = X_lift_;
+      X_goal_ = X_lift_;
       latch_at_s_ = -1.0;
       lift_latched_ = false;
       break;
     case MissionState::kHome:
       teleop_.release(X_cmd_);
-      X_cmd_ = p_.X_BO_home;
+      X_goal_ = p_.X_BO_home;
       break;
+    case MissionState::kReady: X_goal_ = X_cmd_; break;
     case MissionState::kTeleop: teleop_.clutch(X_cmd_, hands_); break;
     case MissionState::kPause:
       teleop_.release(X_cmd_);  // hold the last command: no jump to the (lagging) estimate
+      X_goal_ = X_cmd_;
       break;
     case MissionState::kRelease:
-      X_cmd_.p.z() = p_.table_z_m;  // set down where it is
+      X_goal_ = X_cmd_;
+      X_goal_.p.z() = p_.table_z_m;  // set down where it is
       release_opening_ = false;
       release_since_s_ = -1.0;
       break;
@@ -185,11 +206,14 @@ MissionStep MissionCycle::step(const CycleClock& clock, std::int64_t t_ns, visio
   } else {
     // 2b. The grasp states: the object's command first, then the cycle.
     ms.grasp_cycle = true;
+    bool goal_reached = true;
     switch (s) {
       case MissionState::kLift:
       case MissionState::kHome:
       case MissionState::kReady:
       case MissionState::kPause:
+      case MissionState::kSafeHold:
+        goal_reached = move_toward(X_cmd_, X_goal_, p_.max_speed_m_s * dt_, p_.max_rate_rad_s * dt_);
         grasp_.set_object_target(X_cmd_);
         break;
       case MissionState::kTeleop:
@@ -197,14 +221,18 @@ MissionStep MissionCycle::step(const CycleClock& clock, std::int64_t t_ns, visio
         grasp_.set_object_target(X_cmd_);
         break;
       case MissionState::kRelease:
-        if (!release_opening_) grasp_.set_object_target(X_cmd_);
+        if (!release_opening_) {
+          goal_reached = move_toward(X_cmd_, X_goal_, p_.max_speed_m_s * dt_, p_.max_rate_rad_s * dt_);
+          grasp_.set_object_target(X_cmd_);
+        }
         break;
       default: break;
     }
     grasp_.annotate(cycles_, static_cast<std::uint8_t>(s), X_cmd_);
     ms.grasp = grasp_.step(clock, log_compute_time);
     const GraspCycleResult& g = ms.grasp;
-    const bool at_target = g.object_position_error_m <= p_.at_target_m && g.object_rotation_error_rad <= p_.at_target_rad;
+    const bool at_target =
+        goal_reached && g.object_position_error_m <= p_.at_target_m && g.object_rotation_error_rad <= p_.at_target_rad;
     switch (s) {
       case MissionState::kApproach: in.in_contact = g.phase == GraspPhase::kGrasp; break;
       case MissionState::kSqueeze: {
@@ -214,7 +242,7 @@ MissionStep MissionCycle::step(const CycleClock& clock, std::int64_t t_ns, visio
       }
       case MissionState::kLift:
         if (grasp_.object_estimate().p.z() > X_lift_.p.z() - 0.8 * p_.lift_m) grasp_.set_lifted(true);
-        if (g.object_position_error_m < 0.003 && latch_at_s_ < 0.0) latch_at_s_ = t + 0.3;
+        if (goal_reached && g.object_position_error_m < 0.003 && latch_at_s_ < 0.0) latch_at_s_ = t + 0.3;
         if (latch_at_s_ >= 0.0 && t >= latch_at_s_ && !lift_latched_) {
           grasp_.latch_weight();
           lift_latched_ = true;
@@ -225,7 +253,8 @@ MissionStep MissionCycle::step(const CycleClock& clock, std::int64_t t_ns, visio
       case MissionState::kRelease:
         if (!release_opening_) {
           // Set down: on the table when the object stops sinking (the table carries it).
-          if (settled(at_target || g.object_position_error_m < 0.012, t, release_since_s_, p_.at_target_settle_s)) {
+          if (settled(at_target || (goal_reached && g.object_position_error_m < 0.012), t, release_since_s_,
+                      p_.at_target_settle_s)) {
             grasp_.start_release(p_.release_distance_m);
             release_opening_ = true;
           }
@@ -323,22 +352,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   // The world: the robot at the observation pose, the object on its table.
   hostsim::GraspWorldParams wp = o.world;
   wp.plant.seed = o.seed;
-  control::Vector15d q0 = observation_pose(model, o.back_m);
-  if (o.start_aligned) {
-    // Kinematic iteration from the observation pose to the true object's pre-grasp poses.
-    const control::TaskTarget target = control::desired_tool_poses(X_BO0, servo_obj, o.servo.standoff_m);
-    control::TaskControlParams tp;
-    tp.joint_velocity_limit_rad_s = 1.0;
-    control::TaskSpaceController ctl(model, tp);
-    control::KinematicsData kin;
-    control::TaskControlOutput out;
-    for (int i = 0; i < 20000; ++i) {
-      control::forward_kinematics(model, q0, kin);
-      if (ctl.step(kin, q0, kin, target, out) != control::Status::kOk) break;
-      q0 += out.dq_rad;
-      if (out.error.norm() < 1e-8) break;
-    }
-  }
+  const control::Vector15d q0 = observation_pose(model, o.back_m);
   hostsim::GraspWorld world(model, o.object, wp, q0, X_BO0);
 
   std::vector<InjectedFault> pending;

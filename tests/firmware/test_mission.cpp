@@ -1,7 +1,7 @@
 // The whole scenario (Fig. 11) in lockstep: it completes for every Table I object with the built-in
 // operator, a replayed recording of the operator gives the identical log, and every loop break
 // leads to its reaction in simulation (slip, crush, stale sensor, object not found, tracking lost).
-#include <dualarm/config/robot_config.hpp>
+#include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/builtin_operator.hpp>
 #include <dualarm/firmware/mission.hpp>
 #include <dualarm/hostsim/objects.hpp>
@@ -23,7 +23,7 @@ namespace {
 using control::MissionState;
 
 const control::DualArmModel& sda10() {
-  static const control::DualArmModel m(config::built_in_robot());
+  static const control::DualArmModel m(control::sda10_params());
   return m;
 }
 
@@ -37,10 +37,10 @@ std::string slurp(const std::string& path) {
 std::string tmp(const std::string& name) { return ::testing::TempDir() + "dualarm_mission_" + name; }
 
 // A run of the whole scenario with an operator script; keeps the operator alive for the run.
-struct Run {
+struct MissionRun {
   MissionSimOptions o;
   std::unique_ptr<hostsim::SimulatedOperator> op;
-  explicit Run(const std::string& object, const std::string& script_yaml = kBuiltInMissionOperatorYaml) {
+  explicit MissionRun(const std::string& object, const std::string& script_yaml = kBuiltInMissionOperatorYaml) {
     o.object = hostsim::built_in_object(object);
     o.layout = hostsim::built_in_tag_layout(object);
     op = std::make_unique<hostsim::SimulatedOperator>(hostsim::parse_operator_script(script_yaml, "test script"));
@@ -56,13 +56,13 @@ std::vector<std::string> states_visited(const MissionSummary& s) {
   return v;
 }
 
-class EveryObject : public ::testing::TestWithParam<std::string> {};
+class MissionEveryObject : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(EveryObject, TheWholeScenarioCompletes) {
+TEST_P(MissionEveryObject, TheWholeScenarioCompletes) {
 #ifdef DUALARM_SANITIZE
   if (GetParam() != "cardboard_box") GTEST_SKIP() << "one object under the sanitizers (CI time); all five in Release";
 #endif
-  Run r(GetParam());
+  MissionRun r(GetParam());
   const MissionSummary s = r.go();
   EXPECT_EQ(s.status, "completed") << s.object << ": " << s.final_state << ", " << s.cause;
   const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift",    "home",     "ready", "teleop",
@@ -83,16 +83,14 @@ TEST_P(EveryObject, TheWholeScenarioCompletes) {
   EXPECT_GT(s.time_in_state_s[static_cast<std::size_t>(MissionState::kTeleop)], 5.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(TableI, EveryObject,
-                         ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"),
-                         [](const auto& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(TableI, MissionEveryObject,
+                         ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"));
 
 TEST(Mission, ReplayingARecordedOperatorGivesTheIdenticalLog) {
 #ifdef DUALARM_SANITIZE
   GTEST_SKIP() << "determinism is checked in Release (two full runs; CI time)";
 #endif
-  Run live("cardboard_box");
-  live.o.start_aligned = true;
+  MissionRun live("cardboard_box");
   live.o.log_path = tmp("live.csv");
   const hostsim::SkeletonRecording rec = live.op->record();
   const std::string rec_path = tmp("operator.csv");
@@ -100,11 +98,10 @@ TEST(Mission, ReplayingARecordedOperatorGivesTheIdenticalLog) {
   const MissionSummary a = live.go();
   ASSERT_EQ(a.status, "completed");
 
-  Run replay("cardboard_box");
+  MissionRun replay("cardboard_box");
   auto replayed = std::make_unique<hostsim::ReplayedOperator>(hostsim::load_skeleton_recording(rec_path));
   replay.o.operator_feed = {replayed.get(), [p = replayed.get()](std::int64_t t) { p->advance_to(t); },
                             live.op->duration_s(), "replay"};
-  replay.o.start_aligned = true;
   replay.o.log_path = tmp("replay.csv");
   const MissionSummary b = replay.go();
   ASSERT_EQ(b.status, "completed");
@@ -132,8 +129,7 @@ steps:
 )";
 
 TEST(Mission, SlipDuringTeleoperationHoldsAndKeepsTheSqueeze) {
-  Run r("cardboard_box", kTeleopOnly);
-  r.o.start_aligned = true;
+  MissionRun r("cardboard_box", kTeleopOnly);
   r.o.faults = {{"slip", 2.0}};
   r.o.faults_from = MissionState::kTeleop;
   const MissionSummary s = r.go();
@@ -150,8 +146,7 @@ TEST(Mission, SlipDuringTeleoperationHoldsAndKeepsTheSqueeze) {
 }
 
 TEST(Mission, CrushEasesTheSqueeze) {
-  Run r("cardboard_box", kTeleopOnly);
-  r.o.start_aligned = true;
+  MissionRun r("cardboard_box", kTeleopOnly);
   r.o.faults = {{"crush", 1.0}};
   r.o.faults_from = MissionState::kTeleop;
   r.o.log_path = tmp("crush.csv");
@@ -181,8 +176,7 @@ TEST(Mission, CrushEasesTheSqueeze) {
 }
 
 TEST(Mission, AStaleSensorHoldsThePoses) {
-  Run r("cardboard_box", kTeleopOnly);
-  r.o.start_aligned = true;
+  MissionRun r("cardboard_box", kTeleopOnly);
   r.o.faults = {{"ft-stale", 1.0}};
   r.o.faults_from = MissionState::kTeleop;
   const MissionSummary s = r.go();
@@ -192,7 +186,7 @@ TEST(Mission, AStaleSensorHoldsThePoses) {
 }
 
 TEST(Mission, AnObjectOutOfViewIsNotFound) {
-  Run r("cardboard_box", kTeleopOnly);
+  MissionRun r("cardboard_box", kTeleopOnly);
   control::Transform far;
   far.p = {0.2, 1.5, 0.2};  // beside the robot, outside every camera's view
   r.o.X_BO = far;
@@ -219,8 +213,7 @@ steps:
   - {action: lost, duration_s: 2.0}
   - {action: stand, duration_s: 3.0}
 )";
-  Run r("cardboard_box", kLoss);
-  r.o.start_aligned = true;
+  MissionRun r("cardboard_box", kLoss);
   const MissionSummary s = r.go();
   const std::vector<std::string> visited = states_visited(s);
   const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift", "home", "ready", "teleop", "pause"};

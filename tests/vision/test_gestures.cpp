@@ -258,6 +258,7 @@ HandsPose hands_at(const Vector3d& mid, double yaw_rad) {
   h.valid = true;
   h.p_KH_K = mid;
   h.R_KH = Eigen::AngleAxisd(yaw_rad, Vector3d::UnitY()).toRotationMatrix();
+  h.width_m = 0.4;
   return h;
 }
 
@@ -317,6 +318,25 @@ TEST(Teleop, WorkspaceAndRotationAreClamped) {
   // Invalid hands: the goal is the current command.
   HandsPose bad;
   EXPECT_TRUE((m.goal(bad).p - m.command().p).norm() < 1e-12);
+}
+
+TEST(Teleop, AGesturePostureDoesNotDragTheObject) {
+  TeleopMapper m;
+  control::Transform X0;
+  X0.p = {0.6, 0.0, 0.9};
+  m.clutch(X0, hands_at({0.0, 1.2, 2.0}, 0.0));
+  for (int i = 0; i < 500; ++i) m.step(hands_at({0.05, 1.2, 2.0}, 0.0), 0.002);
+  const control::Vector3d held = m.command().p;
+  EXPECT_NEAR((held - X0.p).norm(), 0.05, 1e-9);
+  // The hands spread to 1.5 m and rise (the hands-apart gesture): the object stays.
+  HandsPose apart = hands_at({0.05, 1.5, 2.0}, 0.0);
+  apart.width_m = 1.5;
+  EXPECT_FALSE(m.follows(apart));
+  for (int i = 0; i < 500; ++i) m.step(apart, 0.002);
+  EXPECT_LT((m.command().p - held).norm(), 1e-12);
+  // Back in the holding posture: it follows again, with the same clutch.
+  for (int i = 0; i < 500; ++i) m.step(hands_at({0.08, 1.2, 2.0}, 0.0), 0.002);
+  EXPECT_NEAR((m.command().p - X0.p).norm(), 0.08, 1e-9);
 }
 
 TEST(OperatorPipeline, SubmittedFramesComeOutInOrderWithTheirGestures) {

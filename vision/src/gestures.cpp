@@ -143,6 +143,7 @@ HandsPose hands_pose(const SkeletonFrame& f, double min_confidence) noexcept {
   h.R_KH.col(1) = z.cross(x);
   h.R_KH.col(2) = z;
   h.p_KH_K = 0.5 * (l + r);
+  h.width_m = (r - l).norm();
   h.valid = true;
   return h;
 }

@@ -37,6 +37,9 @@ struct MissionParams {
   double squeeze_settle_s = 0.3;
   double squeeze_max_s = 4.0;       ///< lift anyway after this long in squeeze (as the grasp scenarios)
   double lift_m = 0.10;             ///< lift height over the grasp pose [m]
+  /// Every commanded object motion (lift, home, set-down) moves its command towards the goal at
+  /// most this fast; teleoperation has its own limits (vision::TeleopParams).
+  double max_speed_m_s = 0.08, max_rate_rad_s = 0.4;
   double at_target_m = 0.004, at_target_rad = 0.015, at_target_settle_s = 0.3;
   double release_distance_m = 0.03; ///< pads back off this far along their normals [m]
   double release_tol_m = 0.004;
@@ -101,7 +104,8 @@ class MissionCycle {
   vision::HandsPose hands_{};
   bool tracked_ = false;
   control::OperatorEvent pending_event_ = control::OperatorEvent::kNone;
-  control::Transform X_cmd_{};       ///< the object's command in the grasp states
+  control::Transform X_cmd_{};       ///< the object's command in the grasp states (rate-limited)
+  control::Transform X_goal_{};      ///< where the command is going (lift, home, set-down)
   control::Transform X_lift_{};
   double since_s_ = -1.0;            ///< start of the current settle streak [s]
   double release_since_s_ = -1.0;
@@ -139,9 +143,6 @@ struct MissionSimOptions {
   MissionParams mission{};
   vision::OperatorPipelineParams operator_pipeline{};
   double back_m = 0.12;
-  /// Tests of the later states: the arms start at the pre-grasp alignment of the true object (so
-  /// locate only has to see it), instead of the observation pose.
-  bool start_aligned = false;
   /// Fault times (InjectedFault::t_s) count from the first entry into this state.
   control::MissionState faults_from = control::MissionState::kLocate;
   control::VisualServoParams servo{};

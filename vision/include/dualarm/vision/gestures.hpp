@@ -92,6 +92,7 @@ class GestureRecognizer {
 struct HandsPose {
   control::Vector3d p_KH_K = control::Vector3d::Zero();      ///< midpoint [m]
   control::Matrix3d R_KH = control::Matrix3d::Identity();
+  double width_m = 0.0;                                      ///< hand-to-hand distance [m]
   std::int64_t t_ns = 0;
   bool valid = false;
 };

@@ -10,6 +10,9 @@
 /// with the rotation from the clutch limited to max_rotation_rad and the position clamped to the
 /// workspace box. The command moves towards the goal at most max_speed_m_s and max_rate_rad_s
 /// (a rate limit on the cycle, so a jump in the tracker never reaches the robot).
+/// Posture gate: while the hands' distance differs from the clutch's by more than width_gate_m
+/// (the operator is making a gesture: hands together or far apart), the goal holds where it was,
+/// so a gesture never drags the object.
 /// Real-time safe: runs on the cycle (header-only, fixed-size Eigen, noexcept).
 
 #include <dualarm/control/types.hpp>
@@ -33,6 +36,7 @@ struct TeleopParams {
   /// Box the object's position stays in, relative to its position at the clutch [m].
   control::Vector3d box_min_m{-0.15, -0.15, -0.10};
   control::Vector3d box_max_m{0.15, 0.15, 0.15};
+  double width_gate_m = 0.2;          ///< posture gate on the hand-to-hand distance [m]
 };
 
 class TeleopMapper {
@@ -47,18 +51,25 @@ class TeleopMapper {
     H0_ = hands;
     clutched_ = hands.valid;
     engaged_ = true;
+    last_goal_ = X_BO_now;
   }
   /// Leaves teleoperation: the command holds at `X_hold`.
   void release(const control::Transform& X_hold) noexcept {
     engaged_ = false;
     clutched_ = false;
     X_cmd_ = X_hold;
+    last_goal_ = X_hold;
   }
   bool engaged() const noexcept { return engaged_; }
 
-  /// The goal for a hands pose (no rate limit).
+  /// Whether a hands pose moves the object: valid, clutched, and within the posture gate.
+  bool follows(const HandsPose& h) const noexcept {
+    return clutched_ && h.valid && std::abs(h.width_m - H0_.width_m) <= p_.width_gate_m;
+  }
+
+  /// The goal for a hands pose (no rate limit); the last goal when the pose does not follow.
   control::Transform goal(const HandsPose& h) const noexcept {
-    if (!clutched_ || !h.valid) return X_cmd_;
+    if (!follows(h)) return last_goal_;
     const control::Matrix3d dR_K = h.R_KH * H0_.R_KH.transpose();
     Eigen::AngleAxisd aa(control::Matrix3d(p_.R_BK * dR_K * p_.R_BK.transpose()));
     if (aa.angle() > p_.max_rotation_rad) aa.angle() = p_.max_rotation_rad;
@@ -75,9 +86,11 @@ class TeleopMapper {
     if (!clutched_ && h.valid) {  // hands arrived after the clutch: clutch on them now
       H0_ = h;
       X_BO0_ = X_cmd_;
+      last_goal_ = X_cmd_;
       clutched_ = true;
     }
     const control::Transform G = goal(h);
+    last_goal_ = G;
     const control::Vector3d dp = G.p - X_cmd_.p;
     const double step_p = p_.max_speed_m_s * dt;
     X_cmd_.p += dp.norm() > step_p ? control::Vector3d(dp * (step_p / dp.norm())) : dp;
@@ -98,6 +111,7 @@ class TeleopMapper {
   TeleopParams p_;
   control::Transform X_BO0_{};
   control::Transform X_cmd_{};
+  control::Transform last_goal_{};
   HandsPose H0_{};
   bool clutched_ = false;
   bool engaged_ = false;
