@@ -16,6 +16,7 @@ PACKAGES=(
   liborocos-kdl-dev                    # bench/: the kinematics anchor
   libopencv-dev libapriltag-dev        # vision/
   rt-tests stress-ng                   # cyclictest and load generation for jitter comparisons
+  gnuplot-nox                          # dualarm report / paper: PNG (pngcairo) and SVG plots
 )
 
 SUDO=""
