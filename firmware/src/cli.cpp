@@ -21,6 +21,8 @@ int run_cli(int argc, char** argv) {
   add_jitter_command(app, ctx);
   add_probe_command(app, ctx);
   add_vision_command(app, ctx);
+  add_report_command(app, ctx);
+  add_paper_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -5,6 +5,7 @@
 #include <dualarm/config/robot_config.hpp>
 #include <dualarm/firmware/grasp_sim.hpp>
 #include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/firmware/report.hpp>
 #include <dualarm/firmware/sim.hpp>
 #include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
@@ -15,6 +16,7 @@
 #include <cstdio>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -38,6 +40,7 @@ struct SimArgs {
   double link_timeout_ms = 40.0;
   std::string ft_transport = "rdt";
   std::string object_pose, tags;  // --scenario locate
+  std::string report;             // --report DIR
 };
 
 nlohmann::json to_json(const WireSummary& w) {
@@ -380,6 +383,55 @@ int run(const SimArgs& args) {
   return s.converged ? 0 : 1;
 }
 
+// ---- run metadata (LOG.meta.json) and --report: one self-contained block (docs/reports.md) ----
+
+RunMetadata sim_metadata(const SimArgs& a) {
+  RunMetadata m;
+  m.scenario = a.scenario.empty() ? "free motion" : a.scenario;
+  if (!a.scenario.empty()) m.object = a.object;
+  m.mode = a.wire ? "wire" : a.realtime ? "realtime" : "lockstep";
+  m.seed = a.seed;
+  m.faults = a.faults;
+  const auto g = [&m](const std::string& k, double v, const std::string& unit) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g %s", v, unit.c_str());
+    m.gains.emplace_back(k, buf);
+  };
+  g("joint speed limit", a.joint_speed_deg_s, "deg/s");
+  if (!a.scenario.empty() && a.scenario != "locate") {
+    const bool heavy = a.scenario == "tilt" || a.scenario == "sinusoid";
+    g("squeeze set-point eta_s", a.squeeze_n > 0.0 ? a.squeeze_n : heavy ? 40.0 : 20.0, "N");
+    g("K_f (before the stiffness cap)", a.squeeze_gain, "m/s/N");
+    g("zeta_f", control::SqueezeParams{}.zeta_f, "");
+    m.gains.emplace_back("load compensation", a.compensation);
+    m.gains.emplace_back("load estimate", a.load_estimate);
+  }
+  g("dead time", a.dead_time_min_ms, "ms (min)");
+  g("dead time max", a.dead_time_max_ms, "ms");
+  g("time constant", a.time_constant_ms, "ms");
+  g("joint noise", a.noise_rad, "rad");
+  m.command_line = current_command_line();
+  return m;
+}
+
+int run_with_report(SimArgs& a) {
+  if (!a.report.empty()) {
+    if (a.scenario == "locate") throw std::invalid_argument("--report: the locate scenario writes no telemetry log");
+    std::filesystem::create_directories(a.report);
+    if (a.log.empty()) a.log = (std::filesystem::path(a.report) / "run.csv").string();
+  }
+  if (!a.log.empty() && a.scenario != "locate") write_run_metadata(a.log, sim_metadata(a));
+  const int rc = run(a);
+  if (a.report.empty() || rc == 3) return rc;
+  ReportOptions ro;
+  ro.log_path = a.log;
+  ro.out_dir = a.report;
+  ro.progress = a.quiet ? nullptr : stderr;
+  const ReportResult r = write_report(ro);
+  std::fprintf(stderr, "dualarm sim: report %s\n", r.html_path.c_str());
+  return rc;
+}
+
 }  // namespace
 
 void add_sim_command(CLI::App& app, CommandContext& ctx) {
@@ -455,7 +507,10 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
                   "40 ms; a host that is not real-time may need more)")
       ->check(CLI::Range(2.0, 10000.0))
       ->capture_default_str();
-  cmd->callback([a, &ctx] { ctx.exit_code = run(*a); });
+  cmd->add_option("--report", a->report,
+                  "after the run, write its report (figures, index.html) to this folder (docs/reports.md); implies a "
+                  "log (DIR/run.csv unless --log is given)");
+  cmd->callback([a, &ctx] { ctx.exit_code = run_with_report(*a); });
 }
 
 }  // namespace dualarm::firmware

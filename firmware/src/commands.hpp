@@ -17,5 +17,7 @@ void add_kinematics_command(CLI::App& app, CommandContext& ctx);
 void add_jitter_command(CLI::App& app, CommandContext& ctx);
 void add_probe_command(CLI::App& app, CommandContext& ctx);
 void add_vision_command(CLI::App& app, CommandContext& ctx);
+void add_report_command(CLI::App& app, CommandContext& ctx);
+void add_paper_command(CLI::App& app, CommandContext& ctx);
 
 }  // namespace dualarm::firmware

@@ -309,6 +309,17 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
       s.arms[a] = {pe, re, kin_true.X_BT[a].p};
       within = within && pe <= o.tol_pos_m && re <= o.tol_rot_rad;
     }
+    if (o.trace != nullptr && o.trace_every > 0 && n % static_cast<std::uint64_t>(o.trace_every) == 0) {
+      LocateTraceSample ts;
+      ts.t_s = static_cast<double>(t_ns) * 1e-9;
+      for (Arm arm : kArms) {
+        const std::size_t a = idx(arm);
+        ts.e_p_m[a] = kin_true.X_BT[a].p - truth_target.X_BT[a].p;
+        const Eigen::AngleAxisd aa(control::Matrix3d(kin_true.X_BT[a].R * truth_target.X_BT[a].R.transpose()));
+        ts.e_R_rad[a] = aa.angle() * aa.axis();
+      }
+      o.trace->push_back(ts);
+    }
     streak = within ? streak + 1 : 0;
     if (o.progress != nullptr && n % 500 == 0)
       std::fprintf(o.progress, "t=%.1f s  err L %.1f mm %.3f rad  R %.1f mm %.3f rad  measurements %llu\n",

@@ -26,6 +26,7 @@
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace dualarm::firmware {
 
@@ -123,6 +124,13 @@ class LocateCycle {
 [[nodiscard]] control::Transform random_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object,
                                                   std::uint64_t seed);
 
+/// One sample of both tools' pose errors against the desired poses from the TRUE object (plots).
+struct LocateTraceSample {
+  double t_s = 0.0;
+  std::array<control::Vector3d, control::kNumArms> e_p_m{};    ///< p_BT - p_BT_desired [m]
+  std::array<control::Vector3d, control::kNumArms> e_R_rad{};  ///< rotation vector of R_BT R_desired^T [rad]
+};
+
 struct LocateSimOptions {
   hostsim::ObjectParams object{};
   control::TagLayout layout{};
@@ -140,6 +148,8 @@ struct LocateSimOptions {
   double tol_pos_m = 0.002;
   double tol_rot_rad = 0.02;
   std::FILE* progress = nullptr;
+  std::vector<LocateTraceSample>* trace = nullptr;  ///< if set: a sample every trace_every cycles
+  int trace_every = 5;
   LocateSimOptions() { effects.supersample = 2; }
 };
 
