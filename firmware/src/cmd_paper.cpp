@@ -317,11 +317,12 @@ void write_trace(const Paper& p, const std::string& name, const Trace& tr) {
                   {tr.t, tr.fL, tr.fR, tr.sL, tr.sR, tr.eL, tr.eR, tr.z_mm, tr.roll_deg});
 }
 
-// Times of squeeze-error spikes: |e| above `threshold` [N], one per `gap_s` (the largest in it).
-std::vector<double> spikes(const Trace& tr, double threshold, double gap_s) {
+// Times of squeeze-error spikes after t0: |e| above `threshold` [N], one per `gap_s` (the largest in it).
+std::vector<double> spikes(const Trace& tr, double t0, double threshold, double gap_s) {
   std::vector<double> out;
   double best = 0.0, best_t = -1.0;
   for (std::size_t r = 0; r < tr.t.size(); ++r) {
+    if (tr.t[r] < t0) continue;
     const double e = std::max(std::isfinite(tr.eL[r]) ? std::abs(tr.eL[r]) : 0.0, std::isfinite(tr.eR[r]) ? std::abs(tr.eR[r]) : 0.0);
     if (best_t >= 0.0 && tr.t[r] - best_t > gap_s) {
       out.push_back(best_t);
@@ -349,8 +350,8 @@ std::string fault_text(const GraspSimSummary& s) {
 void fig20(Paper& p) {
   const std::array<const char*, 5> objects{"cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"};
   Figure f = figure("fig20_setpoints", "Fig. 20: the Fig. 19 set-point sequence, every Table I object", 3, 2);
-  f.height_px = 800;
-  Panel z{"object height (true)", "time [s]", "z_B [mm]", {}, false, {}, {}};
+  f.height_px = 720;
+  Panel z{"object height (true)", "time [s]", "z_B [mm]", {}, false, {"set xrange [0:50]"}, {}};
   nlohmann::json j = nlohmann::json::object();
   std::vector<Panel> force;
   for (std::size_t i = 0; i < objects.size(); ++i) {
@@ -360,7 +361,7 @@ void fig20(Paper& p) {
     const std::string dat = "fig20_" + obj + ".dat";
     write_trace(p, dat, tr);
     z.series.push_back({dat, 1, 8, obj, style(static_cast<int>(i) + 1)});
-    Panel e{obj + ": squeeze error", "time [s]", "f - f_d [N]", {}, false, {"set yrange [-12:12]"}, {}};
+    Panel e{obj + ": squeeze error", "time [s]", "f - f_d [N]", {}, false, {"set xrange [0:50]", "set yrange [-12:12]"}, {}};
     e.series = {{dat, 1, 6, "e_L", style(1)}, {dat, 1, 7, "e_R", style(2)}};
     force.push_back(e);
     const std::string paper = obj == std::string("cooler")
@@ -391,7 +392,7 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   write_trace(p, id + "_on.dat", t_on);
   write_trace(p, id + "_off.dat", t_off);
   Figure f = figure(id + "_" + scenario, title, 3, 1);
-  f.height_px = 760;
+  f.height_px = 700;
   const std::string c = tag + "-C (compensated)", uc = tag + "-UC (uncompensated)";
   Panel roll{"object roll about x_B (true)", "time [s]", "roll [deg]", {}, false, {}, {}};
   roll.series = {{id + "_on.dat", 1, 9, c, style(1)}, {id + "_off.dat", 1, 9, uc, style(2, true)}};
@@ -419,8 +420,9 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
     p.rows.push_back({fig, tag + "-UC: failure time without compensation", t_fail, "~12 s (Sec. VI.B, Fig. 21)"});
   } else {
     std::string sp;
-    for (double t : spikes(t_on, 5.0, 3.0)) sp.append(sp.empty() ? "" : ", ").append(fmt("%.1f", t));
-    p.rows.push_back({fig, tag + "-C: squeeze-error spikes > 5 N (ball hits a wall) [s]", sp.empty() ? "none" : sp,
+    // After the lift has settled (the squeeze transient of the grasp itself is not an impact).
+    for (double t : spikes(t_on, on.t_lift_s + 2.0, 5.0, 3.0)) sp.append(sp.empty() ? "" : ", ").append(fmt("%.1f", t));
+    p.rows.push_back({fig, tag + "-C: squeeze-error spikes > 5 N after the lift (the ball hits a wall) [s]", sp.empty() ? "none" : sp,
                       "~5, 27 and 48 s (Fig. 22 caption)"});
   }
   p.json[id] = {{"compensated", {{"status", on.status}, {"squeeze_error_rms_n", on.squeeze_error_rms_n}, {"squeeze_error_max_n", on.squeeze_error_max_n}, {"fault", fault_text(on)}}},
@@ -468,11 +470,17 @@ struct PaperArgs {
 
 std::string table_markdown(const Paper& p) {
   std::string s = "| figure | quantity | simulator | paper |\n|---|---|---|---|\n";
-  for (const Row& r : p.rows) {
-    std::string paper = r.paper;
-    std::replace(paper.begin(), paper.end(), '|', '/');
-    s.append("| ").append(r.figure).append(" | ").append(r.quantity).append(" | ").append(r.simulator).append(" | ").append(paper).append(" |\n");
-  }
+  const auto cell = [](const std::string& x) {
+    std::string o;
+    for (char c : x) {
+      if (c == '|') o.push_back('\\');
+      o.push_back(c);
+    }
+    return o;
+  };
+  for (const Row& r : p.rows)
+    s.append("| ").append(cell(r.figure)).append(" | ").append(cell(r.quantity)).append(" | ").append(cell(r.simulator))
+        .append(" | ").append(cell(r.paper)).append(" |\n");
   return s;
 }
 

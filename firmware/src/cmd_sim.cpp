@@ -394,8 +394,8 @@ RunMetadata sim_metadata(const SimArgs& a) {
   m.faults = a.faults;
   const auto g = [&m](const std::string& k, double v, const std::string& unit) {
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%g %s", v, unit.c_str());
-    m.gains.emplace_back(k, buf);
+    std::snprintf(buf, sizeof buf, "%g", v);
+    m.gains.emplace_back(k, unit.empty() ? std::string(buf) : std::string(buf).append(" ").append(unit));
   };
   g("joint speed limit", a.joint_speed_deg_s, "deg/s");
   if (!a.scenario.empty() && a.scenario != "locate") {
@@ -406,7 +406,7 @@ RunMetadata sim_metadata(const SimArgs& a) {
     m.gains.emplace_back("load compensation", a.compensation);
     m.gains.emplace_back("load estimate", a.load_estimate);
   }
-  g("dead time", a.dead_time_min_ms, "ms (min)");
+  g("dead time min", a.dead_time_min_ms, "ms");
   g("dead time max", a.dead_time_max_ms, "ms");
   g("time constant", a.time_constant_ms, "ms");
   g("joint noise", a.noise_rad, "rad");

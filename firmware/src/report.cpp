@@ -280,14 +280,18 @@ std::string describe(const RunMetadata& m) {
     s.append(" | faults");
     for (const auto& f : m.faults) s.append(" ").append(f);
   }
-  if (!m.gains.empty()) {
-    s.append("\n");
-    bool first = true;
-    for (const auto& [k, v] : m.gains) {
-      if (!first) s.append(", ");
-      s.append(k).append(" ").append(v);
-      first = false;
+  // Gains on lines of at most ~120 characters (figure titles).
+  std::size_t line = 0;
+  for (const auto& [k, v] : m.gains) {
+    const std::string item = k + " " + v;
+    if (line == 0 || line + item.size() > 120) {
+      s.append("\n");
+      line = 0;
+    } else {
+      s.append(", ");
     }
+    s.append(item);
+    line += item.size() + 2;
   }
   return s;
 }
@@ -493,8 +497,10 @@ std::array<std::vector<double>, 6> pose_columns(const TelemetryTable& t, const s
   const auto& qy = t.col(prefix + "_qy");
   const auto& qz = t.col(prefix + "_qz");
   for (std::size_t r = 0; r < t.rows(); ++r) {
-    const auto e = rpy_deg(qw[r], qx[r], qy[r], qz[r]);
-    const bool ok = std::isfinite(e[0]);
+    // A zero quaternion, or a position exactly at the origin, is "no pose yet" (before the grasp).
+    auto e = rpy_deg(qw[r], qx[r], qy[r], qz[r]);
+    const bool ok = std::isfinite(e[0]) && !(px[r] == 0.0 && py[r] == 0.0 && pz[r] == 0.0);
+    if (!ok) e = {kNaN, kNaN, kNaN};
     out[0].push_back(ok ? px[r] * 1e3 : kNaN);
     out[1].push_back(ok ? py[r] * 1e3 : kNaN);
     out[2].push_back(ok ? pz[r] * 1e3 : kNaN);
