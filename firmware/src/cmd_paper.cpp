@@ -74,8 +74,8 @@ Figure figure(const std::string& name, const std::string& title, int rows, int c
   f.subtitle = "dualarm paper (simulator, lockstep, seed 1)";
   f.rows = rows;
   f.cols = cols;
-  f.width_px = 900;
-  f.height_px = 560;
+  f.width_px = 800;
+  f.height_px = 500;
   f.svg = false;
   return f;
 }
@@ -350,7 +350,7 @@ std::string fault_text(const GraspSimSummary& s) {
 void fig20(Paper& p) {
   const std::array<const char*, 5> objects{"cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"};
   Figure f = figure("fig20_setpoints", "Fig. 20: the Fig. 19 set-point sequence, every Table I object", 3, 2);
-  f.height_px = 720;
+  f.height_px = 640;
   Panel z{"object height (true)", "time [s]", "z_B [mm]", {}, false, {"set xrange [0:50]"}, {}};
   nlohmann::json j = nlohmann::json::object();
   std::vector<Panel> force;
@@ -392,7 +392,7 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   write_trace(p, id + "_on.dat", t_on);
   write_trace(p, id + "_off.dat", t_off);
   Figure f = figure(id + "_" + scenario, title, 3, 1);
-  f.height_px = 700;
+  f.height_px = 620;
   const std::string c = tag + "-C (compensated)", uc = tag + "-UC (uncompensated)";
   Panel roll{"object roll about x_B (true)", "time [s]", "roll [deg]", {}, false, {}, {}};
   roll.series = {{id + "_on.dat", 1, 9, c, style(1)}, {id + "_off.dat", 1, 9, uc, style(2, true)}};
@@ -411,7 +411,7 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   p.figures.push_back({id, f.name, f.title, ""});
   const std::string fig = id == "fig21" ? "Fig. 21" : "Fig. 22";
   p.rows.push_back({fig, tag + "-C: squeeze error, outcome", squeeze_numbers(on) + "; " + fault_text(on),
-                    id == "fig21" ? "held (Fig. 21); no numbers" : "completed; impact spikes (Fig. 22b); no numbers"});
+                    id == "fig21" ? "did not fail (only PT-UC failed, Fig. 21 caption); no numbers" : "completed; impact spikes (Fig. 22b); no numbers"});
   p.rows.push_back({fig, tag + "-UC: squeeze error, outcome", squeeze_numbers(off) + "; " + fault_text(off),
                     id == "fig21" ? "failed at ~12 s due to force overshoot (Fig. 21 caption)" : "completed; impact spikes (Fig. 22b); no numbers"});
   if (id == "fig21") {

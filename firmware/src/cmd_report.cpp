@@ -38,7 +38,7 @@ void add_report_command(CLI::App& app, CommandContext& ctx) {
   CLI::App* cmd = app.add_subcommand(
       "report", "Plot one run from its telemetry CSV with gnuplot: PNG and SVG figures, index.html and summary.json "
                 "(docs/reports.md)");
-  cmd->add_option("log", a->log, "telemetry CSV written by `dualarm sim --log` (its LOG.meta.json is read if present)")
+  cmd->add_option("log", a->log, "telemetry CSV written by `dualarm sim --log` (its sidecar LOG.meta.json, e.g. run.csv.meta.json, is read if present)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "output folder (default: LOG without .csv, plus _report)");
