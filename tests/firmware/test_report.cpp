@@ -147,6 +147,35 @@ TEST(Report, AFreeMotionRunFromTheSimulatorIsReportedWithoutGraspFigures) {
   expect_references_exist(d / "rep");
 }
 
+// The columns the operator issue appends (sup_state, obj_cmd_*): read by name, the Fig. 23 figure is made.
+TEST(Report, OperatorColumnsAtTheEndGiveTheCommandFigure) {
+  REQUIRE_GNUPLOT();
+  const fs::path d = fresh_dir("operator");
+  write_log(d / "base.csv", 300);
+  std::ifstream in(d / "base.csv");
+  std::ofstream out(d / "run.csv");
+  std::string line;
+  bool header = true;
+  int i = 0;
+  while (std::getline(in, line)) {
+    if (header) {
+      out << line << ",sup_state,obj_cmd_x,obj_cmd_y,obj_cmd_z,obj_cmd_qw,obj_cmd_qx,obj_cmd_qy,obj_cmd_qz\n";
+      header = false;
+    } else {
+      out << line << ",3,0.6," << 0.0001 * i++ << ",1.01,1,0,0,0\n";
+    }
+  }
+  out.close();
+  ReportOptions o;
+  o.log_path = (d / "run.csv").string();
+  o.out_dir = (d / "out").string();
+  const ReportResult r = write_report(o);
+  EXPECT_TRUE(r.warnings.empty());
+  EXPECT_GT(fs::file_size(d / "out" / "operator.png"), 1000U);
+  EXPECT_TRUE(fs::exists(d / "out" / "operator.svg"));
+  expect_references_exist(d / "out");
+}
+
 TEST(Report, AMissingRequiredColumnIsNamed) {
   const fs::path d = fresh_dir("missing");
   write_log(d / "run.csv", 20);
