@@ -151,6 +151,7 @@ void fig8(Paper& p) {
   const std::array<double, 3> zf{0.10, 0.15, 0.20};
   std::vector<std::vector<double>> cols;
   Figure f = figure("fig8_zeta_f", "Fig. 8: squeeze error after a 35 -> 20 N set-point step, for three zeta_f", 1, 1);
+  f.subtitle = "1-D plant of eq. 8: M 2 kg, k 15000 N/m, c 50 N s/m | eq. 7 schedule, eta_1 - eta_d 10 N, dead zone 0.3 N";
   Panel pan{"1-D squeeze loop, 120 ms dead time, 50 ms lag, K_f = 4e-4 m/s/N, k = 15000 N/m", "time [s]",
             "squeeze error e_L [N]", {}, false, {"set xrange [0:6]"}, {}};
   nlohmann::json j = nlohmann::json::array();
@@ -199,6 +200,8 @@ void locate_figure(Paper& p, const std::string& id, const std::string& object, c
                   "t_s left_e_p_xyz_mm left_e_R_xyz_rad right_e_p_xyz_mm right_e_R_xyz_rad (against the true object's pre-grasp poses)",
                   cols);
   Figure f = figure(name, id == "fig17" ? "Fig. 17: visual servoing, " + what : "Fig. 18: visual servoing, " + what, 2, 2);
+  f.subtitle = "object " + object + " | scenario locate | lockstep | seed 1 | stand-off " + fmt("%g m", o.servo.standoff_m) +
+               ", joint speed limit 20 deg/s, camera 29.4 Hz with 60 ms latency";
   for (int a = 0; a < 2; ++a) {
     const std::string arm = a == 0 ? "left" : "right";
     Panel pos{arm + " tool position error", "time [s]", "error [mm]", {}, false, {}, {}};
@@ -245,6 +248,9 @@ void fig18(Paper& p) {
 }
 
 // ------------------------------------------------------------------ grasp scenarios (Figs. 20-22)
+
+const std::string kGraspGains =
+    "lockstep | seed 1 | K_f 8e-4 m/s/N (capped by the object's stiffness), zeta_f 0.15, joint speed limit 20 deg/s";
 
 GraspSimSummary grasp_run(Paper& p, const std::string& scenario, const std::string& object, bool compensation,
                           const std::string& log) {
@@ -350,6 +356,7 @@ std::string fault_text(const GraspSimSummary& s) {
 void fig20(Paper& p) {
   const std::array<const char*, 5> objects{"cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"};
   Figure f = figure("fig20_setpoints", "Fig. 20: the Fig. 19 set-point sequence, every Table I object", 3, 2);
+  f.subtitle = "scenario setpoints | " + kGraspGains + ", eta_s 20 N";
   f.height_px = 640;
   Panel z{"object height (true)", "time [s]", "z_B [mm]", {}, false, {"set xrange [0:50]"}, {}};
   nlohmann::json j = nlohmann::json::object();
@@ -392,6 +399,7 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   write_trace(p, id + "_on.dat", t_on);
   write_trace(p, id + "_off.dat", t_off);
   Figure f = figure(id + "_" + scenario, title, 3, 1);
+  f.subtitle = "object " + object + " | scenario " + scenario + " | " + kGraspGains + ", eta_s 40 N";
   f.height_px = 620;
   const std::string c = tag + "-C (compensated)", uc = tag + "-UC (uncompensated)";
   Panel roll{"object roll about x_B (true)", "time [s]", "roll [deg]", {}, false, {}, {}};

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -227,6 +228,22 @@ TEST(Report, ATruncatedLastRowIsDroppedWithAWarningAndTheRestReported) {
   EXPECT_NE(html.find("No metadata"), std::string::npos);
   EXPECT_TRUE(fs::exists(d / "out" / "squeeze.png"));
   expect_references_exist(d / "out");
+}
+
+TEST(Report, WithoutGnuplotTheErrorNamesThePackage) {
+  const fs::path d = fresh_dir("nognuplot");
+  write_log(d / "run.csv", 20);
+  ::setenv("DUALARM_GNUPLOT", "/nonexistent/gnuplot", 1);
+  ReportOptions o;
+  o.log_path = (d / "run.csv").string();
+  o.out_dir = (d / "out").string();
+  try {
+    (void)write_report(o);
+    ADD_FAILURE() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("gnuplot-nox"), std::string::npos) << e.what();
+  }
+  ::unsetenv("DUALARM_GNUPLOT");
 }
 
 TEST(Report, AnEmptyOrForeignFileIsAnInputError) {
