@@ -544,7 +544,7 @@ ReportResult write_report(const ReportOptions& o) {
       meta ? describe(*meta) : std::string("no metadata (").append(file_name(metadata_path(o.log_path))).append(" not found)");
   const std::size_t n = t.rows();
   // Dense curves (15 joints) are thinned to at most ~20000 points; forces and poses keep every row.
-  const std::size_t stride = std::max<std::size_t>(1, n / 20000);
+  const std::size_t stride = std::max<std::size_t>(1, (n + 19999) / 20000);
   const auto thin = [&](const std::vector<double>& v, double scale) {
     std::vector<double> out;
     for (std::size_t r = 0; r < n; r += stride) out.push_back(v[r] * scale);
@@ -783,13 +783,15 @@ ReportResult write_report(const ReportOptions& o) {
       }
       bool wall = false;
       for (double v : t.col("wake_latency_us")) wall = wall || (std::isfinite(v) && v != 0.0);
-      const char* names[3] = {"wake_latency_us", "compute_us", "period_us"};
-      const char* titles[3] = {"wake latency (wake - deadline)", "compute time per cycle", "period (wake - previous wake)"};
-      for (int k = 0; k < 3; ++k) {
+      const std::array<const char*, 3> names{"wake_latency_us", "compute_us", "period_us"};
+      const std::array<const char*, 3> titles{"wake latency (wake - deadline)", "compute time per cycle",
+                                              "period (wake - previous wake)"};
+      const std::array<const char*, 3> xlabels{"wake latency [us]", "compute time [us]", "period [us]"};
+      for (std::size_t k = 0; k < 3; ++k) {
         const auto h = histogram(t.col(names[k]));
         const std::string file = std::string("timing_").append(names[k]).append(".dat");
-        Panel p{titles[k], std::string(names[k] == std::string("period_us") ? "period" : names[k] == std::string("compute_us") ? "compute time" : "wake latency").append(" [us]"),
-                "cycles", {}, false, {"set style fill solid 0.6", "set boxwidth 0.9 relative", "set logscale y", "set yrange [0.8:*]"}, {}};
+        Panel p{titles[k], xlabels[k], "cycles", {}, false,
+                {"set style fill solid 0.6", "set boxwidth 0.9 relative", "set logscale y", "set yrange [0.8:*]"}, {}};
         const Stats st = stats_of(t.col(names[k]));
         timing_json[names[k]] = {{"p50", finite_or_null(st.p50)}, {"p99", finite_or_null(st.p99)}, {"max", finite_or_null(st.max)}, {"n", st.n}};
         if (h[0].empty()) {
@@ -852,10 +854,12 @@ ReportResult write_report(const ReportOptions& o) {
     double s2 = 0.0, mx = 0.0;
     std::size_t k = 0;
     const auto& ph = t.col("grasp_phase");
+    const std::array<std::pair<const std::vector<double>*, const std::vector<double>*>, 2> pads{
+        {{&t.col("squeeze_l_n"), &t.col("squeeze_setpoint_l_n")}, {&t.col("squeeze_r_n"), &t.col("squeeze_setpoint_r_n")}}};
     for (std::size_t r = 0; r < n; ++r) {
       if (ph[r] != 2.0) continue;
-      for (const auto& [f, d] : {std::pair{"squeeze_l_n", "squeeze_setpoint_l_n"}, std::pair{"squeeze_r_n", "squeeze_setpoint_r_n"}}) {
-        const double e = t.col(f)[r] - t.col(d)[r];
+      for (const auto& [f, d] : pads) {
+        const double e = (*f)[r] - (*d)[r];
         if (!std::isfinite(e)) continue;
         s2 += e * e;
         mx = std::max(mx, std::abs(e));
