@@ -151,7 +151,7 @@ void fig8(Paper& p) {
   const std::array<double, 3> zf{0.10, 0.15, 0.20};
   std::vector<std::vector<double>> cols;
   Figure f = figure("fig8_zeta_f", "Fig. 8: squeeze error after a 35 -> 20 N set-point step, for three zeta_f", 1, 1);
-  f.subtitle = "1-D plant of eq. 8: M 2 kg, k 15000 N/m, c 50 N s/m | eq. 7 schedule, eta_1 - eta_d 10 N, dead zone 0.3 N";
+  f.subtitle = "1-D plant of eq. 8: M 2 kg, k 15000 N/m, c 50 N s/m\neq. 7 schedule, eta_1 - eta_d 10 N, dead zone 0.3 N";
   Panel pan{"1-D squeeze loop, 120 ms dead time, 50 ms lag, K_f = 4e-4 m/s/N, k = 15000 N/m", "time [s]",
             "squeeze error e_L [N]", {}, false, {"set xrange [0:6]"}, {}};
   nlohmann::json j = nlohmann::json::array();
@@ -200,7 +200,7 @@ void locate_figure(Paper& p, const std::string& id, const std::string& object, c
                   "t_s left_e_p_xyz_mm left_e_R_xyz_rad right_e_p_xyz_mm right_e_R_xyz_rad (against the true object's pre-grasp poses)",
                   cols);
   Figure f = figure(name, id == "fig17" ? "Fig. 17: visual servoing, " + what : "Fig. 18: visual servoing, " + what, 2, 2);
-  f.subtitle = "object " + object + " | scenario locate | lockstep | seed 1 | stand-off " + fmt("%g m", o.servo.standoff_m) +
+  f.subtitle = "object " + object + " | scenario locate | lockstep | seed 1\nstand-off " + fmt("%g m", o.servo.standoff_m) +
                ", joint speed limit 20 deg/s, camera 29.4 Hz with 60 ms latency";
   for (int a = 0; a < 2; ++a) {
     const std::string arm = a == 0 ? "left" : "right";
@@ -250,7 +250,7 @@ void fig18(Paper& p) {
 // ------------------------------------------------------------------ grasp scenarios (Figs. 20-22)
 
 const std::string kGraspGains =
-    "lockstep | seed 1 | K_f 8e-4 m/s/N (capped by the object's stiffness), zeta_f 0.15, joint speed limit 20 deg/s";
+    "lockstep | seed 1\nK_f 8e-4 m/s/N (capped by the object's stiffness), zeta_f 0.15, joint speed limit 20 deg/s";
 
 GraspSimSummary grasp_run(Paper& p, const std::string& scenario, const std::string& object, bool compensation,
                           const std::string& log) {
