@@ -411,8 +411,8 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   err.series = {{id + "_on.dat", 1, 6, c + " e_L", style(1)}, {id + "_on.dat", 1, 7, c + " e_R", style(3)},
                 {id + "_off.dat", 1, 6, uc + " e_L", style(2, true)}, {id + "_off.dat", 1, 7, uc + " e_R", style(4, true)}};
   // Fault markers of the uncompensated run.
-  for (const auto& fl : off.faults) f.markers.push_back({fl.t_s, uc + ": " + fl.code});
-  for (const auto& fl : on.faults) f.markers.push_back({fl.t_s, c + ": " + fl.code});
+  for (const auto& fl : off.faults) f.markers.push_back({fl.t_s, tag + "-UC " + fl.code});
+  for (const auto& fl : on.faults) f.markers.push_back({fl.t_s, tag + "-C " + fl.code});
   roll.time_axis = force.time_axis = err.time_axis = true;
   f.panels = {roll, force, err};
   render_figure(p.dir, f);

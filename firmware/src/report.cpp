@@ -323,7 +323,7 @@ std::string gnuplot_script(const Figure& f) {
         s.append("set arrow ").append(std::to_string(tag)).append(" from ").append(num(m.t_s)).append(", graph 0 to ")
             .append(num(m.t_s)).append(", graph 1 nohead lc rgb \"#d62728\" dt 3 lw 1\n");
         s.append("set label ").append(std::to_string(100 + tag)).append(" ").append(gq(m.label)).append(" at ")
-            .append(num(m.t_s)).append(", graph 0.98 rotate by 90 right offset -0.6,0 tc rgb \"#d62728\" font \",7\"\n");
+            .append(num(m.t_s)).append(", graph 0.93 left offset 0.4,0 tc rgb \"#d62728\" font \",7\"\n");
         ++tag;
       }
     }
