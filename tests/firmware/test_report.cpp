@@ -177,6 +177,37 @@ TEST(Report, OperatorColumnsAtTheEndGiveTheCommandFigure) {
   expect_references_exist(d / "out");
 }
 
+// Only the required columns: the optional figures are skipped, each naming what is missing.
+TEST(Report, MissingOptionalGroupsSkipTheirFiguresAndSayWhy) {
+  REQUIRE_GNUPLOT();
+  const fs::path d = fresh_dir("optional");
+  write_log(d / "base.csv", 50);
+  const TelemetryTable full = read_telemetry_csv((d / "base.csv").string());
+  const std::vector<std::string> keep = required_report_columns();
+  {
+    std::ofstream out(d / "run.csv");
+    for (std::size_t i = 0; i < keep.size(); ++i) out << (i > 0 ? "," : "") << keep[i];
+    out << "\n";
+    for (std::size_t r = 0; r < full.rows(); ++r) {
+      for (std::size_t i = 0; i < keep.size(); ++i) out << (i > 0 ? "," : "") << full.col(keep[i])[r];
+      out << "\n";
+    }
+  }
+  ReportOptions o;
+  o.log_path = (d / "run.csv").string();
+  o.out_dir = (d / "out").string();
+  const ReportResult r = write_report(o);
+  for (const auto& f : r.figures) {
+    const bool required = f.name == "joints" || f.name == "arm_errors";
+    EXPECT_EQ(f.made, required) << f.name;
+    if (!required) {
+      EXPECT_NE(f.note.find("not plotted"), std::string::npos) << f.name;
+    }
+  }
+  EXPECT_NE(slurp(d / "out" / "index.html").find("squeeze_l_n"), std::string::npos);
+  expect_references_exist(d / "out");
+}
+
 TEST(Report, AMissingRequiredColumnIsNamed) {
   const fs::path d = fresh_dir("missing");
   write_log(d / "run.csv", 20);
