@@ -5,6 +5,12 @@ list(REMOVE_ITEM DUALARM_FIRMWARE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.c
 add_library(dualarm_firmware ${DUALARM_FIRMWARE_SOURCES})
 add_library(dualarm::firmware ALIAS dualarm_firmware)
 target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The built-in operator script of `dualarm sim` (the whole scenario), from config/operators/.
+file(READ ${PROJECT_SOURCE_DIR}/config/operators/mission.yaml DUALARM_MISSION_OPERATOR_YAML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/operators/mission.yaml)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/builtin_operator.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/dualarm/firmware/builtin_operator.hpp @ONLY)
+target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(dualarm_firmware
   PUBLIC dualarm::control dualarm::drivers dualarm::hostsim dualarm::config dualarm::vision Threads::Threads
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json dualarm_warnings)
@@ -12,3 +18,15 @@ target_link_libraries(dualarm_firmware
 add_executable(dualarm src/main.cpp)
 target_link_libraries(dualarm PRIVATE dualarm::firmware CLI11::CLI11 dualarm_warnings)
 install(TARGETS dualarm RUNTIME DESTINATION bin)
+
+# The systemd service unit (config/systemd/dualarm.service.in, docs/realtime.md): starts
+# `dualarm run --config /etc/dualarm/dualarm.yaml` with LimitRTPRIO, LimitMEMLOCK=infinity,
+# CPUAffinity and Restart=no. Its own component, so `cmake --install BUILD --component systemd`
+# installs it alone.
+set(DUALARM_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
+    "Where the systemd unit is installed, relative to the install prefix")
+set(DUALARM_INSTALL_BINDIR "${CMAKE_INSTALL_PREFIX}/bin")
+configure_file(${PROJECT_SOURCE_DIR}/config/systemd/dualarm.service.in
+               ${PROJECT_BINARY_DIR}/config/systemd/dualarm.service @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/config/systemd/dualarm.service
+        DESTINATION ${DUALARM_SYSTEMD_UNIT_DIR} COMPONENT systemd)

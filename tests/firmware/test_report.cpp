@@ -132,7 +132,7 @@ TEST(Report, AFreeMotionRunFromTheSimulatorIsReportedWithoutGraspFigures) {
   REQUIRE_GNUPLOT();
   const fs::path d = fresh_dir("cli");
   const std::string dir = (d / "rep").string();
-  std::vector<std::string> args{"dualarm", "sim", "--duration-s", "0.6", "--quiet", "--report", dir};
+  std::vector<std::string> args{"dualarm", "sim", "--scenario", "reach", "--duration-s", "0.6", "--quiet", "--report", dir};
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   const int rc = run_cli(static_cast<int>(argv.size()), argv.data());
@@ -144,7 +144,7 @@ TEST(Report, AFreeMotionRunFromTheSimulatorIsReportedWithoutGraspFigures) {
   EXPECT_FALSE(fs::exists(d / "rep" / "squeeze.png"));
   const std::string html = slurp(d / "rep" / "index.html");
   EXPECT_NE(html.find("no grasp in this log"), std::string::npos);
-  EXPECT_NE(html.find("free motion"), std::string::npos);
+  EXPECT_NE(html.find("reach (free motion)"), std::string::npos);
   expect_references_exist(d / "rep");
 }
 

@@ -51,7 +51,7 @@ struct TelemetryTable {
 
 /// The run's description, from the sidecar `LOG.meta.json` written by `dualarm sim --log`.
 struct RunMetadata {
-  std::string scenario = "free motion";  ///< grasp scenario name or "free motion"
+  std::string scenario = "reach (free motion)";  ///< the --scenario name, "mission", or "reach (free motion)"
   std::string object;                    ///< object name (grasp scenarios)
   std::string mode = "lockstep";         ///< lockstep | realtime | wire
   std::uint64_t seed = 0;
