@@ -3,15 +3,17 @@
 // a table of the key numbers beside what the paper reports (docs/paper.md).
 //
 // One experiment = one function `void figNN(Paper&)` in kExperiments below: it runs the scenario,
-// writes its data files and figure into the output folder, and appends rows to the table. Adding
-// Fig. 23 (the operator scenario) is one such function.
+// writes its data files and figure into the output folder, and appends rows to the table.
 #include "commands.hpp"
 
 #include <dualarm/control/force_control.hpp>
+#include <dualarm/firmware/builtin_operator.hpp>
 #include <dualarm/firmware/grasp_sim.hpp>
 #include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/firmware/mission.hpp>
 #include <dualarm/firmware/report.hpp>
 #include <dualarm/hostsim/objects.hpp>
+#include <dualarm/hostsim/simulated_operator.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
 
 #include <CLI/CLI.hpp>
@@ -448,13 +450,85 @@ void fig22(Paper& p) {
                 "Fig. 22: Plastic Bucket with a loose 0.9 kg ball, sinusoidal tilt, with and without compensation", "PB");
 }
 
+// Fig. 23: the whole scenario (locate, grasp, home, then the simulated operator's gesture
+// teleoperation with the built-in script config/operators/mission.yaml) with the Plastic Tub and a
+// 0.9 kg mass fixed to an interior wall; the operator's command against the object.
 void fig23(Paper& p) {
-  // Needs the operator (gesture teleoperation) scenario: not in this build. Not faked.
-  const std::string why = "Fig. 23: not available in this build (needs the operator scenario)";
-  p.rows.push_back({"Fig. 23", "Plastic Tub with 0.9 kg inside, gesture teleoperation", "not available in this build (needs the operator scenario)",
-                    "tracks the user's command with the saturated (linear) convergence of Fig. 20; minimal force error (Sec. VI.B)"});
-  p.figures.push_back({"fig23", "", "Fig. 23: gesture teleoperation of the Plastic Tub", why});
-  p.json["fig23"] = {{"status", "not_available"}, {"reason", why}};
+  MissionSimOptions o;
+  hostsim::ObjectParams obj = hostsim::built_in_object("plastic_tub");
+  const control::Vector3d toward_left = (obj.contacts[0].p_O - obj.contacts[1].p_O).normalized();
+  obj.fixed_mass = hostsim::FixedMass{0.9, 0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O) + 0.08 * toward_left};
+  obj.name = "plastic_tub_with_0.9kg";
+  o.object = obj;
+  o.layout = hostsim::built_in_tag_layout("plastic_tub");
+  o.seed = 1;
+  for (auto& sensor : o.world.sensors) sensor.seed = 1;
+  o.cycle.squeeze.setpoint_n = 20.0;
+  o.cycle.squeeze.gain_m_s_n = 8e-4;
+  const hostsim::OperatorScript script =
+      hostsim::parse_operator_script(kBuiltInMissionOperatorYaml, "built-in operator (config/operators/mission.yaml)");
+  hostsim::SimulatedOperator op(script);
+  o.operator_feed = {&op, [q = &op](std::int64_t t) { q->advance_to(t); }, op.duration_s(), "built-in"};
+  const std::string log = (fs::path(p.dir) / "fig23_mission.csv").string();
+  o.log_path = log;
+  RunMetadata m;
+  m.scenario = "mission";
+  m.object = obj.name;
+  m.seed = 1;
+  m.gains = {{"operator", "built-in (config/operators/mission.yaml)"}, {"squeeze set-point eta_s", "20 N"},
+             {"K_f (before the stiffness cap)", "0.0008 m/s/N"}, {"zeta_f", "0.15"}, {"load compensation", "on"}};
+  m.command_line = current_command_line();
+  write_run_metadata(log, m);
+  const MissionSummary s = run_mission_sim(p.model, o);
+  progress(p, "mission " + obj.name + ": " + s.status + ", final state " + s.final_state + fmt(", %.1f s simulated", s.simulated_time_s));
+
+  const TelemetryTable tb = read_telemetry_csv(log);
+  const auto cmd = pose_mm_deg(tb, "obj_cmd");
+  const auto tru = pose_mm_deg(tb, "obj_true");
+  const Trace tr = trace_of(log);
+  std::vector<std::vector<double>> cols{tb.col("t_s")};
+  for (const auto& v : cmd) cols.push_back(v);
+  for (const auto& v : tru) cols.push_back(v);
+  cols.push_back(tr.eL);
+  cols.push_back(tr.eR);
+  cols.push_back(tb.col("sup_state"));
+  write_data_file(p.dir, "fig23_mission.dat",
+                  "t_s cmd_x_mm cmd_y_mm cmd_z_mm cmd_roll_deg cmd_pitch_deg cmd_yaw_deg true_x_mm true_y_mm true_z_mm "
+                  "true_roll_deg true_pitch_deg true_yaw_deg e_L_n e_R_n sup_state",
+                  cols);
+  Figure f = figure("fig23_teleoperation", "Fig. 23: gesture teleoperation of the Plastic Tub with 0.9 kg inside", 3, 1);
+  f.subtitle = "object " + obj.name + " | whole scenario, built-in operator | lockstep | seed 1\n" +
+               "eta_s 20 N, K_f 8e-4 m/s/N (capped by the object's stiffness), zeta_f 0.15, joint speed limit 20 deg/s";
+  f.height_px = 620;
+  for (const auto& tn : s.transitions)
+    if (tn.to == "teleop" || tn.from == "teleop") f.markers.push_back({tn.t_s, tn.to});
+  Panel pos{"object position: operator command (dashed) and true (solid)", "time [s]", "position in B [mm]", {}, true, {}, {}};
+  Panel rot{"object orientation: command (dashed) and true (solid)", "time [s]", "angle [deg]", {}, true, {}, {}};
+  const std::array<const char*, 6> ax{"x", "y", "z", "roll", "pitch", "yaw"};
+  for (int k = 0; k < 6; ++k) {
+    Panel& pan = k < 3 ? pos : rot;
+    const int c = k % 3 + 1;
+    pan.series.push_back({"fig23_mission.dat", 1, 8 + k, ax[static_cast<std::size_t>(k)], style(c)});
+    pan.series.push_back({"fig23_mission.dat", 1, 2 + k, "", style(c, true)});
+  }
+  Panel err{"squeeze error f - f_d", "time [s]", "error [N]", {}, true, {"set yrange [-15:15]"}, {}};
+  err.series = {{"fig23_mission.dat", 1, 14, "e_L", style(1)}, {"fig23_mission.dat", 1, 15, "e_R", style(2)}};
+  f.panels = {pos, rot, err};
+  render_figure(p.dir, f);
+  p.figures.push_back({"fig23", f.name, f.title, ""});
+  p.rows.push_back({"Fig. 23", obj.name + ": outcome of the whole scenario", s.status + ", final state " + s.final_state +
+                                                                                 (s.cause != "none" ? ", loop break " + s.cause : ""),
+                    "grasp held throughout (Sec. VI.B)"});
+  p.rows.push_back({"Fig. 23", "tracking: true object against the operator's command (teleoperation)",
+                    fmt("rms %.1f mm", s.tracking_error_rms_m * 1e3) + fmt(", max %.1f mm", s.tracking_error_max_m * 1e3) +
+                        fmt("; rms %.3f rad", s.tracking_error_rms_rad) + fmt(", max %.3f rad", s.tracking_error_max_rad) +
+                        fmt(" over %.2f m commanded", s.operator_travel_m),
+                    "\"tries to keep up\" with the same saturated (linear) convergence as Fig. 20 (Sec. VI.B); no numbers"});
+  p.rows.push_back({"Fig. 23", "squeeze error while carried", fmt("rms %.2f N", s.squeeze_error_rms_n) + fmt(", peak %.2f N", s.squeeze_error_max_n),
+                    "\"minimal force error\" (Fig. 23c); no numbers"});
+  p.json["fig23"] = {{"status", s.status}, {"final_state", s.final_state}, {"tracking_error_rms_m", s.tracking_error_rms_m},
+                     {"tracking_error_max_m", s.tracking_error_max_m}, {"squeeze_error_rms_n", s.squeeze_error_rms_n},
+                     {"squeeze_error_max_n", s.squeeze_error_max_n}};
 }
 
 struct Experiment {
@@ -561,7 +635,7 @@ int run(const PaperArgs& a) {
 void add_paper_command(CLI::App& app, CommandContext& ctx) {
   auto a = std::make_shared<PaperArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "paper", "Rerun the paper's experiments (Figs. 8, 17, 18, 20, 21, 22; 23 when available) in the simulator, lockstep, "
+      "paper", "Rerun the paper's experiments (Figs. 8, 17, 18, 20, 21, 22, 23) in the simulator, lockstep, "
                "and write each figure plus a table of key numbers beside the paper's (docs/paper.md)");
   cmd->add_option("--out", a->out, "output folder")->capture_default_str();
   cmd->add_option("--only", a->only, "comma-separated subset: fig8, fig17, fig18, fig20, fig21, fig22, fig23")

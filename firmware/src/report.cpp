@@ -487,7 +487,9 @@ std::array<double, 3> rpy_deg(double w, double x, double y, double z) {
 
 // Pose columns (prefix_x.. prefix_qz) -> x,y,z [mm], roll,pitch,yaw [deg]; all NaN where the
 // quaternion is zero (no estimate yet).
-std::array<std::vector<double>, 6> pose_columns(const TelemetryTable& t, const std::string& prefix) {
+}  // namespace
+
+std::array<std::vector<double>, 6> pose_mm_deg(const TelemetryTable& t, const std::string& prefix) {
   std::array<std::vector<double>, 6> out;
   const auto& px = t.col(prefix + "_x");
   const auto& py = t.col(prefix + "_y");
@@ -507,6 +509,12 @@ std::array<std::vector<double>, 6> pose_columns(const TelemetryTable& t, const s
     for (std::size_t k = 0; k < 3; ++k) out[3 + k].push_back(e[k]);
   }
   return out;
+}
+
+namespace {
+
+std::array<std::vector<double>, 6> pose_columns(const TelemetryTable& t, const std::string& prefix) {
+  return pose_mm_deg(t, prefix);
 }
 
 bool has_all(const TelemetryTable& t, const std::string& prefix) {

@@ -39,7 +39,7 @@ fs::path fresh_dir(const std::string& name) {
 
 // A short synthetic grasp log from the real csv_header()/write_csv_row(): 1.2 s at 500 Hz, a
 // grasp from 0.2 s with squeeze and object poses, and a slip latched at 1.0 s.
-void write_log(const fs::path& path, std::size_t rows = 600) {
+void write_log(const fs::path& path, std::size_t rows = 600, bool operator_cmd = false) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   ASSERT_NE(f, nullptr);
   std::fprintf(f, "%s\n", csv_header().c_str());
@@ -63,6 +63,10 @@ void write_log(const fs::path& path, std::size_t rows = 600) {
     r.squeeze_setpoint_n = {20.0, 20.0};
     r.X_BO_hat = {0.6, 0.0, 1.0 + 0.01 * r.t_s, 1.0, 0.0, 0.0, 0.0};
     r.X_BO_true = {0.6, 0.001, 1.0 + 0.01 * r.t_s, 1.0, 0.0, 0.0, 0.0};
+    if (operator_cmd) {
+      r.sup_state = 6;
+      r.X_BO_cmd = {0.6, 0.05 * r.t_s, 1.01, 1.0, 0.0, 0.0, 0.0};
+    }
     write_csv_row(f, r);
   }
   std::fclose(f);
@@ -148,30 +152,17 @@ TEST(Report, AFreeMotionRunFromTheSimulatorIsReportedWithoutGraspFigures) {
   expect_references_exist(d / "rep");
 }
 
-// The columns the operator issue appends (sup_state, obj_cmd_*): read by name, the Fig. 23 figure is made.
-TEST(Report, OperatorColumnsAtTheEndGiveTheCommandFigure) {
+// The operator's columns (sup_state, obj_cmd_*) holding a command: the Fig. 23 figure is made.
+TEST(Report, OperatorColumnsGiveTheCommandFigure) {
   REQUIRE_GNUPLOT();
   const fs::path d = fresh_dir("operator");
-  write_log(d / "base.csv", 300);
-  std::ifstream in(d / "base.csv");
-  std::ofstream out(d / "run.csv");
-  std::string line;
-  bool header = true;
-  int i = 0;
-  while (std::getline(in, line)) {
-    if (header) {
-      out << line << ",sup_state,obj_cmd_x,obj_cmd_y,obj_cmd_z,obj_cmd_qw,obj_cmd_qx,obj_cmd_qy,obj_cmd_qz\n";
-      header = false;
-    } else {
-      out << line << ",3,0.6," << 0.0001 * i++ << ",1.01,1,0,0,0\n";
-    }
-  }
-  out.close();
+  write_log(d / "run.csv", 300, true);
   ReportOptions o;
   o.log_path = (d / "run.csv").string();
   o.out_dir = (d / "out").string();
   const ReportResult r = write_report(o);
   EXPECT_TRUE(r.warnings.empty());
+  ASSERT_TRUE(fs::exists(d / "out" / "operator.png"));
   EXPECT_GT(fs::file_size(d / "out" / "operator.png"), 1000U);
   EXPECT_TRUE(fs::exists(d / "out" / "operator.svg"));
   expect_references_exist(d / "out");
@@ -285,21 +276,25 @@ TEST(Report, AnEmptyOrForeignFileIsAnInputError) {
   EXPECT_THROW((void)read_telemetry_csv((d / "b.csv").string()), ReportInputError);
 }
 
-// `dualarm paper --only fig8,fig23`: the fast 1-D experiment and the honest placeholder (the grasp
-// and vision experiments take minutes; they are run by hand, docs/paper.md).
-TEST(Paper, Fig8AndTheFig23PlaceholderAreWritten) {
+// `dualarm paper --only fig8`: the fast 1-D experiment (0.2 s). The vision, grasp and whole-scenario
+// experiments take minutes; they are run by hand (docs/paper.md).
+TEST(Paper, Fig8IsWrittenWithItsTable) {
   REQUIRE_GNUPLOT();
   const fs::path d = fresh_dir("paper");
-  std::vector<std::string> args{"dualarm", "paper", "--only", "fig8,fig23", "--out", (d / "p").string(), "--quiet"};
+  std::vector<std::string> args{"dualarm", "paper", "--only", "fig8", "--out", (d / "p").string(), "--quiet"};
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   ASSERT_EQ(run_cli(static_cast<int>(argv.size()), argv.data()), 0);
   EXPECT_GT(fs::file_size(d / "p" / "fig8_zeta_f.png"), 1000U);
   const std::string table = slurp(d / "p" / "table.md");
   EXPECT_NE(table.find("zeta_f = 0.15"), std::string::npos);
-  EXPECT_NE(table.find("Fig. 23"), std::string::npos);
-  EXPECT_NE(table.find("not available in this build (needs the operator scenario)"), std::string::npos);
+  EXPECT_EQ(table.find("Fig. 20"), std::string::npos);  // --only
   expect_references_exist(d / "p");
+  // An unknown experiment is refused.
+  std::vector<std::string> bad{"dualarm", "paper", "--only", "fig99", "--out", (d / "q").string(), "--quiet"};
+  std::vector<char*> bargv;
+  for (auto& s : bad) bargv.push_back(s.data());
+  EXPECT_NE(run_cli(static_cast<int>(bargv.size()), bargv.data()), 0);
 }
 
 }  // namespace

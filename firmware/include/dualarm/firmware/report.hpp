@@ -6,6 +6,7 @@
 /// (`cd DIR && gnuplot FIG.gp`). docs/reports.md lists the figures and the columns they use.
 /// Off the cycle: everything here may allocate and throw.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -122,6 +123,11 @@ void write_data_file(const std::string& dir, const std::string& name, const std:
 /// Markers of a log: rising edges of `grasp_faults` bits (named), `control_status` becoming
 /// non-ok, `link_status` becoming lost/rejected/error.
 [[nodiscard]] std::vector<TimeMarker> fault_markers(const TelemetryTable& table);
+
+/// Pose columns PREFIX_x..PREFIX_qz of a table as x, y, z [mm] and roll, pitch, yaw [deg] (Z-Y-X
+/// about B); NaN where the quaternion is zero or the position exactly at the origin (no pose yet).
+/// @throws ReportInputError if a column is missing.
+[[nodiscard]] std::array<std::vector<double>, 6> pose_mm_deg(const TelemetryTable& table, const std::string& prefix);
 
 /// HTML-escapes text.
 [[nodiscard]] std::string html_escape(const std::string& text);
