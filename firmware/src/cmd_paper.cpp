@@ -452,39 +452,83 @@ void fig22(Paper& p) {
 
 // Fig. 23: the whole scenario (locate, grasp, home, then the simulated operator's gesture
 // teleoperation with the built-in script config/operators/mission.yaml) with the Plastic Tub and a
-// 0.9 kg mass fixed to an interior wall; the operator's command against the object.
-void fig23(Paper& p) {
+// 0.9 kg mass fixed to an interior wall; the operator's command against the object. Run at the
+// project's default squeeze (20 N) and at its heavy-load set-point (40 N, as tilt and sinusoid; the
+// paper gives no set-point for this run, and raised the Plastic Bucket's to 60 N).
+MissionSummary mission_run(Paper& p, const hostsim::ObjectParams& obj, double setpoint_n, const std::string& log) {
   MissionSimOptions o;
-  hostsim::ObjectParams obj = hostsim::built_in_object("plastic_tub");
-  const control::Vector3d toward_left = (obj.contacts[0].p_O - obj.contacts[1].p_O).normalized();
-  obj.fixed_mass = hostsim::FixedMass{0.9, 0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O) + 0.08 * toward_left};
-  obj.name = "plastic_tub_with_0.9kg";
   o.object = obj;
   o.layout = hostsim::built_in_tag_layout("plastic_tub");
   o.seed = 1;
   for (auto& sensor : o.world.sensors) sensor.seed = 1;
-  o.cycle.squeeze.setpoint_n = 20.0;
+  o.cycle.squeeze.setpoint_n = setpoint_n;
   o.cycle.squeeze.gain_m_s_n = 8e-4;
   const hostsim::OperatorScript script =
       hostsim::parse_operator_script(kBuiltInMissionOperatorYaml, "built-in operator (config/operators/mission.yaml)");
   hostsim::SimulatedOperator op(script);
   o.operator_feed = {&op, [q = &op](std::int64_t t) { q->advance_to(t); }, op.duration_s(), "built-in"};
-  const std::string log = (fs::path(p.dir) / "fig23_mission.csv").string();
   o.log_path = log;
   RunMetadata m;
   m.scenario = "mission";
   m.object = obj.name;
   m.seed = 1;
-  m.gains = {{"operator", "built-in (config/operators/mission.yaml)"}, {"squeeze set-point eta_s", "20 N"},
+  m.gains = {{"operator", "built-in (config/operators/mission.yaml)"}, {"squeeze set-point eta_s", fmt("%g N", setpoint_n)},
              {"K_f (before the stiffness cap)", "0.0008 m/s/N"}, {"zeta_f", "0.15"}, {"load compensation", "on"}};
   m.command_line = current_command_line();
   write_run_metadata(log, m);
   const MissionSummary s = run_mission_sim(p.model, o);
-  progress(p, "mission " + obj.name + ": " + s.status + ", final state " + s.final_state + fmt(", %.1f s simulated", s.simulated_time_s));
+  progress(p, "mission " + obj.name + fmt(" at %g N", setpoint_n) + ": " + s.status + ", final state " + s.final_state +
+                  fmt(", %.1f s simulated", s.simulated_time_s));
+  return s;
+}
 
+void fig23(Paper& p) {
+  hostsim::ObjectParams obj = hostsim::built_in_object("plastic_tub");
+  const control::Vector3d toward_left = (obj.contacts[0].p_O - obj.contacts[1].p_O).normalized();
+  obj.fixed_mass = hostsim::FixedMass{0.9, 0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O) + 0.08 * toward_left};
+  obj.name = "plastic_tub_with_0.9kg";
+  const std::array<double, 2> setpoints{20.0, 40.0};
+  std::array<MissionSummary, 2> runs;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const std::string log = (fs::path(p.dir) / fmt("fig23_mission_%.0fN.csv", setpoints[i])).string();
+    runs[i] = mission_run(p, obj, setpoints[i], log);
+    const MissionSummary& s = runs[i];
+    const std::string tag = fmt("eta_s %.0f N: ", setpoints[i]);
+    p.rows.push_back({"Fig. 23", tag + "outcome of the whole scenario",
+                      s.status + ", final state " + s.final_state + (s.cause != "none" ? ", loop break " + s.cause : "") +
+                          (s.faults.empty() ? std::string()
+                                            : " (" + s.faults.front().code +
+                                                  (s.faults.front().cause.empty() ? "" : ", " + s.faults.front().cause) +
+                                                  fmt(" at %.2f s", s.faults.front().t_s) + ")"),
+                      "grasp held throughout (Sec. VI.B); set-point not given"});
+    p.rows.push_back({"Fig. 23", tag + "true object against the operator's command (teleoperation)",
+                      fmt("rms %.1f mm", s.tracking_error_rms_m * 1e3) + fmt(", max %.1f mm", s.tracking_error_max_m * 1e3) +
+                          fmt("; rms %.3f rad", s.tracking_error_rms_rad) + fmt(", max %.3f rad", s.tracking_error_max_rad) +
+                          fmt(" over %.2f m commanded", s.operator_travel_m),
+                      "\"tries to keep up\" with the saturated (linear) convergence of Fig. 20 (Sec. VI.B); no numbers"});
+    p.rows.push_back({"Fig. 23", tag + "squeeze error while carried",
+                      fmt("rms %.2f N", s.squeeze_error_rms_n) + fmt(", peak %.2f N", s.squeeze_error_max_n),
+                      "\"minimal force error\" (Fig. 23c); no numbers"});
+    p.json["fig23"][fmt("%.0fN", setpoints[i])] = {
+        {"status", s.status}, {"final_state", s.final_state}, {"loop_break", s.cause},
+        {"tracking_error_rms_m", s.tracking_error_rms_m}, {"tracking_error_max_m", s.tracking_error_max_m},
+        {"squeeze_error_rms_n", s.squeeze_error_rms_n}, {"squeeze_error_max_n", s.squeeze_error_max_n}};
+  }
+  // The figure: the 20 N run (the default), displacements from the first commanded pose.
+  const std::string log = (fs::path(p.dir) / "fig23_mission_20N.csv").string();
   const TelemetryTable tb = read_telemetry_csv(log);
-  const auto cmd = pose_mm_deg(tb, "obj_cmd");
-  const auto tru = pose_mm_deg(tb, "obj_true");
+  auto cmd = pose_mm_deg(tb, "obj_cmd");
+  auto tru = pose_mm_deg(tb, "obj_true");
+  for (std::size_t k = 0; k < 3; ++k) {
+    double ref = kNaN;
+    for (double v : cmd[k])
+      if (std::isfinite(v)) {
+        ref = v;
+        break;
+      }
+    for (double& v : cmd[k]) v -= ref;
+    for (double& v : tru[k]) v -= ref;
+  }
   const Trace tr = trace_of(log);
   std::vector<std::vector<double>> cols{tb.col("t_s")};
   for (const auto& v : cmd) cols.push_back(v);
@@ -493,16 +537,18 @@ void fig23(Paper& p) {
   cols.push_back(tr.eR);
   cols.push_back(tb.col("sup_state"));
   write_data_file(p.dir, "fig23_mission.dat",
-                  "t_s cmd_x_mm cmd_y_mm cmd_z_mm cmd_roll_deg cmd_pitch_deg cmd_yaw_deg true_x_mm true_y_mm true_z_mm "
-                  "true_roll_deg true_pitch_deg true_yaw_deg e_L_n e_R_n sup_state",
+                  "t_s cmd_dx_mm cmd_dy_mm cmd_dz_mm cmd_roll_deg cmd_pitch_deg cmd_yaw_deg true_dx_mm true_dy_mm "
+                  "true_dz_mm true_roll_deg true_pitch_deg true_yaw_deg e_L_n e_R_n sup_state (positions from the first command)",
                   cols);
   Figure f = figure("fig23_teleoperation", "Fig. 23: gesture teleoperation of the Plastic Tub with 0.9 kg inside", 3, 1);
   f.subtitle = "object " + obj.name + " | whole scenario, built-in operator | lockstep | seed 1\n" +
                "eta_s 20 N, K_f 8e-4 m/s/N (capped by the object's stiffness), zeta_f 0.15, joint speed limit 20 deg/s";
   f.height_px = 620;
-  for (const auto& tn : s.transitions)
+  for (const auto& tn : runs[0].transitions)
     if (tn.to == "teleop" || tn.from == "teleop") f.markers.push_back({tn.t_s, tn.to});
-  Panel pos{"object position: operator command (dashed) and true (solid)", "time [s]", "position in B [mm]", {}, true, {}, {}};
+  for (const auto& fl : runs[0].faults) f.markers.push_back({fl.t_s, fl.code});
+  Panel pos{"object position from the first command: operator command (dashed) and true (solid)", "time [s]",
+            "displacement in B [mm]", {}, true, {}, {}};
   Panel rot{"object orientation: command (dashed) and true (solid)", "time [s]", "angle [deg]", {}, true, {}, {}};
   const std::array<const char*, 6> ax{"x", "y", "z", "roll", "pitch", "yaw"};
   for (int k = 0; k < 6; ++k) {
@@ -516,19 +562,6 @@ void fig23(Paper& p) {
   f.panels = {pos, rot, err};
   render_figure(p.dir, f);
   p.figures.push_back({"fig23", f.name, f.title, ""});
-  p.rows.push_back({"Fig. 23", obj.name + ": outcome of the whole scenario", s.status + ", final state " + s.final_state +
-                                                                                 (s.cause != "none" ? ", loop break " + s.cause : ""),
-                    "grasp held throughout (Sec. VI.B)"});
-  p.rows.push_back({"Fig. 23", "tracking: true object against the operator's command (teleoperation)",
-                    fmt("rms %.1f mm", s.tracking_error_rms_m * 1e3) + fmt(", max %.1f mm", s.tracking_error_max_m * 1e3) +
-                        fmt("; rms %.3f rad", s.tracking_error_rms_rad) + fmt(", max %.3f rad", s.tracking_error_max_rad) +
-                        fmt(" over %.2f m commanded", s.operator_travel_m),
-                    "\"tries to keep up\" with the same saturated (linear) convergence as Fig. 20 (Sec. VI.B); no numbers"});
-  p.rows.push_back({"Fig. 23", "squeeze error while carried", fmt("rms %.2f N", s.squeeze_error_rms_n) + fmt(", peak %.2f N", s.squeeze_error_max_n),
-                    "\"minimal force error\" (Fig. 23c); no numbers"});
-  p.json["fig23"] = {{"status", s.status}, {"final_state", s.final_state}, {"tracking_error_rms_m", s.tracking_error_rms_m},
-                     {"tracking_error_max_m", s.tracking_error_max_m}, {"squeeze_error_rms_n", s.squeeze_error_rms_n},
-                     {"squeeze_error_max_n", s.squeeze_error_max_n}};
 }
 
 struct Experiment {
