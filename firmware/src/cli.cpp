@@ -22,6 +22,8 @@ int run_cli(int argc, char** argv) {
   add_probe_command(app, ctx);
   add_vision_command(app, ctx);
   add_doctor_command(app, ctx);
+  add_report_command(app, ctx);
+  add_paper_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
