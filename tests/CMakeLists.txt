@@ -12,6 +12,16 @@ endif()
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Unity builds of the test executables (batches of 4 files): the tests share gtest's and Eigen's
+# instantiations, which halves their compile time (most of the suite's build). Each test file
+# keeps its helpers in an anonymous namespace with names of its own.
+option(DUALARM_TEST_UNITY "Compile the tests as unity batches (faster builds)" ON)
+function(dualarm_test_unity target)
+  if(DUALARM_TEST_UNITY)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+  endif()
+endfunction()
+
 function(dualarm_test_folder folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT sources)
@@ -22,6 +32,7 @@ function(dualarm_test_folder folder)
   target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main dualarm_warnings)
   target_compile_definitions(${target} PRIVATE DUALARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              DUALARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  dualarm_test_unity(${target})
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
 endfunction()
 

@@ -834,14 +834,14 @@ TEST_P(GraspMonitorValidate, RejectsField) {
   EXPECT_THROW(GraspMonitor{p}, std::invalid_argument);
 }
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kNaNMonitor = std::numeric_limits<double>::quiet_NaN();
 
 INSTANTIATE_TEST_SUITE_P(
     EveryField, GraspMonitorValidate,
     ::testing::Values(
         BadField{"period_s", [](GraspMonitorParams& p) { p.period_s = 0.0; }},
         BadField{"filter_samples", [](GraspMonitorParams& p) { p.filter_samples = 5; }},
-        BadField{"mu_nominal", [](GraspMonitorParams& p) { p.mu_nominal = kNaN; }},
+        BadField{"mu_nominal", [](GraspMonitorParams& p) { p.mu_nominal = kNaNMonitor; }},
         BadField{"crush_limit_n", [](GraspMonitorParams& p) { p.crush_limit_n = -1.0; }},
         BadField{"crush_cycles", [](GraspMonitorParams& p) { p.crush_cycles = 0; }},
         BadField{"stiffness_rise_ratio", [](GraspMonitorParams& p) { p.stiffness_rise_ratio = 1.0; }},
@@ -854,7 +854,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{"contact_lost_cycles", [](GraspMonitorParams& p) { p.contact_lost_cycles = 0; }},
         BadField{"squeeze_loss_fraction", [](GraspMonitorParams& p) { p.squeeze_loss_fraction = 1.0; }},
         BadField{"slip_ratio_fraction", [](GraspMonitorParams& p) { p.slip_ratio_fraction = 0.0; }},
-        BadField{"support_deficit_n", [](GraspMonitorParams& p) { p.support_deficit_n = kNaN; }},
+        BadField{"support_deficit_n", [](GraspMonitorParams& p) { p.support_deficit_n = kNaNMonitor; }},
         BadField{"slip_window_cycles", [](GraspMonitorParams& p) { p.slip_window_cycles = 33; }},
         BadField{"slip_closing_m", [](GraspMonitorParams& p) { p.slip_closing_m = 0.0; }},
         BadField{"slip_rise_min_n", [](GraspMonitorParams& p) { p.slip_rise_min_n = -0.1; }},
@@ -864,11 +864,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{"balance_deficit_fraction", [](GraspMonitorParams& p) { p.balance_deficit_fraction = 1.0; }},
         BadField{"balance_accel_cycles", [](GraspMonitorParams& p) { p.balance_accel_cycles = 17; }},
         BadField{"balance_ref_time_constant_s", [](GraspMonitorParams& p) { p.balance_ref_time_constant_s = 0.0; }},
-        BadField{"balance_ref_rise_time_constant_s", [](GraspMonitorParams& p) { p.balance_ref_rise_time_constant_s = kNaN; }},
+        BadField{"balance_ref_rise_time_constant_s", [](GraspMonitorParams& p) { p.balance_ref_rise_time_constant_s = kNaNMonitor; }},
         BadField{"balance_settle_s", [](GraspMonitorParams& p) { p.balance_settle_s = 0.0; }},
         BadField{"balance_lift_speed_m_s", [](GraspMonitorParams& p) { p.balance_lift_speed_m_s = -1.0; }},
         BadField{"regulation_error_n", [](GraspMonitorParams& p) { p.regulation_error_n = 0.0; }},
-        BadField{"regulation_s", [](GraspMonitorParams& p) { p.regulation_s = kNaN; }},
+        BadField{"regulation_s", [](GraspMonitorParams& p) { p.regulation_s = kNaNMonitor; }},
         BadField{"regulation_settle_s", [](GraspMonitorParams& p) { p.regulation_settle_s = -0.3; }},
         BadField{"ft_stale_s", [](GraspMonitorParams& p) { p.ft_stale_s = 0.001; }},
         BadField{"crush_limit_n", [](GraspMonitorParams& p) { p.crush_limit_n = 1.5; }}),

@@ -9,8 +9,8 @@
 namespace dualarm::control {
 namespace {
 
-using S = MissionState;
-using E = OperatorEvent;
+using MS = MissionState;
+using OE = OperatorEvent;
 
 // Drives a supervisor cycle by cycle (2 ms) with one input mutated per call.
 struct Driver {
@@ -21,7 +21,7 @@ struct Driver {
     t += 0.002;
     return sup.step(in);
   }
-  SupervisorOutput event(E e) {
+  SupervisorOutput event(OE e) {
     SupervisorInput in;
     in.event = e;
     return step(in);
@@ -29,31 +29,31 @@ struct Driver {
 };
 
 // Takes a fresh supervisor to `target` through the normal path.
-void drive_to(Driver& d, S target) {
-  const std::vector<S> path = {S::kLocate, S::kApproach, S::kSqueeze, S::kLift, S::kHome, S::kReady};
+void drive_to(Driver& d, MS target) {
+  const std::vector<MS> path = {MS::kLocate, MS::kApproach, MS::kSqueeze, MS::kLift, MS::kHome, MS::kReady};
   d.step();
   for (std::size_t i = 1; i < path.size() && d.sup.state() != target; ++i) {
     SupervisorInput in;
     switch (d.sup.state()) {
-      case S::kLocate: in.aligned = true; break;
-      case S::kApproach: in.in_contact = true; break;
-      case S::kSqueeze: in.squeeze_settled = true; break;
-      case S::kLift: in.lifted = true; break;
-      case S::kHome: in.at_target = true; break;
+      case MS::kLocate: in.aligned = true; break;
+      case MS::kApproach: in.in_contact = true; break;
+      case MS::kSqueeze: in.squeeze_settled = true; break;
+      case MS::kLift: in.lifted = true; break;
+      case MS::kHome: in.at_target = true; break;
       default: break;
     }
     const SupervisorOutput out = d.step(in);
     ASSERT_TRUE(out.changed);
     ASSERT_EQ(out.state, path[i]);
   }
-  if (target == S::kTeleop) d.event(E::kKick);
-  if (target == S::kPause) {
-    d.event(E::kKick);
-    d.event(E::kHandsTogether);
+  if (target == MS::kTeleop) d.event(OE::kKick);
+  if (target == MS::kPause) {
+    d.event(OE::kKick);
+    d.event(OE::kHandsTogether);
   }
-  if (target == S::kRelease) d.event(E::kHandsApart);
-  if (target == S::kReleased) {
-    d.event(E::kHandsApart);
+  if (target == MS::kRelease) d.event(OE::kHandsApart);
+  if (target == MS::kReleased) {
+    d.event(OE::kHandsApart);
     SupervisorInput in;
     in.at_target = true;
     d.step(in);
@@ -63,10 +63,10 @@ void drive_to(Driver& d, S target) {
 
 TEST(Supervisor, NormalPathFollowsFig11) {
   Driver d;
-  EXPECT_EQ(d.step().state, S::kLocate);
+  EXPECT_EQ(d.step().state, MS::kLocate);
   // Nothing moves a state without its condition.
   for (int i = 0; i < 10; ++i) EXPECT_FALSE(d.step().changed);
-  drive_to(d, S::kReady);
+  drive_to(d, MS::kReady);
   EXPECT_EQ(d.sup.transitions(), 5u);
   EXPECT_EQ(d.sup.cause(), BreakCause::kNone);
   EXPECT_FALSE(d.sup.finished());
@@ -74,17 +74,17 @@ TEST(Supervisor, NormalPathFollowsFig11) {
 
 TEST(Supervisor, GestureTableDependsOnTheState) {
   struct Row {
-    S from;
-    E event;
-    S to;
+    MS from;
+    OE event;
+    MS to;
   };
   const std::vector<Row> table = {
-      {S::kReady, E::kKick, S::kTeleop},        {S::kReady, E::kHandsApart, S::kRelease},
-      {S::kReady, E::kHandsTogether, S::kReady}, {S::kTeleop, E::kHandsTogether, S::kPause},
-      {S::kTeleop, E::kHandsApart, S::kHome},   {S::kTeleop, E::kKick, S::kTeleop},
-      {S::kPause, E::kKick, S::kTeleop},        {S::kPause, E::kHandsApart, S::kHome},
-      {S::kPause, E::kHandsTogether, S::kPause}, {S::kReleased, E::kKick, S::kExit},
-      {S::kReleased, E::kHandsApart, S::kReleased}, {S::kReleased, E::kHandsTogether, S::kReleased},
+      {MS::kReady, OE::kKick, MS::kTeleop},        {MS::kReady, OE::kHandsApart, MS::kRelease},
+      {MS::kReady, OE::kHandsTogether, MS::kReady}, {MS::kTeleop, OE::kHandsTogether, MS::kPause},
+      {MS::kTeleop, OE::kHandsApart, MS::kHome},   {MS::kTeleop, OE::kKick, MS::kTeleop},
+      {MS::kPause, OE::kKick, MS::kTeleop},        {MS::kPause, OE::kHandsApart, MS::kHome},
+      {MS::kPause, OE::kHandsTogether, MS::kPause}, {MS::kReleased, OE::kKick, MS::kExit},
+      {MS::kReleased, OE::kHandsApart, MS::kReleased}, {MS::kReleased, OE::kHandsTogether, MS::kReleased},
   };
   for (const Row& r : table) {
     Driver d;
@@ -102,89 +102,89 @@ TEST(Supervisor, GestureTableDependsOnTheState) {
     }
   }
   // Gestures mean nothing while the robot works on its own.
-  for (S s : {S::kLocate, S::kApproach, S::kSqueeze, S::kLift, S::kHome, S::kRelease})
-    for (E e : {E::kKick, E::kHandsTogether, E::kHandsApart}) EXPECT_EQ(Supervisor::on_event(s, e), s);
+  for (MS s : {MS::kLocate, MS::kApproach, MS::kSqueeze, MS::kLift, MS::kHome, MS::kRelease})
+    for (OE e : {OE::kKick, OE::kHandsTogether, OE::kHandsApart}) EXPECT_EQ(Supervisor::on_event(s, e), s);
 }
 
 TEST(Supervisor, FullOperatorSessionEndsInExit) {
   Driver d;
-  drive_to(d, S::kReady);
-  EXPECT_EQ(d.event(E::kKick).state, S::kTeleop);          // start
-  EXPECT_EQ(d.event(E::kHandsTogether).state, S::kPause);  // pause
-  EXPECT_EQ(d.event(E::kKick).state, S::kTeleop);          // resume
-  EXPECT_EQ(d.event(E::kHandsApart).state, S::kHome);      // home
+  drive_to(d, MS::kReady);
+  EXPECT_EQ(d.event(OE::kKick).state, MS::kTeleop);          // start
+  EXPECT_EQ(d.event(OE::kHandsTogether).state, MS::kPause);  // pause
+  EXPECT_EQ(d.event(OE::kKick).state, MS::kTeleop);          // resume
+  EXPECT_EQ(d.event(OE::kHandsApart).state, MS::kHome);      // home
   SupervisorInput home;
   home.at_target = true;
-  EXPECT_EQ(d.step(home).state, S::kReady);
-  EXPECT_EQ(d.event(E::kHandsApart).state, S::kRelease);   // release
+  EXPECT_EQ(d.step(home).state, MS::kReady);
+  EXPECT_EQ(d.event(OE::kHandsApart).state, MS::kRelease);   // release
   SupervisorInput open;
   open.at_target = true;
-  EXPECT_EQ(d.step(open).state, S::kReleased);
-  EXPECT_EQ(d.event(E::kKick).state, S::kExit);            // exit
+  EXPECT_EQ(d.step(open).state, MS::kReleased);
+  EXPECT_EQ(d.event(OE::kKick).state, MS::kExit);            // exit
   EXPECT_TRUE(d.sup.finished());
   EXPECT_EQ(d.sup.cause(), BreakCause::kNone);
   // Terminal: nothing moves it any more.
   SupervisorInput all;
   all.slip = all.crush = all.robot_link_lost = true;
-  all.event = E::kKick;
+  all.event = OE::kKick;
   EXPECT_FALSE(d.step(all).changed);
-  EXPECT_EQ(d.sup.state(), S::kExit);
+  EXPECT_EQ(d.sup.state(), MS::kExit);
 }
 
 TEST(Supervisor, TrackingLostPausesAndNeverReleases) {
   Driver d;
-  drive_to(d, S::kTeleop);
+  drive_to(d, MS::kTeleop);
   SupervisorInput lost;
   lost.operator_tracked = false;
-  EXPECT_EQ(d.step(lost).state, S::kPause);
+  EXPECT_EQ(d.step(lost).state, MS::kPause);
   // While lost: a (spurious) hands-apart in pause homes at most; a kick cannot resume.
-  lost.event = E::kKick;
-  EXPECT_EQ(d.step(lost).state, S::kPause);
+  lost.event = OE::kKick;
+  EXPECT_EQ(d.step(lost).state, MS::kPause);
   // Tracked again: resume takes the gesture.
-  EXPECT_EQ(d.event(E::kKick).state, S::kTeleop);
+  EXPECT_EQ(d.event(OE::kKick).state, MS::kTeleop);
   // Ready needs a tracked operator to start.
   Driver r;
-  drive_to(r, S::kReady);
+  drive_to(r, MS::kReady);
   SupervisorInput untracked;
   untracked.operator_tracked = false;
-  untracked.event = E::kKick;
-  EXPECT_EQ(r.step(untracked).state, S::kReady);
+  untracked.event = OE::kKick;
+  EXPECT_EQ(r.step(untracked).state, MS::kReady);
   // No path from tracking loss leads to release.
-  for (S s : {S::kTeleop, S::kPause}) {
+  for (MS s : {MS::kTeleop, MS::kPause}) {
     Driver x;
     drive_to(x, s);
-    for (int i = 0; i < 100; ++i) EXPECT_NE(x.step(lost).state, S::kRelease);
+    for (int i = 0; i < 100; ++i) EXPECT_NE(x.step(lost).state, MS::kRelease);
   }
 }
 
 TEST(Supervisor, EveryLoopBreakHasItsReaction) {
   struct Case {
     const char* name;
-    S from;
+    MS from;
     void (*set)(SupervisorInput&);
     BreakCause cause;
-    S to;
+    MS to;
     Reaction reaction;
   };
   const std::vector<Case> cases = {
-      {"slip in teleop", S::kTeleop, [](SupervisorInput& i) { i.slip = true; }, BreakCause::kSlip, S::kSafeHold,
+      {"slip in teleop", MS::kTeleop, [](SupervisorInput& i) { i.slip = true; }, BreakCause::kSlip, MS::kSafeHold,
        Reaction::kHoldKeepSqueeze},
-      {"crush in lift", S::kLift, [](SupervisorInput& i) { i.crush = true; }, BreakCause::kCrush, S::kSafeHold,
+      {"crush in lift", MS::kLift, [](SupervisorInput& i) { i.crush = true; }, BreakCause::kCrush, MS::kSafeHold,
        Reaction::kEaseSqueeze},
-      {"contact lost at home", S::kHome, [](SupervisorInput& i) { i.contact_lost = true; }, BreakCause::kContactLost,
-       S::kSafeHold, Reaction::kHoldPosition},
-      {"stale sensor in pause", S::kPause, [](SupervisorInput& i) { i.sensor_fault = true; }, BreakCause::kSensorFault,
-       S::kSafeHold, Reaction::kHoldPosition},
-      {"stale sensor in locate", S::kLocate, [](SupervisorInput& i) { i.sensor_fault = true; },
-       BreakCause::kSensorFault, S::kSafeHold, Reaction::kHoldPosition},
-      {"force regulation in squeeze", S::kSqueeze, [](SupervisorInput& i) { i.force_regulation = true; },
-       BreakCause::kForceRegulation, S::kSafeHold, Reaction::kHoldPosition},
-      {"link lost in ready", S::kReady, [](SupervisorInput& i) { i.robot_link_lost = true; },
-       BreakCause::kRobotLinkLost, S::kStopped, Reaction::kStop},
-      {"controller failed in home", S::kHome, [](SupervisorInput& i) { i.control_fault = true; },
-       BreakCause::kControlFault, S::kStopped, Reaction::kStop},
-      {"link lost in locate", S::kLocate, [](SupervisorInput& i) { i.robot_link_lost = true; },
-       BreakCause::kRobotLinkLost, S::kStopped, Reaction::kStop},
+      {"contact lost at home", MS::kHome, [](SupervisorInput& i) { i.contact_lost = true; }, BreakCause::kContactLost,
+       MS::kSafeHold, Reaction::kHoldPosition},
+      {"stale sensor in pause", MS::kPause, [](SupervisorInput& i) { i.sensor_fault = true; }, BreakCause::kSensorFault,
+       MS::kSafeHold, Reaction::kHoldPosition},
+      {"stale sensor in locate", MS::kLocate, [](SupervisorInput& i) { i.sensor_fault = true; },
+       BreakCause::kSensorFault, MS::kSafeHold, Reaction::kHoldPosition},
+      {"force regulation in squeeze", MS::kSqueeze, [](SupervisorInput& i) { i.force_regulation = true; },
+       BreakCause::kForceRegulation, MS::kSafeHold, Reaction::kHoldPosition},
+      {"link lost in ready", MS::kReady, [](SupervisorInput& i) { i.robot_link_lost = true; },
+       BreakCause::kRobotLinkLost, MS::kStopped, Reaction::kStop},
+      {"controller failed in home", MS::kHome, [](SupervisorInput& i) { i.control_fault = true; },
+       BreakCause::kControlFault, MS::kStopped, Reaction::kStop},
+      {"link lost in locate", MS::kLocate, [](SupervisorInput& i) { i.robot_link_lost = true; },
+       BreakCause::kRobotLinkLost, MS::kStopped, Reaction::kStop},
   };
   for (const Case& c : cases) {
     Driver d;
@@ -201,7 +201,7 @@ TEST(Supervisor, EveryLoopBreakHasItsReaction) {
   }
   // The link wins over everything else in the same cycle.
   Driver d;
-  drive_to(d, S::kTeleop);
+  drive_to(d, MS::kTeleop);
   SupervisorInput both;
   both.slip = both.crush = both.robot_link_lost = true;
   EXPECT_EQ(d.step(both).cause, BreakCause::kRobotLinkLost);
@@ -210,7 +210,7 @@ TEST(Supervisor, EveryLoopBreakHasItsReaction) {
 TEST(Supervisor, MonitorFlagsDoNotBreakWhereTheyAreExpected) {
   // During the approach and the release the pads touch or leave the object: contact and squeeze
   // flags are not faults there; nothing is held in locate or after release.
-  for (S s : {S::kLocate, S::kApproach, S::kRelease, S::kReleased}) {
+  for (MS s : {MS::kLocate, MS::kApproach, MS::kRelease, MS::kReleased}) {
     Driver d;
     drive_to(d, s);
     SupervisorInput in;
@@ -228,29 +228,29 @@ TEST(Supervisor, TimeoutsBreakTheLoop) {
   {
     Driver d{Supervisor(p)};
     int cycles = 0;
-    while (d.sup.state() == S::kLocate && cycles < 2000) {
+    while (d.sup.state() == MS::kLocate && cycles < 2000) {
       d.step();
       ++cycles;
     }
-    EXPECT_EQ(d.sup.state(), S::kSafeHold);
+    EXPECT_EQ(d.sup.state(), MS::kSafeHold);
     EXPECT_EQ(d.sup.cause(), BreakCause::kObjectNotFound);
     EXPECT_NEAR(cycles * 0.002, 1.0, 0.006);  // within 3 cycles of the timeout
   }
   {
     Driver d{Supervisor(p)};
-    drive_to(d, S::kApproach);
+    drive_to(d, MS::kApproach);
     for (int i = 0; i < 600; ++i) d.step();
     EXPECT_EQ(d.sup.cause(), BreakCause::kGraspFailed);
     EXPECT_EQ(d.sup.reaction(), Reaction::kHoldPosition);
   }
-  for (S s : {S::kLift, S::kHome}) {
+  for (MS s : {MS::kLift, MS::kHome}) {
     Driver d{Supervisor(p)};
     drive_to(d, s);
     for (int i = 0; i < 600; ++i) d.step();
     EXPECT_EQ(d.sup.cause(), BreakCause::kTargetNotReached) << to_string(s);
   }
   // Ready, teleop and pause wait for the operator as long as it takes.
-  for (S s : {S::kReady, S::kTeleop, S::kPause}) {
+  for (MS s : {MS::kReady, MS::kTeleop, MS::kPause}) {
     Driver d{Supervisor(p)};
     drive_to(d, s);
     for (int i = 0; i < 2000; ++i) d.step();
@@ -260,12 +260,12 @@ TEST(Supervisor, TimeoutsBreakTheLoop) {
 
 TEST(Supervisor, TimeInStateAddsUpToTheRun) {
   Driver d;
-  drive_to(d, S::kTeleop);
+  drive_to(d, MS::kTeleop);
   for (int i = 0; i < 500; ++i) d.step();
   double sum = 0.0;
   for (double v : d.sup.time_in_state_s()) sum += v;
   EXPECT_NEAR(sum, d.t - 0.002, 1e-9);  // the first step starts the clock
-  EXPECT_NEAR(d.sup.time_in_state_s()[static_cast<std::size_t>(S::kTeleop)], 500 * 0.002, 0.003);
+  EXPECT_NEAR(d.sup.time_in_state_s()[static_cast<std::size_t>(MS::kTeleop)], 500 * 0.002, 0.003);
 }
 
 }  // namespace

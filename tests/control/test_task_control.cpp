@@ -25,7 +25,7 @@
 namespace dualarm::control {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kNaNTask = std::numeric_limits<double>::quiet_NaN();
 
 const DualArmModel& sda10() {
   static const DualArmModel model(sda10_params());
@@ -711,19 +711,19 @@ TEST(TaskControl, NonFiniteInputsGiveZeroIncrements) {
     const auto a = static_cast<std::size_t>(arm_index(arm));
     for (int c = 0; c < 3; ++c) {
       TaskTarget t = good;
-      t.X_BT[a].p[c] = kNaN;
+      t.X_BT[a].p[c] = kNaNTask;
       expect_rejected(kin, model.q_home(), t, "NaN target position");
       t = good;
       t.X_BT[a].p[c] = std::numeric_limits<double>::infinity();
       expect_rejected(kin, model.q_home(), t, "Inf target position");
       t = good;
-      t.X_BT[a].R(c, (c + 1) % 3) = kNaN;
+      t.X_BT[a].R(c, (c + 1) % 3) = kNaNTask;
       expect_rejected(kin, model.q_home(), t, "NaN target rotation");
     }
   }
   for (int i = 0; i < kNumJoints; ++i) {
     Vector15d q = model.q_home();
-    q[i] = kNaN;
+    q[i] = kNaNTask;
     expect_rejected(kin, q, good, "NaN q_cmd");
     // A NaN measured configuration reaches step() as a NaN Jacobian.
     KinematicsData bad;
@@ -767,7 +767,7 @@ INSTANTIATE_TEST_SUITE_P(
     EachField, ValidateRejects,
     ::testing::Values(
         BadParamCase{"period_zero", [](TaskControlParams& p) { p.period_s = 0.0; }, "control.period_s"},
-        BadParamCase{"period_nan", [](TaskControlParams& p) { p.period_s = kNaN; }, "control.period_s"},
+        BadParamCase{"period_nan", [](TaskControlParams& p) { p.period_s = kNaNTask; }, "control.period_s"},
         BadParamCase{"gain_rotation_zero", [](TaskControlParams& p) { p.gain_rotation_1_s = 0.0; },
                      "control.gain_rotation_1_s"},
         BadParamCase{"gain_rotation_inf",
@@ -782,7 +782,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadParamCase{"error_max_position_zero", [](TaskControlParams& p) { p.error_max_position_m = 0.0; },
                      "control.error_max_position_m"},
         BadParamCase{"damping_negative", [](TaskControlParams& p) { p.damping_max = -0.01; }, "control.damping_max"},
-        BadParamCase{"damping_nan", [](TaskControlParams& p) { p.damping_max = kNaN; }, "control.damping_max"},
+        BadParamCase{"damping_nan", [](TaskControlParams& p) { p.damping_max = kNaNTask; }, "control.damping_max"},
         BadParamCase{"singular_threshold_zero", [](TaskControlParams& p) { p.singular_threshold = 0.0; },
                      "control.singular_threshold"},
         BadParamCase{"velocity_limit_zero", [](TaskControlParams& p) { p.joint_velocity_limit_rad_s = 0.0; },
@@ -793,7 +793,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadParamCase{"joint_limit_margin_negative", [](TaskControlParams& p) { p.joint_limit_margin_rad = -0.1; },
                      "control.joint_limit_margin_rad"},
         BadParamCase{"gamma_q_negative", [](TaskControlParams& p) { p.gamma_q_1_s = -1.0; }, "control.gamma_q_1_s"},
-        BadParamCase{"gamma_p_nan", [](TaskControlParams& p) { p.gamma_p_1_s = kNaN; }, "control.gamma_p_1_s"},
+        BadParamCase{"gamma_p_nan", [](TaskControlParams& p) { p.gamma_p_1_s = kNaNTask; }, "control.gamma_p_1_s"},
         BadParamCase{"num_walls_negative", [](TaskControlParams& p) { p.num_walls = -1; }, "control.walls"},
         BadParamCase{"num_walls_too_many", [](TaskControlParams& p) { p.num_walls = kMaxWalls + 1; }, "control.walls"},
         BadParamCase{"wall_point_nan",
@@ -801,7 +801,7 @@ INSTANTIATE_TEST_SUITE_P(
                        p.num_walls = 2;
                        p.walls[0] = good_wall();
                        p.walls[1] = good_wall();
-                       p.walls[1].c_B.y() = kNaN;
+                       p.walls[1].c_B.y() = kNaNTask;
                      },
                      "control.walls[1].point"},
         BadParamCase{"wall_normal_not_unit",
@@ -815,7 +815,7 @@ INSTANTIATE_TEST_SUITE_P(
                      [](TaskControlParams& p) {
                        p.num_walls = 1;
                        p.walls[0] = good_wall();
-                       p.walls[0].n_B = Vector3d(kNaN, 0.0, 1.0);
+                       p.walls[0].n_B = Vector3d(kNaNTask, 0.0, 1.0);
                      },
                      "control.walls[0].normal"},
         BadParamCase{"wall_margin_negative",

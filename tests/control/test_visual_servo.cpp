@@ -17,12 +17,12 @@
 namespace dualarm::control {
 namespace {
 
-const DualArmModel& sda10() {
+const DualArmModel& servo_sda10() {
   static const DualArmModel model(sda10_params());
   return model;
 }
 
-Matrix3d random_rotation(std::mt19937_64& rng) {
+Matrix3d servo_random_rotation(std::mt19937_64& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
   return q.normalized().toRotationMatrix();
@@ -43,7 +43,7 @@ TEST(VisualServo, DesiredPosesFaceTheirContactsAtTheStandoff) {
   std::mt19937_64 rng(3);
   const ServoObject o = box_like();
   for (int trial = 0; trial < 50; ++trial) {
-    Transform X_BO{random_rotation(rng), Vector3d(0.5, 0.1, 1.0)};
+    Transform X_BO{servo_random_rotation(rng), Vector3d(0.5, 0.1, 1.0)};
     const TaskTarget t = desired_tool_poses(X_BO, o, 0.025);
     for (std::size_t a = 0; a < 2; ++a) {
       const Vector3d n = X_BO.R * o.contacts[a].n_O;
@@ -117,7 +117,7 @@ TEST(VisualServo, ViewPotentialOffInsideTheConeAndTurnsTheCameraTowardTheTarget)
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int active = 0;
   for (int trial = 0; trial < 400; ++trial) {
-    const Transform X_BC{random_rotation(rng), Vector3d(u(rng), u(rng), 1.0 + u(rng))};
+    const Transform X_BC{servo_random_rotation(rng), Vector3d(u(rng), u(rng), 1.0 + u(rng))};
     // A target at angles (ax, ay) in C, 0.3 m away, some outside the cone, some behind.
     const double ax = 1.2 * u(rng), ay = 1.0 * u(rng);
     Vector3d dir_C(std::tan(ax), std::tan(ay), 1.0);
@@ -162,7 +162,7 @@ TEST(VisualServo, ViewPotentialBringsAnEscapingTargetBackIntoView) {
 }
 
 TEST(VisualServo, ServoConvergesKinematicallyToTheDesiredPoses) {
-  const DualArmModel& model = sda10();
+  const DualArmModel& model = servo_sda10();
   KinematicsData kin;
   forward_kinematics(model, model.q_home(), kin);
   ServoObject o = box_like();

@@ -18,7 +18,7 @@ namespace {
 
 using control::LinkStatus;
 
-constexpr UdpEndpoint kAny{0x7F000001U, 0};
+constexpr UdpEndpoint kAnyLoopback{0x7F000001U, 0};
 
 // Lets loopback delivery complete before the receiver drains (delivery is asynchronous in principle).
 void settle(UdpSocket& rx) { (void)rx.wait_readable(20); }
@@ -34,7 +34,7 @@ std::array<std::uint8_t, kHscStateSize> state_bytes(std::uint32_t robot_seq, dou
 }
 
 TEST(Udp, SendReceiveTruncationAndEndpoints) {
-  UdpSocket a(kAny), b(kAny);
+  UdpSocket a(kAnyLoopback), b(kAnyLoopback);
   ASSERT_NE(a.local().port, 0);
   std::array<std::uint8_t, 8> msg{1, 2, 3, 4, 5, 6, 7, 8};
   ASSERT_EQ(a.send_to(msg, b.local()), UdpIo::kOk);
@@ -60,9 +60,9 @@ TEST(Udp, SendReceiveTruncationAndEndpoints) {
 }
 
 struct HscFixture : ::testing::Test {
-  UdpSocket robot{kAny};
-  UdpSocket impostor{kAny};
-  HscRobotLink link{HscLinkConfig{kAny, robot.local(), {}, 64}};
+  UdpSocket robot{kAnyLoopback};
+  UdpSocket impostor{kAnyLoopback};
+  HscRobotLink link{HscLinkConfig{kAnyLoopback, robot.local(), {}, 64}};
 
   void robot_sends(std::span<const std::uint8_t> bytes, UdpSocket& from) {
     ASSERT_EQ(from.send_to(bytes, link.local()), UdpIo::kOk);
@@ -189,9 +189,9 @@ std::array<std::uint8_t, kRdtRecordSize> record_bytes(std::uint32_t seq, std::in
 }
 
 struct RdtFixture : ::testing::Test {
-  UdpSocket sensor{kAny};
-  UdpSocket impostor{kAny};
-  RdtFtPort port{RdtPortConfig{kAny, sensor.local(), RdtScale{1e6, 1e6}, RdtTrackerConfig{10000, 5}, 64}};
+  UdpSocket sensor{kAnyLoopback};
+  UdpSocket impostor{kAnyLoopback};
+  RdtFtPort port{RdtPortConfig{kAnyLoopback, sensor.local(), RdtScale{1e6, 1e6}, RdtTrackerConfig{10000, 5}, 64}};
   void send(std::span<const std::uint8_t> b, UdpSocket& from) { ASSERT_EQ(from.send_to(b, port.local()), UdpIo::kOk); }
   LinkStatus read_settled(control::FtMeasurement& m) {
     (void)::poll(nullptr, 0, 2);

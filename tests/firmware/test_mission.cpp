@@ -27,14 +27,14 @@ const control::DualArmModel& sda10() {
   return m;
 }
 
-std::string slurp(const std::string& path) {
+std::string read_whole_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
 
-std::string tmp(const std::string& name) { return ::testing::TempDir() + "dualarm_mission_" + name; }
+std::string mission_tmp(const std::string& name) { return ::testing::TempDir() + "dualarm_mission_" + name; }
 
 // A run of the whole scenario with an operator script; keeps the operator alive for the run.
 struct MissionRun {
@@ -91,9 +91,9 @@ TEST(Mission, ReplayingARecordedOperatorGivesTheIdenticalLog) {
   GTEST_SKIP() << "determinism is checked in Release (two full runs; CI time)";
 #endif
   MissionRun live("cardboard_box");
-  live.o.log_path = tmp("live.csv");
+  live.o.log_path = mission_tmp("live.csv");
   const hostsim::SkeletonRecording rec = live.op->record();
-  const std::string rec_path = tmp("operator.csv");
+  const std::string rec_path = mission_tmp("operator.csv");
   hostsim::write_skeleton_recording(rec_path, rec);
   const MissionSummary a = live.go();
   ASSERT_EQ(a.status, "completed");
@@ -102,10 +102,10 @@ TEST(Mission, ReplayingARecordedOperatorGivesTheIdenticalLog) {
   auto replayed = std::make_unique<hostsim::ReplayedOperator>(hostsim::load_skeleton_recording(rec_path));
   replay.o.operator_feed = {replayed.get(), [p = replayed.get()](std::int64_t t) { p->advance_to(t); },
                             live.op->duration_s(), "replay"};
-  replay.o.log_path = tmp("replay.csv");
+  replay.o.log_path = mission_tmp("replay.csv");
   const MissionSummary b = replay.go();
   ASSERT_EQ(b.status, "completed");
-  const std::string la = slurp(live.o.log_path), lb = slurp(replay.o.log_path);
+  const std::string la = read_whole_file(live.o.log_path), lb = read_whole_file(replay.o.log_path);
   EXPECT_GT(la.size(), 1000000u);
   EXPECT_TRUE(la == lb) << "the replayed operator's log differs from the live one";
   EXPECT_EQ(a.cycles, b.cycles);
@@ -149,12 +149,12 @@ TEST(Mission, CrushEasesTheSqueeze) {
   MissionRun r("cardboard_box", kTeleopOnly);
   r.o.faults = {{"crush", 1.0}};
   r.o.faults_from = MissionState::kTeleop;
-  r.o.log_path = tmp("crush.csv");
+  r.o.log_path = mission_tmp("crush.csv");
   const MissionSummary s = r.go();
   EXPECT_EQ(s.cause, "crush");
   EXPECT_EQ(s.reaction, "ease_squeeze");
   // After the break the set-point is eased to half of what it was (the log's last row).
-  const std::string log = slurp(r.o.log_path);
+  const std::string log = read_whole_file(r.o.log_path);
   const std::size_t last = log.rfind('\n', log.size() - 2);
   std::stringstream row(log.substr(last + 1));
   const std::string header = log.substr(0, log.find('\n'));

@@ -23,19 +23,19 @@ using control::LinkStatus;
 using control::Vector15d;
 using drivers::UdpEndpoint;
 
-constexpr UdpEndpoint kAny{0x7F000001U, 0};
+constexpr UdpEndpoint kAnyServers{0x7F000001U, 0};
 
-const control::DualArmModel& model() {
+const control::DualArmModel& servers_model() {
   static const control::DualArmModel m(control::sda10_params());
   return m;
 }
 
 void pause_ms(int ms) { (void)::poll(nullptr, 0, ms); }
 
-struct Rig {
-  hostsim::SimulatedRobot robot{model(), hostsim::PlantParams{}, model().q_home()};
+struct ServerRig {
+  hostsim::SimulatedRobot robot{servers_model(), hostsim::PlantParams{}, servers_model().q_home()};
   hostsim::HscBridge bridge{robot, hostsim::HscBridgeConfig{}};
-  drivers::HscRobotLink link{drivers::HscLinkConfig{kAny, bridge.endpoint(), {}, 64}};
+  drivers::HscRobotLink link{drivers::HscLinkConfig{kAnyServers, bridge.endpoint(), {}, 64}};
 
   // One period: the controller writes (or not), the robot ticks, the controller reads.
   LinkStatus cycle(const Vector15d* dq, control::JointMeasurement& m) {
@@ -63,7 +63,7 @@ struct Rig {
 };
 
 TEST(WireHsc, IncrementsReachThePlantExactlyOnceAndInOrder) {
-  Rig r;
+  ServerRig r;
   r.connect();
   control::JointMeasurement m;
   ASSERT_EQ(r.link.read(m), LinkStatus::kOk);  // the state connect() got
@@ -88,7 +88,7 @@ TEST(WireHsc, IncrementsReachThePlantExactlyOnceAndInOrder) {
 }
 
 TEST(WireHsc, KeepAlivesNeverMoveTheRobot) {
-  Rig r;
+  ServerRig r;
   r.connect();
   control::JointMeasurement m;
   const Vector15d q0 = r.robot.q_commanded();
@@ -106,7 +106,7 @@ TEST(WireHsc, KeepAlivesNeverMoveTheRobot) {
 }
 
 TEST(WireHsc, BridgeHoldsAfterKMissedCommandsUntilANewSession) {
-  Rig r;
+  ServerRig r;
   r.connect();
   control::JointMeasurement m;
   const Vector15d dq = Vector15d::Constant(1e-5);
@@ -124,9 +124,9 @@ TEST(WireHsc, BridgeHoldsAfterKMissedCommandsUntilANewSession) {
 }
 
 TEST(WireHsc, SpoofedCommandsAreIgnored) {
-  Rig r;
+  ServerRig r;
   r.connect();
-  drivers::UdpSocket attacker(kAny);
+  drivers::UdpSocket attacker(kAnyServers);
   drivers::HscCommand c;
   c.sequence = static_cast<std::uint32_t>(r.link.counters().sent);  // even the right sequence
   c.flags = drivers::kHscFlagMotion;
@@ -153,7 +153,7 @@ class WireHscFault : public ::testing::TestWithParam<FaultCase> {};
 
 TEST_P(WireHscFault, IsDetectedAndHandled) {
   const FaultCase& fc = GetParam();
-  Rig r;
+  ServerRig r;
   r.connect();
   control::JointMeasurement m;
   ASSERT_EQ(r.link.read(m), LinkStatus::kOk);
@@ -225,7 +225,7 @@ INSTANTIATE_TEST_SUITE_P(Faults, WireHscFault,
                          [](const ::testing::TestParamInfo<FaultCase>& p) { return std::string(p.param.name); });
 
 TEST(WireHsc, CorruptCommandsNeverMoveTheRobot) {
-  Rig r;
+  ServerRig r;
   r.connect();
   control::JointMeasurement m;
   hostsim::WireFaultConfig f;
@@ -240,7 +240,7 @@ TEST(WireHsc, CorruptCommandsNeverMoveTheRobot) {
 
 struct RdtRig {
   hostsim::RdtServer server{hostsim::RdtServerConfig{}};
-  drivers::RdtFtPort port{drivers::RdtPortConfig{kAny, server.endpoint(), {}, {10000, 5}, 64}};
+  drivers::RdtFtPort port{drivers::RdtPortConfig{kAnyServers, server.endpoint(), {}, {10000, 5}, 64}};
   control::FtMeasurement truth{};
   void start() {
     std::atomic<bool> done{false};

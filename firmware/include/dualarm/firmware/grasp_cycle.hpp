@@ -2,8 +2,8 @@
 /// @file The grasp cycle: the 500 Hz cycle of ControlCycle extended with the wrist F/T sensors,
 /// the approach (constant velocity along the pad normals until contact), the hybrid motion/force
 /// law of eq. 14 (object-frame task, squeeze, per-arm correction) with load compensation (eqs.
-/// 15-17), and the grasp monitors. Phases are commanded between cycles by the caller (a scenario
-/// script now, the supervisor later); the cycle only executes them.
+/// 15-17), and the grasp monitors. Phases are commanded between cycles by the caller (a grasp
+/// scenario's script, or MissionCycle for the supervisor); the cycle only executes them.
 ///
 /// The law while grasping, in one damped solve (TaskSpaceController::solve):
 ///   rhs    = K sat(e_O) + K_c e_c - [0; v_sq,L; 0; v_sq,R]
