@@ -312,11 +312,14 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   o.log_path = args.log;
   o.progress = args.quiet ? nullptr : stderr;
 
-  // The operator: a script (YAML), a recording (CSV), or the built-in script.
+  // The operator: a script (YAML), a recording (CSV), or the built-in script; none for pick.
   std::unique_ptr<hostsim::SimulatedOperator> simulated;
   std::unique_ptr<hostsim::ReplayedOperator> replayed;
   const std::string& f = args.operator_file;
-  if (!f.empty() && f.size() > 4 && f.compare(f.size() - 4, 4, ".csv") == 0) {
+  o.pick = args.scenario == "pick";
+  if (o.pick) {
+    if (!f.empty()) throw std::invalid_argument("--operator: the pick scenario has no operator");
+  } else if (!f.empty() && f.size() > 4 && f.compare(f.size() - 4, 4, ".csv") == 0) {
     replayed = std::make_unique<hostsim::ReplayedOperator>(hostsim::load_skeleton_recording(f));
     const auto& rec = replayed->recording();
     o.operator_feed = {replayed.get(), [p = replayed.get()](std::int64_t t) { p->advance_to(t); },
@@ -331,7 +334,7 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   }
   const MissionSummary s = run_mission_sim(model, o);
   nlohmann::json j;
-  j["scenario"] = "mission";
+  j["scenario"] = o.pick ? "pick" : "mission";
   j["status"] = s.status;
   j["object"] = s.object;
   j["operator"] = s.operator_name;
@@ -365,8 +368,12 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   if (args.json) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("dualarm sim --object %s (the whole scenario, operator %s): %s, final state %s\n", s.object.c_str(),
-                s.operator_name.c_str(), s.status.c_str(), s.final_state.c_str());
+    if (o.pick)
+      std::printf("dualarm sim --scenario pick --object %s (locate, grasp, the setpoints sequence): %s, final state %s\n",
+                  s.object.c_str(), s.status.c_str(), s.final_state.c_str());
+    else
+      std::printf("dualarm sim --object %s (the whole scenario, operator %s): %s, final state %s\n", s.object.c_str(),
+                  s.operator_name.c_str(), s.status.c_str(), s.final_state.c_str());
     if (s.cause != "none") std::printf("  loop break           %s -> %s\n", s.cause.c_str(), s.reaction.c_str());
     std::printf("  time in state       ");
     for (std::size_t i = 0; i < control::kNumMissionStates; ++i)
@@ -389,7 +396,7 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
 
 int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
   if (args.scenario == "locate") return run_locate(args, model);
-  if (args.scenario == "mission") return run_mission(args, model);
+  if (args.scenario == "mission" || args.scenario == "pick") return run_mission(args, model);
   GraspSimOptions o;
   o.scenario = args.scenario;
   const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
@@ -577,8 +584,9 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
                   "default (no --scenario): the paper's whole scenario (locate, grasp, home, the scripted operator's "
                   "teleoperation, pause, home, release, exit; = mission). Else: reach (home to --target, the default "
                   "with --target, --realtime or --wire), grasp, setpoints (Fig. 19), tilt (Fig. 21, adds the 2.3 kg plate), "
-                  "sinusoid (Fig. 22, adds the loose 0.9 kg ball), locate (visual servoing to the pre-grasp alignment)")
-      ->check(CLI::IsMember({"mission", "reach", "grasp", "setpoints", "tilt", "sinusoid", "locate"}));
+                  "sinusoid (Fig. 22, adds the loose 0.9 kg ball), locate (visual servoing to the pre-grasp alignment), "
+                  "pick (locate, grasp and the setpoints sequence end to end, no operator)")
+      ->check(CLI::IsMember({"mission", "pick", "reach", "grasp", "setpoints", "tilt", "sinusoid", "locate"}));
   cmd->add_option("--operator", a->operator_file,
                   "the whole scenario: the operator, a script (YAML, config/operators/) or a recorded stream (CSV); "
                   "default: the built-in config/operators/mission.yaml");

@@ -36,10 +36,7 @@ std::vector<Waypoint> motion_plan(const std::string& scenario, const Transform& 
   if (scenario == "grasp") {
     w.push_back({X_lift, 2.0});
   } else if (scenario == "setpoints") {  // Fig. 19
-    const Transform a = rotated(X_lift, ex, deg(36.0), Vector3d(0.0, 0.0, 0.08));
-    const Transform b = rotated(a, ex, deg(-72.0), Vector3d(0.0, 0.04, 0.0));
-    const Transform c = rotated(X_lift, ez, deg(25.0), Vector3d(0.0, -0.06, -0.06));
-    w = {{a, 6.0}, {b, 7.0}, {c, 6.0}};
+    for (const ObjectWaypoint& p : setpoints_waypoints(X_lift)) w.push_back({p.X_BO, p.hold_s});
   } else if (scenario == "tilt") {  // Fig. 21: one sensor ends up carrying most of the weight
     w = {{rotated(X_lift, ex, deg(35.0), Vector3d::Zero()), 3.0},
          {rotated(X_lift, ex, deg(60.0), Vector3d::Zero()), 12.0}};
@@ -52,6 +49,14 @@ std::vector<Waypoint> motion_plan(const std::string& scenario, const Transform& 
 }
 
 }  // namespace
+
+std::vector<ObjectWaypoint> setpoints_waypoints(const Transform& X_lift) {
+  const Vector3d ex = Vector3d::UnitX(), ez = Vector3d::UnitZ();
+  const Transform a = rotated(X_lift, ex, deg(36.0), Vector3d(0.0, 0.0, 0.08));
+  const Transform b = rotated(a, ex, deg(-72.0), Vector3d(0.0, 0.04, 0.0));
+  const Transform c = rotated(X_lift, ez, deg(25.0), Vector3d(0.0, -0.06, -0.06));
+  return {{a, 6.0}, {b, 7.0}, {c, 6.0}};
+}
 
 GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSimOptions& o) {
   GraspSimSummary s;

@@ -233,6 +233,7 @@ MissionStep MissionCycle::step(const CycleClock& clock, std::int64_t t_ns, visio
     const GraspCycleResult& g = ms.grasp;
     const bool at_target =
         goal_reached && g.object_position_error_m <= p_.at_target_m && g.object_rotation_error_rad <= p_.at_target_rad;
+    at_goal_ = at_target;
     switch (s) {
       case MissionState::kApproach: in.in_contact = g.phase == GraspPhase::kGrasp; break;
       case MissionState::kSqueeze: {
@@ -465,6 +466,10 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   control::SkeletonFrame frame;
 
   double fault_t0 = o.faults_from == MissionState::kLocate ? 0.0 : -1.0;
+  const std::vector<ObjectWaypoint> pick_plan = o.pick ? setpoints_waypoints(mp.X_BO_home) : std::vector<ObjectWaypoint>{};
+  std::size_t next_wp = 0;
+  double wp_since = -1.0;
+  bool plan_done = false;
   for (; n < max_cycles; ++n) {
     const std::int64_t t_ns = static_cast<std::int64_t>(n) * period_ns;
     const double t = static_cast<double>(n) * dt;
@@ -533,7 +538,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     }
     // Statistics: squeeze while carried, tracking while teleoperated.
     const MissionState now = ms.sup.state;
-    if (ms.grasp_cycle && (now == MissionState::kLift || now == MissionState::kHome || now == MissionState::kReady ||
+    if (ms.grasp_cycle && !plan_done && (now == MissionState::kLift || now == MissionState::kHome || now == MissionState::kReady ||
                            now == MissionState::kTeleop || now == MissionState::kPause)) {
       for (double e : {ms.grasp.squeeze.e_L_n, ms.grasp.squeeze.e_R_n}) {
         sq_sum += e * e;
@@ -562,9 +567,28 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
                    ms.tracked ? "tracked" : "not tracked");
       next_progress += 2.0;
     }
+    // The pick plan: each waypoint from home, held once reached.
+    if (!pick_plan.empty() && now == MissionState::kReady && !plan_done) {
+      if (wp_since < 0.0 && next_wp < pick_plan.size()) {
+        cycle->set_object_goal(pick_plan[next_wp].X_BO);
+        wp_since = 0.0;
+      } else if (wp_since == 0.0 && cycle->at_goal()) {
+        wp_since = t;
+      } else if (wp_since > 0.0 && t - wp_since >= pick_plan[next_wp].hold_s) {
+        wp_since = -1.0;
+        if (++next_wp == pick_plan.size()) {
+          plan_done = true;
+          end_at = t;
+          if (o.progress != nullptr) std::fprintf(o.progress, "[sim] t = %6.2f s  pick: every waypoint reached and held\n", t);
+        } else if (o.progress != nullptr) {
+          std::fprintf(o.progress, "[sim] t = %6.2f s  pick: waypoint %zu of %zu\n", t, next_wp + 1, pick_plan.size());
+        }
+      }
+    }
     if (cycle->supervisor().finished() && end_at < 0.0) end_at = t + o.linger_s;
     // The operator's script ran out without an exit: give the robot a few seconds, then stop.
-    if (end_at < 0.0 && op_t0_ns >= 0 && t - static_cast<double>(op_t0_ns) * 1e-9 > o.operator_feed.duration_s + 10.0)
+    if (end_at < 0.0 && o.operator_feed.source != nullptr && op_t0_ns >= 0 &&
+        t - static_cast<double>(op_t0_ns) * 1e-9 > o.operator_feed.duration_s + 10.0)
       end_at = t;
     if (end_at >= 0.0 && t >= end_at) {
       ++n;
@@ -584,7 +608,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   s.cause = control::to_string(sup.cause());
   s.reaction = control::to_string(sup.reaction());
   s.time_in_state_s = sup.time_in_state_s();
-  s.status = sup.state() == MissionState::kExit ? "completed"
+  s.status = sup.state() == MissionState::kExit || plan_done ? "completed"
              : (sup.state() == MissionState::kSafeHold || sup.state() == MissionState::kStopped) ? "loop_break"
                                                                                                 : "incomplete";
   s.gestures_ignored = sup.ignored_events();

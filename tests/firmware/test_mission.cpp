@@ -225,3 +225,27 @@ steps:
 
 }  // namespace
 }  // namespace dualarm::firmware
+
+namespace dualarm::firmware {
+namespace {
+
+// `sim --scenario pick` (the Vision issue): locate, grasp and the setpoints sequence end to end.
+TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
+  MissionSimOptions o;
+  o.object = hostsim::built_in_object("plastic_tub");
+  o.layout = hostsim::built_in_tag_layout("plastic_tub");
+  o.effects.supersample = 1;
+  o.pick = true;
+  const MissionSummary s = run_mission_sim(sda10(), o);
+  EXPECT_EQ(s.status, "completed") << s.final_state << " " << s.cause;
+  const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift", "home", "ready"};
+  EXPECT_EQ(states_visited(s), expected);
+  EXPECT_TRUE(s.faults.empty());
+  EXPECT_LT(s.squeeze_error_rms_n, 3.0);
+  // The three waypoints are each held (6 + 7 + 6 s) after being reached.
+  EXPECT_GT(s.time_in_state_s[static_cast<std::size_t>(MissionState::kReady)], 19.0);
+  EXPECT_NEAR(s.weight_estimate_n, s.weight_true_n, 0.1 * s.weight_true_n);
+}
+
+}  // namespace
+}  // namespace dualarm::firmware

@@ -62,6 +62,16 @@ struct GraspSimSummary {
   std::uint64_t deadline_misses = 0;  ///< with wire (wall clock): late + skipped cycles
 };
 
+/// One target of the object's motion and how long it is held once reached [s].
+struct ObjectWaypoint {
+  control::Transform X_BO{};
+  double hold_s = 0.0;
+};
+
+/// The setpoints sequence of Fig. 19 after a lift to X_lift: tilt 36 deg about x_B and rise 8 cm,
+/// tilt back through -72 deg and shift 4 cm, then turn 25 deg about z_B lower and to the side.
+[[nodiscard]] std::vector<ObjectWaypoint> setpoints_waypoints(const control::Transform& X_lift);
+
 [[nodiscard]] GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSimOptions& options);
 
 }  // namespace dualarm::firmware

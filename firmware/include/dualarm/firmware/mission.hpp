@@ -78,6 +78,11 @@ class MissionCycle {
                                  bool log_compute_time) noexcept;
 
   void set_truth(const control::Transform& X_BO_true) noexcept { grasp_.set_truth(X_BO_true); }
+  /// In kReady: move the object to X_BO (rate-limited), for scripted motions without an operator
+  /// (the pick scenario). @note Real-time safe.
+  void set_object_goal(const control::Transform& X_BO) noexcept { X_goal_ = X_BO; }
+  /// The command has reached the goal and the object is within the at-target tolerance.
+  bool at_goal() const noexcept { return at_goal_; }
   const control::Supervisor& supervisor() const noexcept { return sup_; }
   const GraspCycle& grasp() const noexcept { return grasp_; }
   const LocateCycle& locate() const noexcept { return locate_; }
@@ -114,6 +119,7 @@ class MissionCycle {
   double latch_at_s_ = -1.0;
   bool stopped_ = false;             ///< Reaction::kStop: nothing more is sent
   bool grasp_active_ = false;        ///< the grasp cycle drives the robot (after locate)
+  bool at_goal_ = false;
   TelemetryRow row_{};
   std::uint64_t cycles_ = 0;
   std::uint64_t telemetry_dropped_ = 0;
@@ -136,6 +142,10 @@ struct MissionSimOptions {
   std::optional<control::Transform> X_BO;  ///< placement; default_placement() if unset
   std::uint64_t seed = 1;
   OperatorFeed operator_feed{};
+  /// `sim --scenario pick`: no operator; once the object is held at home it goes through the
+  /// setpoints sequence of Fig. 19 (setpoints_waypoints() from the home pose), and the run
+  /// completes when the last waypoint has been held.
+  bool pick = false;
   std::vector<InjectedFault> faults;
   bool compensation = true;
   hostsim::GraspWorldParams world{};
