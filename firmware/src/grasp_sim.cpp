@@ -31,7 +31,7 @@ struct Waypoint {
 
 // The motion after lift, per scenario (targets of the object frame in B).
 std::vector<Waypoint> motion_plan(const std::string& scenario, const Transform& X_lift) {
-  const Vector3d ex = Vector3d::UnitX(), ez = Vector3d::UnitZ();
+  const Vector3d ex = Vector3d::UnitX();
   std::vector<Waypoint> w;
   if (scenario == "grasp") {
     w.push_back({X_lift, 2.0});

@@ -1,6 +1,8 @@
 // `dualarm sim --scenario locate`: visual servoing to the pre-grasp alignment (locate_sim.hpp).
 #include <dualarm/firmware/locate_sim.hpp>
 
+#include <dualarm/firmware/executive.hpp>
+
 #include <dualarm/hostsim/simulated_robot.hpp>
 #include <dualarm/vision/plane_pose.hpp>
 
@@ -103,8 +105,9 @@ void LocateCycle::use(const vision::VisionResult& r) noexcept {
 
 LocateCycleResult LocateCycle::step(std::int64_t t_ns, vision::ResultQueue& left, vision::ResultQueue& right) noexcept {
   LocateCycleResult res;
-  res.read_status = link_.read(meas_);
-  if (res.read_status != control::LinkStatus::kOk || !meas_.q_rad.allFinite()) faulted_ = true;
+  std::uint32_t flags = 0;
+  if (read_joint_angles(link_, meas_, stale_cycles_max_, stale_cycles_, res.read_status, flags) != CycleFault::kNone)
+    faulted_ = true;
   control::Vector15d dq = control::Vector15d::Zero();
   if (!faulted_) {
     control::forward_kinematics(model_, meas_.q_rad, kin_);

@@ -70,6 +70,7 @@ MissionCycle::MissionCycle(const control::DualArmModel& model, control::RobotLin
       sup_(params.supervisor),
       teleop_(params.teleop) {
   if (!(dt_ > 0.0)) throw std::invalid_argument("mission: the cycle period must be > 0");
+  locate_.set_stale_cycles_max(grasp_options.cycle.stale_cycles_max);
 }
 
 bool MissionCycle::initialize() { return locate_.initialize(); }

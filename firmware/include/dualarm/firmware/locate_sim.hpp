@@ -71,6 +71,9 @@ class LocateCycle {
 
   const control::KinematicsData& kinematics() const noexcept { return kin_; }
   const control::JointMeasurement& measurement() const noexcept { return meas_; }
+  /// The link rule of the executive (read_joint_angles): kNoData for more than this many cycles
+  /// in a row is a fault; a missed period before that repeats the last measurement.
+  void set_stale_cycles_max(int cycles) noexcept { stale_cycles_max_ = cycles; }
   const control::Vector15d& q_command() const noexcept { return q_cmd_; }
   const control::ServoTerms& terms() const noexcept { return terms_; }
   const control::ObjectPoseFilter& filter() const noexcept { return filter_; }
@@ -105,6 +108,8 @@ class LocateCycle {
   control::Vector12d rhs_ = control::Vector12d::Zero();
   control::Vector15d q_cmd_ = control::Vector15d::Zero();
   bool faulted_ = false;
+  int stale_cycles_max_ = 20;
+  int stale_cycles_ = 0;
   std::uint64_t measurements_ = 0, fresh_ = 0, fov_cycles_ = 0, object_cycles_ = 0, body_cycles_ = 0;
 };
 
