@@ -13,11 +13,15 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/builtin_operator.hpp.in
 target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(dualarm_firmware
   PUBLIC dualarm::control dualarm::drivers dualarm::hostsim dualarm::config dualarm::vision Threads::Threads
-  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json dualarm_warnings)
+  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp dualarm_warnings)
 
 add_executable(dualarm src/main.cpp)
 target_link_libraries(dualarm PRIVATE dualarm::firmware CLI11::CLI11 dualarm_warnings)
 install(TARGETS dualarm RUNTIME DESTINATION bin)
+# The commented run configuration (docs/run.md), as the template of /etc/dualarm/dualarm.yaml.
+include(GNUInstallDirs)
+install(FILES ${PROJECT_SOURCE_DIR}/config/run/example.yaml
+        DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/dualarm RENAME dualarm.yaml.example)
 
 # The systemd service unit (config/systemd/dualarm.service.in, docs/realtime.md): starts
 # `dualarm run --config /etc/dualarm/dualarm.yaml` with LimitRTPRIO, LimitMEMLOCK=infinity,

@@ -1,0 +1,94 @@
+#pragma once
+/// @file The configuration of `dualarm run` (docs/run.md; config/run/example.yaml is the
+/// commented reference). One YAML file names every device of the real cell: the robot's HSC
+/// bridge, the two wrist F/T sensors (RDT over UDP or NETCANOEM over SocketCAN), the two wrist
+/// cameras with their calibrations, the skeleton stream, the object and its tag layout, and the
+/// real-time, log, supervisor and teleoperation settings.
+///
+/// Every rejection is a config::ConfigLoadError naming the file and the YAML path of the field
+/// ("dualarm.yaml: ft.right.address: not a host:port ..."); unknown keys are rejected. Paths in
+/// the file (robot model, calibrations, object, tags, log) are taken relative to the file's own
+/// directory unless absolute. Start-up only.
+
+#include <dualarm/control/supervisor.hpp>
+#include <dualarm/vision/teleop.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace dualarm::firmware {
+
+struct RunHscConfig {
+  std::string address;          ///< the robot bridge, "host:port" (required)
+  std::uint16_t local_port = 0; ///< where the controller binds (0: ephemeral)
+  int link_timeout_ms = 2000;   ///< connect: no valid state within this -> refuse
+};
+
+struct RunFtSensorConfig {
+  std::string address;          ///< rdt: "host[:port]" (port default 49152)
+  std::string interface_name;   ///< can: the SocketCAN interface (e.g. can0)
+  std::uint8_t base_id = 0x20;  ///< can: the NETCANOEM base id
+};
+
+struct RunFtConfig {
+  std::string transport = "rdt";  ///< rdt | can
+  std::array<RunFtSensorConfig, 2> sensors{};  ///< [left, right]
+  double counts_per_force = 1'000'000.0, counts_per_torque = 1'000'000.0;  ///< rdt scale
+  int timeout_ms = 1000;          ///< first sample within this, each sensor
+};
+
+struct RunCameraConfig {
+  std::string device;             ///< "/dev/videoN" (required)
+  std::string calibration;        ///< calibration file (vision/calibration.hpp; required)
+  int width = 640, height = 480;
+  double fps = 30.0;
+};
+
+struct RunSkeletonConfig {
+  std::uint16_t port = 50300;     ///< local UDP port the tracker sends to
+  std::string bind = "0.0.0.0";   ///< local address
+  std::string source;             ///< the tracker's address "host[:port]" (required)
+  int stale_ms = 150;             ///< frames older than this are dropped
+  int timeout_ms = 500;           ///< no frame for this long: the operator is not tracked
+};
+
+struct RunObjectConfig {
+  std::string name;               ///< a built-in object (cardboard_box, ...), or
+  std::string file;               ///< an object file (then `tags` is required)
+  std::string tags;               ///< tag layout file (default: the built-in object's)
+};
+
+struct RunRealtimeConfig {
+  int priority = 80;              ///< SCHED_FIFO priority of the cycle thread [1, 99]
+  int cpu = -1;                   ///< CPU to pin the cycle thread to (-1: none)
+  bool enforce = true;            ///< refuse to cycle when a step fails
+  bool lock_memory = true;        ///< mlockall
+};
+
+struct RunLogConfig {
+  std::string csv;                ///< telemetry CSV path (empty: no log)
+  bool flush_on_fault = true;     ///< flush the log at once on a loop break
+};
+
+struct RunConfig {
+  std::string path;               ///< the file it came from
+  std::string robot_model;        ///< empty: the built-in SDA10
+  RunHscConfig hsc{};
+  RunFtConfig ft{};
+  std::array<RunCameraConfig, 2> cameras{};  ///< [left, right]
+  RunSkeletonConfig skeleton{};
+  RunObjectConfig object{};
+  RunRealtimeConfig realtime{};
+  RunLogConfig log{};
+  control::SupervisorParams supervisor{};
+  vision::TeleopParams teleop{};
+};
+
+/// @throws config::ConfigLoadError naming `path` and the field (also when unreadable).
+[[nodiscard]] RunConfig load_run_config(const std::string& path);
+/// As load_run_config, from text; `file_name` names it in errors, `base_dir` resolves paths.
+[[nodiscard]] RunConfig parse_run_config(const std::string& text, const std::string& file_name,
+                                         const std::string& base_dir = "");
+
+}  // namespace dualarm::firmware

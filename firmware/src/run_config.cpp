@@ -1,0 +1,311 @@
+#include <dualarm/firmware/run_config.hpp>
+
+#include <dualarm/config/robot_config.hpp>
+#include <dualarm/drivers/udp.hpp>
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+
+namespace dualarm::firmware {
+namespace {
+
+class Parser {
+ public:
+  Parser(std::string file, std::string base_dir) : file_(std::move(file)), base_(std::move(base_dir)) {}
+
+  [[noreturn]] void fail(const std::string& field, const std::string& reason) const {
+    throw config::ConfigLoadError(file_, field, reason);
+  }
+
+  // A mapping with only the given keys (an absent or null node is an empty mapping).
+  void keys(const YAML::Node& n, const std::string& field, std::initializer_list<std::string_view> allowed) const {
+    if (!n || n.IsNull()) return;
+    if (!n.IsMap()) fail(field, "expected a mapping");
+    for (const auto& kv : n) {
+      const std::string k = kv.first.as<std::string>();
+      bool ok = false;
+      for (auto a : allowed) ok = ok || k == a;
+      if (ok) continue;
+      std::string expected;
+      for (auto a : allowed) {
+        if (!expected.empty()) expected.append(", ");
+        expected.append(a);
+      }
+      fail(join(field, k), "unknown key (expected one of: " + expected + ")");
+    }
+  }
+
+  static std::string join(const std::string& field, const std::string& key) {
+    return field.empty() ? key : field + "." + key;
+  }
+
+  static bool present(const YAML::Node& n) { return n && !n.IsNull(); }
+
+  std::string scalar(const YAML::Node& n, const std::string& field) const {
+    if (!n.IsScalar()) fail(field, "expected a scalar");
+    return n.Scalar();
+  }
+
+  std::string str(const YAML::Node& n, const std::string& field, bool required, const std::string& def = "") const {
+    if (!present(n)) {
+      if (required) fail(field, "required");
+      return def;
+    }
+    const std::string s = scalar(n, field);
+    if (s.empty()) fail(field, "must not be empty");
+    return s;
+  }
+
+  std::string path(const YAML::Node& n, const std::string& field, bool required) const {
+    const std::string s = str(n, field, required);
+    if (s.empty() || base_.empty()) return s;
+    const std::filesystem::path p(s);
+    return p.is_absolute() ? s : (std::filesystem::path(base_) / p).lexically_normal().string();
+  }
+
+  long long integer(const YAML::Node& n, const std::string& field, long long lo, long long hi, long long def) const {
+    if (!present(n)) return def;
+    const std::string s = scalar(n, field);
+    std::size_t used = 0;
+    long long v = 0;
+    try {
+      v = std::stoll(s, &used, 0);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != s.size()) fail(field, "'" + s + "' is not an integer");
+    if (v < lo || v > hi) fail(field, std::to_string(v) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  }
+
+  double number(const YAML::Node& n, const std::string& field, double def, bool positive = false) const {
+    if (!present(n)) return def;
+    const std::string s = scalar(n, field);
+    double v = 0.0;
+    std::size_t used = 0;
+    try {
+      v = std::stod(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != s.size() || !std::isfinite(v)) fail(field, "'" + s + "' is not a finite number");
+    if (positive && !(v > 0.0)) fail(field, "must be > 0");
+    return v;
+  }
+
+  bool boolean(const YAML::Node& n, const std::string& field, bool def) const {
+    if (!present(n)) return def;
+    const std::string s = scalar(n, field);
+    if (s == "true" || s == "yes" || s == "on") return true;
+    if (s == "false" || s == "no" || s == "off") return false;
+    fail(field, "'" + s + "' is not true or false");
+  }
+
+  // "host:port" (port required) or "host[:port]"; checked by the driver's own parser.
+  std::string endpoint(const YAML::Node& n, const std::string& field, bool port_required, std::uint16_t def_port) const {
+    const std::string s = str(n, field, true);
+    const auto colon = s.rfind(':');
+    if (port_required && (colon == std::string::npos || colon + 1 == s.size()))
+      fail(field, "'" + s + "' is not a host:port");
+    try {
+      (void)drivers::parse_udp_endpoint(s, def_port, field);
+    } catch (const std::exception&) {
+      fail(field, "'" + s + "' is not a host:port");
+    }
+    return s;
+  }
+
+  control::Vector3d vec3(const YAML::Node& n, const std::string& field, const control::Vector3d& def) const {
+    if (!present(n)) return def;
+    if (!n.IsSequence() || n.size() != 3) fail(field, "expected three numbers [x, y, z]");
+    control::Vector3d v;
+    for (std::size_t i = 0; i < 3; ++i)
+      v[static_cast<Eigen::Index>(i)] = number(n[i], field + "[" + std::to_string(i) + "]", 0.0);
+    return v;
+  }
+
+  const std::string& file() const noexcept { return file_; }
+
+ private:
+  std::string file_, base_;
+};
+
+control::Matrix3d rpy_deg_to_R(const control::Vector3d& rpy_deg) {
+  const double k = std::numbers::pi / 180.0;
+  return (Eigen::AngleAxisd(rpy_deg.z() * k, control::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(rpy_deg.y() * k, control::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rpy_deg.x() * k, control::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+void parse_teleop(const Parser& p, const YAML::Node& n, vision::TeleopParams& t) {
+  p.keys(n, "teleop", {"R_BK", "rpy_BK_deg", "scale", "max_speed_m_s", "max_rate_rad_s", "max_rotation_rad",
+                       "box_min_m", "box_max_m", "width_gate_m"});
+  if (!Parser::present(n)) return;
+  if (Parser::present(n["R_BK"]) && Parser::present(n["rpy_BK_deg"])) p.fail("teleop.R_BK", "give R_BK or rpy_BK_deg, not both");
+  if (Parser::present(n["R_BK"])) {
+    const YAML::Node m = n["R_BK"];
+    if (!m.IsSequence() || m.size() != 3) p.fail("teleop.R_BK", "expected a 3x3 matrix (three rows of three numbers)");
+    control::Matrix3d R;
+    for (std::size_t r = 0; r < 3; ++r) {
+      const std::string f = "teleop.R_BK[" + std::to_string(r) + "]";
+      if (!m[r].IsSequence() || m[r].size() != 3) p.fail(f, "expected a row of three numbers");
+      for (std::size_t c = 0; c < 3; ++c)
+        R(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = p.number(m[r][c], f + "[" + std::to_string(c) + "]", 0.0);
+    }
+    if ((R * R.transpose() - control::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0.0)
+      p.fail("teleop.R_BK", "not a rotation (R R^T = I, det R = +1, to 1e-6)");
+    t.R_BK = R;
+  }
+  if (Parser::present(n["rpy_BK_deg"])) t.R_BK = rpy_deg_to_R(p.vec3(n["rpy_BK_deg"], "teleop.rpy_BK_deg", {}));
+  t.scale = p.number(n["scale"], "teleop.scale", t.scale, true);
+  t.max_speed_m_s = p.number(n["max_speed_m_s"], "teleop.max_speed_m_s", t.max_speed_m_s, true);
+  t.max_rate_rad_s = p.number(n["max_rate_rad_s"], "teleop.max_rate_rad_s", t.max_rate_rad_s, true);
+  t.max_rotation_rad = p.number(n["max_rotation_rad"], "teleop.max_rotation_rad", t.max_rotation_rad, true);
+  t.box_min_m = p.vec3(n["box_min_m"], "teleop.box_min_m", t.box_min_m);
+  t.box_max_m = p.vec3(n["box_max_m"], "teleop.box_max_m", t.box_max_m);
+  if ((t.box_min_m.array() >= t.box_max_m.array()).any()) p.fail("teleop.box_max_m", "must be above box_min_m in every axis");
+  t.width_gate_m = p.number(n["width_gate_m"], "teleop.width_gate_m", t.width_gate_m, true);
+}
+
+}  // namespace
+
+RunConfig parse_run_config(const std::string& text, const std::string& file_name, const std::string& base_dir) {
+  const Parser p(file_name, base_dir);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    p.fail("", "YAML syntax: " + e.msg + " at line " + std::to_string(e.mark.line + 1));
+  }
+  if (!root.IsMap()) p.fail("", "expected a mapping of sections (robot, ft, cameras, ...)");
+  p.keys(root, "", {"robot", "ft", "cameras", "skeleton", "object", "realtime", "log", "supervisor", "teleop"});
+  for (const char* required : {"robot", "ft", "cameras", "skeleton", "object"})
+    if (!Parser::present(root[required])) p.fail(required, "required section");
+
+  RunConfig c;
+  c.path = file_name;
+
+  // robot
+  const YAML::Node robot = root["robot"];
+  p.keys(robot, "robot", {"model", "hsc"});
+  {
+    const std::string m = p.str(robot["model"], "robot.model", false, "builtin");
+    c.robot_model = m == "builtin" ? "" : p.path(robot["model"], "robot.model", true);
+    const YAML::Node h = robot["hsc"];
+    if (!Parser::present(h)) p.fail("robot.hsc", "required");
+    p.keys(h, "robot.hsc", {"address", "local_port", "link_timeout_ms"});
+    c.hsc.address = p.endpoint(h["address"], "robot.hsc.address", true, 0);
+    c.hsc.local_port = static_cast<std::uint16_t>(p.integer(h["local_port"], "robot.hsc.local_port", 0, 65535, 0));
+    c.hsc.link_timeout_ms = static_cast<int>(p.integer(h["link_timeout_ms"], "robot.hsc.link_timeout_ms", 1, 60000, 2000));
+  }
+
+  // ft
+  const YAML::Node ft = root["ft"];
+  p.keys(ft, "ft", {"transport", "left", "right", "counts_per_force", "counts_per_torque", "timeout_ms"});
+  c.ft.transport = p.str(ft["transport"], "ft.transport", false, "rdt");
+  if (c.ft.transport != "rdt" && c.ft.transport != "can") p.fail("ft.transport", "'" + c.ft.transport + "': rdt or can");
+  c.ft.counts_per_force = p.number(ft["counts_per_force"], "ft.counts_per_force", c.ft.counts_per_force, true);
+  c.ft.counts_per_torque = p.number(ft["counts_per_torque"], "ft.counts_per_torque", c.ft.counts_per_torque, true);
+  c.ft.timeout_ms = static_cast<int>(p.integer(ft["timeout_ms"], "ft.timeout_ms", 1, 60000, 1000));
+  for (std::size_t a = 0; a < 2; ++a) {
+    const std::string side = a == 0 ? "left" : "right";
+    const std::string f = "ft." + side;
+    const YAML::Node s = ft[side];
+    if (!Parser::present(s)) p.fail(f, "required");
+    RunFtSensorConfig& sc = c.ft.sensors[a];
+    if (c.ft.transport == "rdt") {
+      p.keys(s, f, {"address"});
+      sc.address = p.endpoint(s["address"], f + ".address", false, 49152);
+    } else {
+      p.keys(s, f, {"interface", "base_id"});
+      sc.interface_name = p.str(s["interface"], f + ".interface", true);
+      sc.base_id = static_cast<std::uint8_t>(p.integer(s["base_id"], f + ".base_id", 0, 0x7F, 0x20));
+    }
+  }
+
+  // cameras
+  const YAML::Node cams = root["cameras"];
+  p.keys(cams, "cameras", {"left", "right"});
+  for (std::size_t a = 0; a < 2; ++a) {
+    const std::string side = a == 0 ? "left" : "right";
+    const std::string f = "cameras." + side;
+    const YAML::Node s = cams[side];
+    if (!Parser::present(s)) p.fail(f, "required");
+    p.keys(s, f, {"device", "calibration", "width", "height", "fps"});
+    RunCameraConfig& cc = c.cameras[a];
+    cc.device = p.str(s["device"], f + ".device", true);
+    cc.calibration = p.path(s["calibration"], f + ".calibration", true);
+    cc.width = static_cast<int>(p.integer(s["width"], f + ".width", 16, 8192, 640));
+    cc.height = static_cast<int>(p.integer(s["height"], f + ".height", 16, 8192, 480));
+    cc.fps = p.number(s["fps"], f + ".fps", 30.0, true);
+  }
+
+  // skeleton
+  const YAML::Node sk = root["skeleton"];
+  p.keys(sk, "skeleton", {"port", "bind", "source", "stale_ms", "timeout_ms"});
+  c.skeleton.port = static_cast<std::uint16_t>(p.integer(sk["port"], "skeleton.port", 0, 65535, 50300));
+  c.skeleton.bind = p.str(sk["bind"], "skeleton.bind", false, "0.0.0.0");
+  try {
+    (void)drivers::parse_udp_endpoint(c.skeleton.bind, 0, "skeleton.bind");
+  } catch (const std::exception&) {
+    p.fail("skeleton.bind", "'" + c.skeleton.bind + "' is not an IPv4 address or host name");
+  }
+  c.skeleton.source = p.endpoint(sk["source"], "skeleton.source", false, 0);
+  c.skeleton.stale_ms = static_cast<int>(p.integer(sk["stale_ms"], "skeleton.stale_ms", 1, 10000, 150));
+  c.skeleton.timeout_ms = static_cast<int>(p.integer(sk["timeout_ms"], "skeleton.timeout_ms", 1, 60000, 500));
+
+  // object
+  const YAML::Node ob = root["object"];
+  p.keys(ob, "object", {"name", "file", "tags"});
+  c.object.name = p.str(ob["name"], "object.name", false);
+  c.object.file = p.path(ob["file"], "object.file", false);
+  c.object.tags = p.path(ob["tags"], "object.tags", false);
+  if (c.object.name.empty() == c.object.file.empty()) p.fail("object", "give exactly one of name (a built-in object) or file");
+  if (!c.object.file.empty() && c.object.tags.empty()) p.fail("object.tags", "required with object.file (its tag layout)");
+
+  // realtime
+  const YAML::Node rt = root["realtime"];
+  p.keys(rt, "realtime", {"priority", "cpu", "enforce", "lock_memory"});
+  c.realtime.priority = static_cast<int>(p.integer(rt["priority"], "realtime.priority", 1, 99, 80));
+  c.realtime.cpu = static_cast<int>(p.integer(rt["cpu"], "realtime.cpu", -1, 1023, -1));
+  c.realtime.enforce = p.boolean(rt["enforce"], "realtime.enforce", true);
+  c.realtime.lock_memory = p.boolean(rt["lock_memory"], "realtime.lock_memory", true);
+
+  // log
+  const YAML::Node lg = root["log"];
+  p.keys(lg, "log", {"csv", "flush_on_fault"});
+  c.log.csv = p.path(lg["csv"], "log.csv", false);
+  c.log.flush_on_fault = p.boolean(lg["flush_on_fault"], "log.flush_on_fault", true);
+
+  // supervisor
+  const YAML::Node su = root["supervisor"];
+  p.keys(su, "supervisor", {"locate_timeout_s", "approach_timeout_s", "motion_timeout_s", "ease_fraction"});
+  c.supervisor.locate_timeout_s = p.number(su["locate_timeout_s"], "supervisor.locate_timeout_s", c.supervisor.locate_timeout_s, true);
+  c.supervisor.approach_timeout_s = p.number(su["approach_timeout_s"], "supervisor.approach_timeout_s", c.supervisor.approach_timeout_s, true);
+  c.supervisor.motion_timeout_s = p.number(su["motion_timeout_s"], "supervisor.motion_timeout_s", c.supervisor.motion_timeout_s, true);
+  c.supervisor.ease_fraction = p.number(su["ease_fraction"], "supervisor.ease_fraction", c.supervisor.ease_fraction, true);
+  if (c.supervisor.ease_fraction > 1.0) p.fail("supervisor.ease_fraction", "must be in (0, 1]");
+
+  parse_teleop(p, root["teleop"], c.teleop);
+  return c;
+}
+
+RunConfig load_run_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw config::ConfigLoadError(path, "", "cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  return parse_run_config(ss.str(), path, dir.string());
+}
+
+}  // namespace dualarm::firmware
