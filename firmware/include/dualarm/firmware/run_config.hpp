@@ -23,6 +23,9 @@ struct RunHscConfig {
   std::string address;          ///< the robot bridge, "host:port" (required)
   std::uint16_t local_port = 0; ///< where the controller binds (0: ephemeral)
   int link_timeout_ms = 2000;   ///< connect: no valid state within this -> refuse
+  /// Periods without a state before the link declares loss (20 = 40 ms, the robot's watchdog
+  /// budget; set the robot's side to the same).
+  std::uint32_t loss_cycles = 20;
 };
 
 struct RunFtSensorConfig {
