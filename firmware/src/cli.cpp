@@ -22,6 +22,7 @@ int run_cli(int argc, char** argv) {
   add_probe_command(app, ctx);
   add_vision_command(app, ctx);
   add_doctor_command(app, ctx);
+  add_run_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

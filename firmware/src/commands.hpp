@@ -18,5 +18,6 @@ void add_jitter_command(CLI::App& app, CommandContext& ctx);
 void add_probe_command(CLI::App& app, CommandContext& ctx);
 void add_vision_command(CLI::App& app, CommandContext& ctx);
 void add_doctor_command(CLI::App& app, CommandContext& ctx);
+void add_run_command(CLI::App& app, CommandContext& ctx);
 
 }  // namespace dualarm::firmware

@@ -1,0 +1,511 @@
+#include <dualarm/firmware/run.hpp>
+
+#include "options.hpp"
+
+#include <dualarm/drivers/ati_can_port.hpp>
+#include <dualarm/drivers/can_bus.hpp>
+#include <dualarm/drivers/ft_port.hpp>
+#include <dualarm/drivers/hsc_link.hpp>
+#include <dualarm/drivers/rdt_port.hpp>
+#include <dualarm/drivers/skeleton_link.hpp>
+#include <dualarm/drivers/socketcan_bus.hpp>
+#include <dualarm/drivers/udp.hpp>
+#include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/firmware/mission.hpp>
+#include <dualarm/firmware/realtime.hpp>
+#include <dualarm/firmware/telemetry.hpp>
+#include <dualarm/firmware/timing.hpp>
+#include <dualarm/hostsim/grasp_world.hpp>
+#include <dualarm/hostsim/objects.hpp>
+#include <dualarm/hostsim/tag_layout.hpp>
+#include <dualarm/vision/calibration.hpp>
+#include <dualarm/vision/operator_pipeline.hpp>
+#include <dualarm/vision/pipeline.hpp>
+#include <dualarm/vision/v4l2_camera.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+
+namespace dualarm::firmware {
+
+using control::Arm;
+using control::kArms;
+using control::MissionState;
+
+namespace {
+
+constexpr std::int64_t kPeriodNs = 2'000'000;
+constexpr const char* kSide[2] = {"left", "right"};
+
+std::string duration_text(int ms) {
+  if (ms % 1000 == 0) return std::to_string(ms / 1000).append(" s");
+  return std::to_string(ms).append(" ms");
+}
+
+class StepPrinter {
+ public:
+  StepPrinter(RunReport& report, std::FILE* out) : r_(report), out_(out) {}
+  void ok(const std::string& name) { add(name, "ok", ""); }
+  void warn(const std::string& name, const std::string& why) { add(name, "warning", why); }
+  /// Records the refusal; the caller returns.
+  void refuse(const std::string& name, const std::string& why) {
+    add(name, "FAILED", why);
+    r_.refused = name;
+    r_.exit_code = kRunExitRefused;
+  }
+
+ private:
+  void add(const std::string& name, const char* status, const std::string& detail) {
+    r_.steps.push_back({name, status, detail});
+    if (out_ == nullptr) return;
+    if (detail.empty()) std::fprintf(out_, "dualarm run: %s: %s\n", name.c_str(), status);
+    else std::fprintf(out_, "dualarm run: %s: %s: %s\n", name.c_str(), status, detail.c_str());
+    std::fflush(out_);
+  }
+  RunReport& r_;
+  std::FILE* out_;
+};
+
+// The robot link as the mission's cycle sees it. LocateCycle::step() (locate_sim.cpp) treats any
+// read other than kOk as a lost link, which is right in lockstep but not on the wire, where a
+// state may miss a period. As the executive does (read_joint_angles, stale_cycles_max), a period
+// without a new state repeats the last one, up to `max_stale` periods in a row; kLost and kError
+// (the driver's own loss detection, the robot's alarms) pass at once.
+class StaleTolerantLink final : public control::RobotLink {
+ public:
+  StaleTolerantLink(control::RobotLink& link, std::uint32_t max_stale) noexcept : link_(link), max_stale_(max_stale) {}
+  control::LinkStatus read(control::JointMeasurement& out) noexcept override {
+    const control::LinkStatus st = link_.read(out);
+    if (st == control::LinkStatus::kOk) {
+      last_ = out;
+      have_ = true;
+      stale_ = 0;
+      return st;
+    }
+    if (st == control::LinkStatus::kNoData && have_ && ++stale_ <= max_stale_) {
+      out = last_;
+      ++stale_total_;
+      return control::LinkStatus::kOk;
+    }
+    return st;
+  }
+  control::LinkStatus write(const control::Vector15d& dq_rad) noexcept override { return link_.write(dq_rad); }
+  std::uint64_t stale_total() const noexcept { return stale_total_; }
+
+ private:
+  control::RobotLink& link_;
+  std::uint32_t max_stale_;
+  control::JointMeasurement last_{};
+  bool have_ = false;
+  std::uint32_t stale_ = 0;
+  std::uint64_t stale_total_ = 0;
+};
+
+struct Transition {
+  double t_s = 0.0;
+  MissionState from = MissionState::kLocate, to = MissionState::kLocate;
+  control::OperatorEvent event = control::OperatorEvent::kNone;
+  control::BreakCause cause = control::BreakCause::kNone;
+};
+
+}  // namespace
+
+RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  RunReport r;
+  StepPrinter step(r, o.progress);
+  step.ok("config " + cfg.path);
+
+  // Robot model and object.
+  std::unique_ptr<control::DualArmModel> model;
+  const std::string model_name = "robot model (" + (cfg.robot_model.empty() ? std::string("built-in SDA10") : cfg.robot_model) + ")";
+  try {
+    model = std::make_unique<control::DualArmModel>(load_robot(cfg.robot_model));
+  } catch (const std::exception& e) {
+    step.refuse(model_name, e.what());
+    return r;
+  }
+  step.ok(model_name);
+  hostsim::ObjectParams object;
+  control::TagLayout layout;
+  const std::string object_name = "object (" + (cfg.object.file.empty() ? cfg.object.name : cfg.object.file) + ")";
+  try {
+    object = cfg.object.file.empty() ? hostsim::built_in_object(cfg.object.name) : hostsim::load_object_file(cfg.object.file);
+    layout = cfg.object.tags.empty() ? hostsim::built_in_tag_layout(cfg.object.name) : hostsim::load_tag_layout_file(cfg.object.tags);
+  } catch (const std::exception& e) {
+    step.refuse(object_name, e.what());
+    return r;
+  }
+  step.ok(object_name);
+
+  // F/T sensors: start streaming, one sample within the timeout each.
+  const double ft_timeout_s = static_cast<double>(cfg.ft.timeout_ms) * 1e-3;
+  std::array<std::unique_ptr<drivers::RdtFtPort>, 2> rdt;
+  std::array<std::unique_ptr<drivers::SocketCanBus>, 2> buses;
+  std::array<std::unique_ptr<drivers::AtiCanFtPort>, 2> can;
+  for (std::size_t a = 0; a < 2; ++a) {
+    const RunFtSensorConfig& s = cfg.ft.sensors[a];
+    std::string name = "ft.";
+    name.append(kSide[a]);
+    try {
+      if (cfg.ft.transport == "rdt") {
+        drivers::RdtPortConfig pc;
+        pc.local = drivers::UdpEndpoint{0, 0};
+        pc.sensor = drivers::parse_udp_endpoint(s.address, drivers::kRdtPort, name + ".address");
+        pc.scale = drivers::RdtScale{cfg.ft.counts_per_force, cfg.ft.counts_per_torque};
+        name.append(" (RDT ").append(drivers::to_string(pc.sensor)).append(")");
+        rdt[a] = std::make_unique<drivers::RdtFtPort>(pc);
+        try {
+          rdt[a]->start(ft_timeout_s);
+        } catch (const std::exception&) {
+          step.refuse(name, "no samples within " + duration_text(cfg.ft.timeout_ms));
+          return r;
+        }
+      } else {
+        char base[8];
+        std::snprintf(base, sizeof base, "0x%02x", static_cast<unsigned>(s.base_id));
+        name.append(" (CAN ").append(s.interface_name).append(" base ").append(base).append(")");
+        drivers::SocketCanOptions so;
+        so.interface_name = s.interface_name;
+        const auto ids = drivers::ati_can_answer_ids(s.base_id);
+        buses[a] = std::make_unique<drivers::SocketCanBus>(so, ids);
+        drivers::AtiCanPortOptions po;
+        po.base = s.base_id;
+        can[a] = std::make_unique<drivers::AtiCanFtPort>(*buses[a], po);
+        can[a]->start();
+        // A first sample within the timeout.
+        control::FtMeasurement m;
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(cfg.ft.timeout_ms);
+        bool got = false;
+        while (!got && std::chrono::steady_clock::now() < deadline) {
+          got = can[a]->read(m) == control::LinkStatus::kOk;
+          if (!got) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        }
+        if (!got) {
+          step.refuse(name, "no samples within " + duration_text(cfg.ft.timeout_ms));
+          return r;
+        }
+      }
+    } catch (const std::exception& e) {
+      step.refuse(name, e.what());
+      return r;
+    }
+    step.ok(name);
+  }
+  drivers::FtSensorPort& ft_left = rdt[0] ? static_cast<drivers::FtSensorPort&>(*rdt[0]) : *can[0];
+  drivers::FtSensorPort& ft_right = rdt[1] ? static_cast<drivers::FtSensorPort&>(*rdt[1]) : *can[1];
+  drivers::DualFtSource ft(ft_left, ft_right);
+
+  // Cameras: calibration, open, one frame.
+  std::array<std::unique_ptr<control::CameraSource>, 2> cameras;
+  std::array<control::CameraIntrinsics, 2> K{};
+  for (std::size_t a = 0; a < 2; ++a) {
+    const RunCameraConfig& c = cfg.cameras[a];
+    const std::string name = std::string("cameras.").append(kSide[a]).append(" (").append(c.device).append(")");
+    try {
+      K[a] = vision::load_calibration_file(c.calibration);
+      if (o.open_camera) {
+        cameras[a] = o.open_camera(a, c, K[a]);
+      } else {
+        vision::V4l2CameraParams vp;
+        vp.device = c.device;
+        vp.width_px = c.width;
+        vp.height_px = c.height;
+        vp.rate_hz = c.fps;
+        vp.intrinsics = K[a];
+        cameras[a] = std::make_unique<vision::V4l2Camera>(vp);
+      }
+      if (!cameras[a]) throw std::runtime_error(c.device + ": could not be opened");
+      control::GrayFrame frame;
+      frame.allocate(c.width, c.height);
+      const auto timeout_ns = static_cast<std::int64_t>(std::llround(o.camera_timeout_s * 1e9));
+      const control::CameraStatus st = cameras[a]->grab(frame, timeout_ns);
+      if (st != control::CameraStatus::kOk) {
+        step.refuse(name, st == control::CameraStatus::kNoFrame ? "no frame within " + duration_text(static_cast<int>(std::lround(o.camera_timeout_s * 1e3)))
+                                                                : std::string("grab error"));
+        return r;
+      }
+    } catch (const std::exception& e) {
+      step.refuse(name, e.what());
+      return r;
+    }
+    step.ok(name);
+  }
+
+  // Skeleton stream: bind; no operator yet is only a warning.
+  std::unique_ptr<drivers::UdpSkeletonSource> skeleton;
+  {
+    const std::string name = "skeleton (UDP " + cfg.skeleton.bind + ":" + std::to_string(cfg.skeleton.port) + " from " + cfg.skeleton.source + ")";
+    try {
+      drivers::SkeletonLinkConfig sc;
+      sc.local = drivers::parse_udp_endpoint(cfg.skeleton.bind, cfg.skeleton.port, "skeleton.bind");
+      sc.local.port = cfg.skeleton.port;
+      sc.source = drivers::parse_udp_endpoint(cfg.skeleton.source, 0, "skeleton.source");
+      sc.max_age_ns = static_cast<std::int64_t>(cfg.skeleton.stale_ms) * 1'000'000;
+      sc.timeout_ns = static_cast<std::int64_t>(cfg.skeleton.timeout_ms) * 1'000'000;
+      skeleton = std::make_unique<drivers::UdpSkeletonSource>(sc);
+    } catch (const std::exception& e) {
+      step.refuse(name, e.what());
+      return r;
+    }
+    control::SkeletonFrame f;
+    bool seen = false;
+    for (int i = 0; i < 100 && !seen; ++i) {
+      seen = skeleton->read(f) == control::LinkStatus::kOk;
+      if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (seen) step.ok(name);
+    else step.warn(name, "no operator in view yet (the operator steps in later)");
+  }
+
+  // The cycle's objects (before the robot: the watchdog wants a command every period once the
+  // session is open). As run_mission_sim sets them up.
+  const control::ServoObject servo_obj = servo_object(*model, object, layout);
+  const hostsim::GraspWorldParams wp{};
+  GraspCycleOptions copt{};
+  for (Arm arm : kArms) {
+    const auto a = static_cast<std::size_t>(control::arm_index(arm));
+    copt.X_FS[a] = control::Transform{control::Matrix3d::Identity(), control::Vector3d(0.0, 0.0, wp.sensor_offset_m)};
+    copt.tools[a] = control::ToolLoad{wp.sensors[a].tool_mass_kg, wp.sensors[a].p_SCm_S};
+  }
+  copt.g_B = wp.physics.gravity_B;
+  const double g = wp.physics.gravity_B.norm();
+  const double weight_n = hostsim::composite_inertia(object).mass_kg * g +
+                          (object.sliding_mass ? object.sliding_mass->mass_kg * g : 0.0);
+  copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
+  if (object.sliding_mass) {
+    const double ball_n = object.sliding_mass->mass_kg * g;
+    copt.monitor.support_deficit_n = std::max(copt.monitor.support_deficit_n, ball_n);
+    copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);
+    copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
+  }
+  {
+    constexpr double kLoopGain_1_s = 12.0;
+    double x = 0.0;
+    while (x < 0.05 && object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
+    const double k = std::max(1.0, object.stiffness.stiffness_n_m(x));
+    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
+  }
+  copt.cycle.control.period_s = static_cast<double>(kPeriodNs) * 1e-9;
+  copt.monitor.period_s = copt.cycle.control.period_s;
+  copt.approach_speed_m_s = std::max(copt.approach_speed_m_s, 0.006);
+  MissionParams mp{};
+  mp.supervisor = cfg.supervisor;
+  mp.teleop = cfg.teleop;
+  const control::Transform X_default = default_placement(*model, object);
+  mp.X_BO_home = X_default;
+  mp.X_BO_home.p.z() += mp.lift_m;
+  mp.table_z_m = X_default.p.z();
+
+  drivers::HscLinkConfig lc;
+  lc.local = drivers::UdpEndpoint{0, cfg.hsc.local_port};
+  lc.session.loss_cycles = cfg.hsc.loss_cycles;
+  std::unique_ptr<drivers::HscRobotLink> link;
+  const std::string robot_name = "robot (HSC " + cfg.hsc.address + ")";
+  try {
+    lc.robot = drivers::parse_udp_endpoint(cfg.hsc.address, 0, "robot.hsc.address");
+    link = std::make_unique<drivers::HscRobotLink>(lc);
+  } catch (const std::exception& e) {
+    step.refuse(robot_name, e.what());
+    return r;
+  }
+  StaleTolerantLink cycle_link(*link, cfg.hsc.loss_cycles);
+  const std::string log_path = o.log_override.empty() ? cfg.log.csv : o.log_override;
+  auto ring = std::make_unique<TelemetryRing>();
+  std::unique_ptr<TelemetryLogger> logger;
+  std::unique_ptr<MissionCycle> cycle;
+  std::array<std::unique_ptr<vision::CameraPipeline>, 2> pipelines;
+  auto op_pipeline = std::make_unique<vision::OperatorPipeline>(vision::OperatorPipelineParams{});
+  if (!o.check_only) {
+    try {
+      if (!log_path.empty()) logger = std::make_unique<TelemetryLogger>(*ring, log_path);
+    } catch (const std::exception& e) {
+      step.refuse("log (" + log_path + ")", e.what());
+      return r;
+    }
+    cycle = std::make_unique<MissionCycle>(*model, cycle_link, ft, layout, servo_obj, control::VisualServoParams{}, copt, K, mp,
+                                           logger ? ring.get() : nullptr);
+    for (Arm arm : kArms) {
+      const auto a = static_cast<std::size_t>(control::arm_index(arm));
+      vision::PipelineParams pp;
+      pp.arm = arm;
+      pipelines[a] = std::make_unique<vision::CameraPipeline>(*cameras[a], layout, pp);
+    }
+  }
+
+  // The cycle thread: real-time set-up (its report is printed after the robot's line, the order
+  // of docs/run.md), the HSC connect right before cycling, then the cycle.
+  RealtimeRequest rq;
+  rq.policy = cfg.realtime.enforce && !o.no_rt_enforce ? RealtimePolicy::kEnforce : RealtimePolicy::kWarn;
+  rq.lock_memory = cfg.realtime.lock_memory;
+  rq.cpu_dma_latency_us = 0;
+  rq.priority = cfg.realtime.priority;
+  rq.cpu = cfg.realtime.cpu;
+  std::string rt_name = "real-time (SCHED_FIFO " + std::to_string(rq.priority);
+  if (rq.cpu >= 0) rt_name.append(", cpu ").append(std::to_string(rq.cpu));
+  if (rq.lock_memory) rt_name.append(", mlockall");
+  rt_name.append(", ").append(to_string(rq.policy)).append(")");
+
+  std::array<Transition, 256> transitions{};
+  std::size_t n_transitions = 0;
+  // The pipelines start before the robot: from the HSC connect on, every period counts.
+  for (auto& p : pipelines)
+    if (p) p->start();
+  if (!o.check_only) op_pipeline->start(*skeleton);
+  std::thread worker([&] {
+    RealtimeReport rt = apply_realtime(rq);
+    try {
+      link->connect(static_cast<double>(cfg.hsc.link_timeout_ms) * 1e-3);
+    } catch (const std::exception&) {
+      step.refuse(robot_name, "no answer within " + duration_text(cfg.hsc.link_timeout_ms));
+      return;
+    }
+    step.ok(robot_name);
+    if (rt.refused()) {
+      (void)link->send_stop();
+      step.refuse(rt_name, rt.first_failure() + " (--no-rt-enforce to run anyway)");
+      return;
+    }
+    if (rt.any_failed()) step.warn(rt_name, rt.first_failure() + " (not enforced)");
+    else step.ok(rt_name);
+    if (o.check_only) {
+      (void)link->send_stop();  // keep-alives only were sent; end the session
+      return;
+    }
+    if (!cycle->initialize()) {
+      (void)link->send_stop();
+      step.refuse("cycle", "the robot gave no measurement");
+      return;
+    }
+    step.ok("cycle (500 Hz)");
+    r.cycled = true;
+
+    PeriodicTimer timer(kPeriodNs);
+    timer.start();
+    CycleClock clock;
+    clock.period_us = static_cast<double>(kPeriodNs) * 1e-3;
+    double end_at = -1.0;
+    bool flushed = false;
+    r.stopped_by = "signal";
+    for (;;) {
+      const CycleTiming ct = timer.wait_next();
+      if (o.stop != nullptr && o.stop->load(std::memory_order_acquire)) break;
+      const std::int64_t t_ns = ct.deadline_ns - timer.start_ns();
+      clock.t_s = static_cast<double>(t_ns) * 1e-9;
+      clock.wake_latency_us = static_cast<double>(ct.wake_latency_ns) * 1e-3;
+      clock.missed = ct.missed;
+      const MissionStep ms = cycle->step(clock, t_ns, pipelines[0]->results(), pipelines[1]->results(),
+                                         op_pipeline->commands(), true);
+      ++r.cycles;
+      if (ms.sup.changed && n_transitions < transitions.size())
+        transitions[n_transitions++] = Transition{clock.t_s, ms.sup.previous, ms.sup.state, ms.sup.accepted, ms.sup.cause};
+      const MissionState s = ms.sup.state;
+      const bool broke = s == MissionState::kSafeHold || s == MissionState::kStopped;
+      if (broke && !flushed && logger && cfg.log.flush_on_fault) {
+        logger->request_flush();
+        flushed = true;
+      }
+      // kExit and kStopped end the run; kSafeHold keeps holding (squeeze on) until a signal.
+      if ((s == MissionState::kExit || s == MissionState::kStopped) && end_at < 0.0) end_at = clock.t_s + o.linger_s;
+      if (end_at >= 0.0 && clock.t_s >= end_at) {
+        r.stopped_by = s == MissionState::kExit ? "mission" : "fault";
+        break;
+      }
+      if (o.max_time_s > 0.0 && clock.t_s >= o.max_time_s) {
+        r.stopped_by = "max_time";
+        break;
+      }
+    }
+    (void)link->send_stop();
+    r.missed_deadlines = timer.missed_total();
+  });
+  worker.join();
+
+  for (auto& p : pipelines)
+    if (p) p->stop();
+  op_pipeline->stop();
+  if (logger) {
+    logger->stop();
+    r.telemetry_written = logger->rows_written();
+  }
+  for (auto& p : rdt)
+    if (p) (void)p->stop();
+  if (r.cycled) {
+    const control::Supervisor& sup = cycle->supervisor();
+    r.final_state = control::to_string(sup.state());
+    r.cause = control::to_string(sup.cause());
+    r.reaction = control::to_string(sup.reaction());
+    r.telemetry_dropped = cycle->telemetry_dropped();
+    r.link_stale_periods = cycle_link.stale_total();
+    r.link_lost_states = link->counters().lost;
+    r.compute_p50_us = cycle->grasp().timing().compute.percentile_us(50.0);
+    r.compute_p99_us = cycle->grasp().timing().compute.percentile_us(99.0);
+    for (std::size_t i = 0; i < n_transitions; ++i) {
+      const Transition& t = transitions[i];
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "t = %7.2f s  %s -> %s%s%s", t.t_s, control::to_string(t.from), control::to_string(t.to),
+                    t.event != control::OperatorEvent::kNone ? "  gesture " : "",
+                    t.event != control::OperatorEvent::kNone ? control::to_string(t.event) : "");
+      r.transitions.emplace_back(buf);
+    }
+    const bool fault = sup.state() == MissionState::kSafeHold || sup.state() == MissionState::kStopped;
+    if (r.exit_code == kRunExitOk && fault) r.exit_code = kRunExitFault;
+  }
+  r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return r;
+}
+
+std::string run_report_json(const RunReport& r) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (const auto& s : r.steps) steps.push_back({{"step", s.name}, {"status", s.status}, {"detail", s.detail}});
+  nlohmann::json j = {{"exit_code", r.exit_code}, {"refused", r.refused}, {"steps", steps}, {"cycled", r.cycled}};
+  if (r.cycled) {
+    j["final_state"] = r.final_state;
+    j["cause"] = r.cause;
+    j["reaction"] = r.reaction;
+    j["transitions"] = r.transitions;
+    j["stopped_by"] = r.stopped_by;
+    j["cycles"] = r.cycles;
+    j["missed_deadlines"] = r.missed_deadlines;
+    j["telemetry_written"] = r.telemetry_written;
+    j["telemetry_dropped"] = r.telemetry_dropped;
+    j["compute_p50_us"] = r.compute_p50_us;
+    j["compute_p99_us"] = r.compute_p99_us;
+    j["link_stale_periods"] = r.link_stale_periods;
+    j["link_lost_states"] = r.link_lost_states;
+  }
+  j["wall_time_s"] = r.wall_time_s;
+  return j.dump(2);
+}
+
+std::string run_report_text(const RunReport& r) {
+  std::string s;
+  if (!r.cycled) {
+    s.append("dualarm run: ").append(r.refused.empty() ? "start-up checks passed" : "refused by " + r.refused).append("\n");
+    return s;
+  }
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "dualarm run: final state %s (cause %s, reaction %s), stopped by %s\n", r.final_state.c_str(),
+                r.cause.c_str(), r.reaction.c_str(), r.stopped_by.c_str());
+  s.append(buf);
+  for (const auto& t : r.transitions) s.append("  ").append(t).append("\n");
+  std::snprintf(buf, sizeof buf,
+                "  cycles %llu, missed deadlines %llu, compute p50 %.1f us p99 %.1f us; telemetry rows %llu (dropped %llu); "
+                "robot link: %llu periods without a new state, %llu states lost; wall time %.1f s\n",
+                static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed_deadlines), r.compute_p50_us,
+                r.compute_p99_us, static_cast<unsigned long long>(r.telemetry_written),
+                static_cast<unsigned long long>(r.telemetry_dropped), static_cast<unsigned long long>(r.link_stale_periods),
+                static_cast<unsigned long long>(r.link_lost_states), r.wall_time_s);
+  s.append(buf);
+  return s;
+}
+
+}  // namespace dualarm::firmware
