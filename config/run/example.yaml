@@ -15,6 +15,7 @@ robot:
     address: 192.168.255.1:50240   # the robot-side HSC bridge, host:port (required)
     local_port: 0                  # where the controller binds (0: any free port)
     link_timeout_ms: 2000          # start-up: refuse if no valid state within this [ms]
+    interface: eth1                # the NIC facing the robot (optional; `dualarm doctor --config` checks it)
     loss_cycles: 20                # periods (2 ms) without a state before the link is lost (the robot's watchdog budget)
 
 ft:

@@ -1,6 +1,7 @@
 // `dualarm doctor`: checks this host for running the 500 Hz cycle (docs/realtime.md).
 #include <CLI/CLI.hpp>
 #include <dualarm/firmware/doctor.hpp>
+#include <dualarm/firmware/run_config.hpp>
 
 #include <cstdio>
 #include <memory>
@@ -14,11 +15,20 @@ namespace {
 struct DoctorArgs {
   DoctorOptions options;
   std::string root = "/";
+  std::string config;  ///< a run configuration (docs/run.md): its values unless given on the command line
   bool json = false;
+  CLI::Option *priority = nullptr, *cpu = nullptr, *robot_iface = nullptr, *can_iface = nullptr;
 };
 
 int run(const DoctorArgs& args) {
-  const DoctorOptions& opt = args.options;
+  DoctorOptions opt = args.options;
+  if (!args.config.empty()) {
+    const RunConfig c = load_run_config(args.config);  // throws naming the file and field: exit 2
+    if (args.priority->count() == 0) opt.priority = c.realtime.priority;
+    if (args.cpu->count() == 0) opt.cpu = c.realtime.cpu;
+    if (args.robot_iface->count() == 0) opt.robot_iface = c.hsc.interface_name;
+    if (args.can_iface->count() == 0 && c.ft.transport == "can") opt.can_iface = c.ft.sensors[0].interface_name;
+  }
   if (opt.priority < 1 || opt.priority > 99) {
     std::fprintf(stderr, "dualarm doctor: error: --priority must be in [1, 99] (got %d)\n", opt.priority);
     return 2;
@@ -66,11 +76,14 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
                   "Read /sys, /proc, /etc and /dev under DIR instead of / (a fake tree for tests; the "
                   "system calls, uname, getrlimit, SCHED_FIFO, mlockall, interface flags, stay real)")
       ->capture_default_str();
-  cmd->add_option("--priority", args->options.priority, "The cycle's SCHED_FIFO priority [1, 99]")
-      ->capture_default_str();
-  cmd->add_option("--cpu", args->options.cpu, "The cycle CPU (default: not given, a warning)");
-  cmd->add_option("--robot-iface", args->options.robot_iface, "The network interface that faces the robot");
-  cmd->add_option("--can-iface", args->options.can_iface, "The wrists' CAN interface (ATI NETCANOEM)");
+  cmd->add_option("--config", args->config,
+                  "Take --priority, --cpu, --robot-iface and --can-iface from a `dualarm run` configuration "
+                  "(realtime.priority, realtime.cpu, robot.hsc.interface, ft.left.interface); options given here win");
+  args->priority = cmd->add_option("--priority", args->options.priority, "The cycle's SCHED_FIFO priority [1, 99]")
+                       ->capture_default_str();
+  args->cpu = cmd->add_option("--cpu", args->options.cpu, "The cycle CPU (default: not given, a warning)");
+  args->robot_iface = cmd->add_option("--robot-iface", args->options.robot_iface, "The network interface that faces the robot");
+  args->can_iface = cmd->add_option("--can-iface", args->options.can_iface, "The wrists' CAN interface (ATI NETCANOEM)");
   cmd->add_option("--jitter-s", args->options.jitter_s,
                   "Length of the `dualarm jitter` run [s] (idle payload, --priority, --cpu); 0 skips it")
       ->capture_default_str();

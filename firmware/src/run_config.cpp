@@ -202,10 +202,11 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
     c.robot_model = m == "builtin" ? "" : p.path(robot["model"], "robot.model", true);
     const YAML::Node h = robot["hsc"];
     if (!Parser::present(h)) p.fail("robot.hsc", "required");
-    p.keys(h, "robot.hsc", {"address", "local_port", "link_timeout_ms", "loss_cycles"});
+    p.keys(h, "robot.hsc", {"address", "local_port", "link_timeout_ms", "loss_cycles", "interface"});
     c.hsc.address = p.endpoint(h["address"], "robot.hsc.address", true, 0);
     c.hsc.local_port = static_cast<std::uint16_t>(p.integer(h["local_port"], "robot.hsc.local_port", 0, 65535, 0));
     c.hsc.link_timeout_ms = static_cast<int>(p.integer(h["link_timeout_ms"], "robot.hsc.link_timeout_ms", 1, 60000, 2000));
+    c.hsc.interface_name = p.str(h["interface"], "robot.hsc.interface", false);
     c.hsc.loss_cycles = static_cast<std::uint32_t>(p.integer(h["loss_cycles"], "robot.hsc.loss_cycles", 2, 1000, 20));
   }
 

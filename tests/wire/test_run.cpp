@@ -212,6 +212,8 @@ TEST(RunConfig, TheShippedExampleLoads) {
   const std::string path = std::string(DUALARM_SOURCE_DIR) + "/config/run/example.yaml";
   const RunConfig c = load_run_config(path);
   EXPECT_EQ(c.hsc.address, "192.168.255.1:50240");
+  EXPECT_EQ(c.hsc.interface_name, "eth1");
+  EXPECT_EQ(c.hsc.loss_cycles, 20u);
   EXPECT_EQ(c.ft.transport, "rdt");
   EXPECT_EQ(c.ft.sensors[1].address, "192.168.1.11:49152");
   EXPECT_EQ(c.cameras[0].device, "/dev/video0");
@@ -445,6 +447,35 @@ TEST(Run, CyclesUntilStoppedAndWritesTheLog) {
   EXPECT_FALSE(header.empty());
   cell.robot_thread.stop();
   EXPECT_GT(cell.bridge.counters().motions, 100u);  // the cycle drove the robot
+}
+
+}  // namespace
+}  // namespace dualarm::firmware
+
+namespace dualarm::firmware {
+namespace {
+
+TEST(DoctorConfig, TakesPriorityCpuAndInterfacesFromTheRunConfiguration) {
+  const std::string dir = temp_dir();
+  const std::string path = dir + "/doctor.yaml";
+  write(path, R"(robot: {hsc: {address: "127.0.0.1:1", interface: lo}}
+ft: {transport: can, left: {interface: vcan7}, right: {interface: vcan8}}
+cameras: {left: {device: /dev/video0, calibration: l.yaml}, right: {device: /dev/video1, calibration: r.yaml}}
+skeleton: {source: 10.0.0.9}
+object: {name: cooler}
+realtime: {priority: 71, cpu: 0}
+)");
+  std::string out;
+  (void)cli({"doctor", "--config", path, "--jitter-s", "0", "--json"}, &out);
+  EXPECT_NE(out.find("\"priority\": 71"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"can_iface\": \"vcan7\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"robot_iface\": \"lo\""), std::string::npos) << out;
+  // The command line wins.
+  (void)cli({"doctor", "--config", path, "--priority", "60", "--jitter-s", "0", "--json"}, &out);
+  EXPECT_NE(out.find("\"priority\": 60"), std::string::npos) << out;
+  // A bad file: exit 2, naming it.
+  EXPECT_EQ(cli({"doctor", "--config", dir + "/none.yaml"}, &out), 2);
+  EXPECT_NE(out.find("none.yaml: cannot be read"), std::string::npos) << out;
 }
 
 }  // namespace

@@ -26,6 +26,8 @@ struct RunHscConfig {
   /// Periods without a state before the link declares loss (20 = 40 ms, the robot's watchdog
   /// budget; set the robot's side to the same).
   std::uint32_t loss_cycles = 20;
+  /// The network interface that faces the robot (optional; `dualarm doctor --config` checks it).
+  std::string interface_name;
 };
 
 struct RunFtSensorConfig {
