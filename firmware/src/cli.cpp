@@ -24,6 +24,7 @@ int run_cli(int argc, char** argv) {
   add_doctor_command(app, ctx);
   add_report_command(app, ctx);
   add_paper_command(app, ctx);
+  add_run_command(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
