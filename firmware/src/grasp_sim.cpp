@@ -50,6 +50,68 @@ std::vector<Waypoint> motion_plan(const std::string& scenario, const Transform& 
 
 }  // namespace
 
+void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFault>& pending, double t_s) {
+  for (auto it = pending.begin(); it != pending.end();) {
+    if (t_s + 1e-12 < it->t_s) {
+      ++it;
+      continue;
+    }
+    if (it->kind == "slip") world.physics().set_friction_scale(0.1);
+    else if (it->kind == "crush") world.physics().set_stiffness_scale(6.0);
+    else if (it->kind == "ft-stale") world.sensor(Arm::kLeft).set_stale(true);
+    else if (it->kind == "ft-bias") {
+      control::Vector6d b = control::Vector6d::Zero();
+      b[5] = 15.0;
+      world.sensor(Arm::kLeft).set_bias(b);
+    }
+    it = pending.erase(it);
+  }
+}
+
+GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const hostsim::GraspWorld& world,
+                                          const hostsim::ObjectParams& object, const hostsim::GraspWorldParams& params,
+                                          bool compensation, bool auto_squeeze_gain) {
+  GraspCycleOptions copt = base;
+  copt.load_compensation = compensation;
+  for (Arm arm : kArms) {
+    const auto a = static_cast<std::size_t>(control::arm_index(arm));
+    copt.X_FS[a] = world.X_FS(arm);
+    copt.tools[a] = world.tool_load(arm);
+  }
+  copt.g_B = params.physics.gravity_B;
+  {
+    // The crush limit must sit above what the grasp itself asks: with load compensation the bottom
+    // pad's set-point reaches eta_s + m g. Keep the monitor's limit (60 N by default) unless the
+    // set-point and the object's data-sheet weight need more.
+    const double weight_n = hostsim::composite_inertia(object).mass_kg * params.physics.gravity_B.norm() +
+                            (object.sliding_mass ? object.sliding_mass->mass_kg * params.physics.gravity_B.norm() : 0.0);
+    copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
+    // A load loose inside the container shifts the support and hits the walls: the support rule
+    // must tolerate its weight moving (its impacts are Fig. 22's spikes, not slips), and the
+    // squeeze-loss rule a short unloading of one pad at an impact.
+    if (object.sliding_mass) {
+      const double ball_n = object.sliding_mass->mass_kg * params.physics.gravity_B.norm();
+      copt.monitor.support_deficit_n = std::max(copt.monitor.support_deficit_n, ball_n);
+      copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);  // slip (e): its own motion
+      copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
+    }
+  }
+  if (auto_squeeze_gain) {
+    // Keep the squeeze loop's gain zeta K_f k below kLoopGain_1_s at the set-point whatever the
+    // object's stiffness k (the robot's 100-150 ms dead time bounds it): a rigid cooler gets a
+    // lower K_f than a soft ball. Uses the object's stiffness curve, as an operator would use the
+    // object's data sheet; beyond the paper, which switched to open loop for the cooler.
+    constexpr double kLoopGain_1_s = 12.0;
+    double x = 0.0;
+    while (x < 0.05 && object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
+    const double k = std::max(1.0, object.stiffness.stiffness_n_m(x));
+    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
+  }
+  copt.cycle.control.period_s = params.plant.period_s;
+  copt.monitor.period_s = params.plant.period_s;
+  return copt;
+}
+
 std::vector<ObjectWaypoint> setpoints_waypoints(const Transform& X_lift) {
   const Vector3d ex = Vector3d::UnitX(), ez = Vector3d::UnitZ();
   const Transform a = rotated(X_lift, ex, deg(36.0), Vector3d(0.0, 0.0, 0.08));
@@ -86,21 +148,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   if (!wire_faults.empty() && !o.wire)
     throw std::invalid_argument("--fault " + wire_faults.front().kind + ": a wire fault needs --wire");
   const auto apply_world_faults = [&world](std::vector<InjectedFault>& list, double t) {
-    for (auto it = list.begin(); it != list.end();) {
-      if (t + 1e-12 < it->t_s) {
-        ++it;
-        continue;
-      }
-      if (it->kind == "slip") world.physics().set_friction_scale(0.1);
-      else if (it->kind == "crush") world.physics().set_stiffness_scale(6.0);
-      else if (it->kind == "ft-stale") world.sensor(Arm::kLeft).set_stale(true);
-      else if (it->kind == "ft-bias") {
-        control::Vector6d b = control::Vector6d::Zero();
-        b[5] = 15.0;
-        world.sensor(Arm::kLeft).set_bias(b);
-      }
-      it = list.erase(it);
-    }
+    apply_due_world_faults(world, list, t);
   };
   std::unique_ptr<WireRig> rig;
   std::vector<InjectedFault> sim_pending;  // owned by the simulator thread while it runs
@@ -116,45 +164,8 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
       truth.write(world.physics().X_BO());
     });
   }
-  GraspCycleOptions copt = o.cycle;
-  copt.load_compensation = o.compensation;
-  for (Arm arm : kArms) {
-    const auto a = static_cast<std::size_t>(control::arm_index(arm));
-    copt.X_FS[a] = world.X_FS(arm);
-    copt.tools[a] = world.tool_load(arm);
-  }
-  copt.g_B = o.world.physics.gravity_B;
-  {
-    // The crush limit must sit above what the grasp itself asks: with load compensation the bottom
-    // pad's set-point reaches eta_s + m g. Keep the monitor's limit (60 N by default) unless the
-    // set-point and the object's data-sheet weight need more.
-    const double weight_n = hostsim::composite_inertia(o.object).mass_kg * o.world.physics.gravity_B.norm() +
-                            (o.object.sliding_mass ? o.object.sliding_mass->mass_kg * o.world.physics.gravity_B.norm() : 0.0);
-    copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
-    // A load loose inside the container shifts the support and hits the walls: the support rule
-    // must tolerate its weight moving (its impacts are Fig. 22's spikes, not slips), and the
-    // squeeze-loss rule a short unloading of one pad at an impact.
-    if (o.object.sliding_mass) {
-      const double ball_n = o.object.sliding_mass->mass_kg * o.world.physics.gravity_B.norm();
-      copt.monitor.support_deficit_n = std::max(copt.monitor.support_deficit_n, ball_n);
-      copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);  // slip (e): its own motion
-      copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
-    }
-  }
-  if (o.auto_squeeze_gain) {
-    // Keep the squeeze loop's gain zeta K_f k below kLoopGain_1_s at the set-point whatever the
-    // object's stiffness k (the robot's 100-150 ms dead time bounds it): a rigid cooler gets a
-    // lower K_f than a soft ball. Uses the object's stiffness curve, as an operator would use the
-    // object's data sheet; beyond the paper, which switched to open loop for the cooler.
-    constexpr double kLoopGain_1_s = 12.0;
-    double x = 0.0;
-    while (x < 0.05 && o.object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
-    const double k = std::max(1.0, o.object.stiffness.stiffness_n_m(x));
-    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
-  }
-  copt.cycle.control.period_s = o.world.plant.period_s;
+  GraspCycleOptions copt = grasp_cycle_options_for(o.cycle, world, o.object, o.world, o.compensation, o.auto_squeeze_gain);
   if (o.wire) copt.cycle.stale_cycles_max = static_cast<int>(o.wire_options.loss_cycles);
-  copt.monitor.period_s = o.world.plant.period_s;
 
   auto ring = std::make_unique<TelemetryRing>();
   std::unique_ptr<TelemetryLogger> logger;

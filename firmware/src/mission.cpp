@@ -362,51 +362,11 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     if (is_wire_fault(f.kind)) throw std::invalid_argument("--fault " + f.kind + ": wire faults need --wire (not in the full scenario)");
     pending.push_back(f);
   }
-  const auto apply_world_faults = [&world, &pending](double t) {
-    for (auto it = pending.begin(); it != pending.end();) {
-      if (t + 1e-12 < it->t_s) {
-        ++it;
-        continue;
-      }
-      if (it->kind == "slip") world.physics().set_friction_scale(0.1);
-      else if (it->kind == "crush") world.physics().set_stiffness_scale(6.0);
-      else if (it->kind == "ft-stale") world.sensor(Arm::kLeft).set_stale(true);
-      else if (it->kind == "ft-bias") {
-        control::Vector6d b = control::Vector6d::Zero();
-        b[5] = 15.0;
-        world.sensor(Arm::kLeft).set_bias(b);
-      }
-      it = pending.erase(it);
-    }
-  };
+  const auto apply_world_faults = [&world, &pending](double t) { apply_due_world_faults(world, pending, t); };
 
   // The grasp cycle's options, as the grasp scenarios make them.
-  GraspCycleOptions copt = o.cycle;
-  copt.load_compensation = o.compensation;
-  for (Arm arm : kArms) {
-    copt.X_FS[idx(arm)] = world.X_FS(arm);
-    copt.tools[idx(arm)] = world.tool_load(arm);
-  }
-  copt.g_B = wp.physics.gravity_B;
+  GraspCycleOptions copt = grasp_cycle_options_for(o.cycle, world, o.object, wp, o.compensation, true);
   const double g = wp.physics.gravity_B.norm();
-  const double weight_n = hostsim::composite_inertia(o.object).mass_kg * g +
-                          (o.object.sliding_mass ? o.object.sliding_mass->mass_kg * g : 0.0);
-  copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
-  if (o.object.sliding_mass) {
-    const double ball_n = o.object.sliding_mass->mass_kg * g;
-    copt.monitor.support_deficit_n = std::max(copt.monitor.support_deficit_n, ball_n);
-    copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);
-    copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
-  }
-  {
-    constexpr double kLoopGain_1_s = 12.0;  // as run_grasp_sim: K_f capped by the object's stiffness
-    double x = 0.0;
-    while (x < 0.05 && o.object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
-    const double k = std::max(1.0, o.object.stiffness.stiffness_n_m(x));
-    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
-  }
-  copt.cycle.control.period_s = wp.plant.period_s;
-  copt.monitor.period_s = wp.plant.period_s;
   copt.approach_speed_m_s = std::max(copt.approach_speed_m_s, 0.006);
 
   // Home: the object centred in front of the robot, upright, lifted; the table under where it stood.

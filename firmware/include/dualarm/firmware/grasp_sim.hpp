@@ -62,6 +62,20 @@ struct GraspSimSummary {
   std::uint64_t deadline_misses = 0;  ///< with wire (wall clock): late + skipped cycles
 };
 
+/// Applies to the world every fault of `pending` whose time (t_s) has come at `t_s`, and removes
+/// it: slip (friction x 0.1), crush (stiffness x 6), ft-stale and ft-bias (+15 N along z) on the
+/// left sensor. Wire faults are not the world's (WireRig applies them).
+void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFault>& pending, double t_s);
+
+/// The grasp cycle's options for `object` in `world`, from `base`: the sensor frames and tool
+/// loads of the world, gravity and periods, load compensation on or off, the crush limit above
+/// what the grasp itself asks, the support and balance tolerances of a loose load, and (if
+/// `auto_squeeze_gain`) K_f capped by the object's stiffness at the set-point.
+[[nodiscard]] GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const hostsim::GraspWorld& world,
+                                                        const hostsim::ObjectParams& object,
+                                                        const hostsim::GraspWorldParams& params, bool compensation,
+                                                        bool auto_squeeze_gain);
+
 /// One target of the object's motion and how long it is held once reached [s].
 struct ObjectWaypoint {
   control::Transform X_BO{};
