@@ -227,7 +227,7 @@ TEST(RunConfig, TheShippedExampleLoads) {
 // ---------------------------------------------------------------------------------------------
 // Start-up checks against the hostsim servers.
 
-int cli(std::vector<std::string> args, std::string* out) {
+int run_command(std::vector<std::string> args, std::string* out) {
   std::string program = "dualarm";
   std::vector<char*> argv{program.data()};
   for (auto& a : args) argv.push_back(a.data());
@@ -350,7 +350,7 @@ TEST(RunCheck, AMissingCameraRefusesNamingIt) {
   e.camera_left = "/dev/video97";
   e.camera_right = "/dev/video98";
   std::string out;
-  const int rc = cli({"run", "--config", write_config(e), "--check"}, &out);
+  const int rc = run_command({"run", "--config", write_config(e), "--check"}, &out);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("ft.left (RDT " + e.ft_left + "): ok"), std::string::npos) << out;
   EXPECT_NE(out.find("ft.right (RDT " + e.ft_right + "): ok"), std::string::npos) << out;
@@ -387,7 +387,7 @@ TEST(RunCheck, AStoppedFtSensorRefusesNamingIt) {
   cell.ft_running[1].store(false);  // the right sensor's server answers nothing
   const Endpoints e = cell.endpoints();
   std::string out;
-  const int rc = cli({"run", "--config", write_config(e), "--check"}, &out);
+  const int rc = run_command({"run", "--config", write_config(e), "--check"}, &out);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("ft.left (RDT " + e.ft_left + "): ok"), std::string::npos) << out;
   EXPECT_NE(out.find("ft.right (RDT " + e.ft_right + "): FAILED: no samples within 300 ms"), std::string::npos) << out;
@@ -416,7 +416,7 @@ TEST(RunCheck, BadConfigurationExitsTwoNamingTheField) {
   Endpoints e;
   e.ft_right = "\"127.0.0.1:x\"";
   std::string out;
-  EXPECT_EQ(cli({"run", "--config", write_config(e, "bad.yaml"), "--check"}, &out), 2);
+  EXPECT_EQ(run_command({"run", "--config", write_config(e, "bad.yaml"), "--check"}, &out), 2);
   EXPECT_NE(out.find("bad.yaml: ft.right.address: '127.0.0.1:x' is not a host:port"), std::string::npos) << out;
 }
 
@@ -466,15 +466,15 @@ object: {name: cooler}
 realtime: {priority: 71, cpu: 0}
 )");
   std::string out;
-  (void)cli({"doctor", "--config", path, "--jitter-s", "0", "--json"}, &out);
+  (void)run_command({"doctor", "--config", path, "--jitter-s", "0", "--json"}, &out);
   EXPECT_NE(out.find("\"priority\": 71"), std::string::npos) << out;
   EXPECT_NE(out.find("\"can_iface\": \"vcan7\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"robot_iface\": \"lo\""), std::string::npos) << out;
   // The command line wins.
-  (void)cli({"doctor", "--config", path, "--priority", "60", "--jitter-s", "0", "--json"}, &out);
+  (void)run_command({"doctor", "--config", path, "--priority", "60", "--jitter-s", "0", "--json"}, &out);
   EXPECT_NE(out.find("\"priority\": 60"), std::string::npos) << out;
   // A bad file: exit 2, naming it.
-  EXPECT_EQ(cli({"doctor", "--config", dir + "/none.yaml"}, &out), 2);
+  EXPECT_EQ(run_command({"doctor", "--config", dir + "/none.yaml"}, &out), 2);
   EXPECT_NE(out.find("none.yaml: cannot be read"), std::string::npos) << out;
 }
 
