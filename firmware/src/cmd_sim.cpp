@@ -618,8 +618,8 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
       ->check(CLI::IsMember({"constant", "online"}))
       ->capture_default_str();
   cmd->add_option("--fault", a->faults,
-                  "inject a fault at T s, repeatable: world faults (with --scenario) slip@T, crush@T, ft-stale@T, "
-                  "ft-bias@T; wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
+                  "inject a fault at T s, repeatable: world faults (the whole scenario and the grasp scenarios) "
+                  "slip@T, crush@T, ft-stale@T, ft-bias@T, robot-silent@T (lockstep: the robot stops answering); wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
                   "wire-corrupt@T, wire-spoof@T, rdt-stop@T, can-stop@T, hsc-stop@T");
   cmd->add_flag("--wire", a->wire,
                 "run the simulator behind the real protocols (HSC and ATI RDT over UDP on loopback, in its own "

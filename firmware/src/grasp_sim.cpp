@@ -59,6 +59,7 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
     if (it->kind == "slip") world.physics().set_friction_scale(0.1);
     else if (it->kind == "crush") world.physics().set_stiffness_scale(6.0);
     else if (it->kind == "ft-stale") world.sensor(Arm::kLeft).set_stale(true);
+    else if (it->kind == "robot-silent") world.set_silent(true);
     else if (it->kind == "ft-bias") {
       control::Vector6d b = control::Vector6d::Zero();
       b[5] = 15.0;
@@ -147,6 +148,9 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   for (const auto& f : o.faults) (is_wire_fault(f.kind) ? wire_faults : pending).push_back(f);
   if (!wire_faults.empty() && !o.wire)
     throw std::invalid_argument("--fault " + wire_faults.front().kind + ": a wire fault needs --wire");
+  for (const auto& f : pending)
+    if (o.wire && f.kind == "robot-silent")
+      throw std::invalid_argument("--fault robot-silent is the lockstep fault; with --wire use hsc-stop");
   const auto apply_world_faults = [&world](std::vector<InjectedFault>& list, double t) {
     apply_due_world_faults(world, list, t);
   };

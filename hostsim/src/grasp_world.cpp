@@ -56,10 +56,13 @@ control::ToolLoad GraspWorld::tool_load(Arm arm) const noexcept {
   return control::ToolLoad{p.tool_mass_kg, p.p_SCm_S};
 }
 
-control::LinkStatus GraspWorld::read(control::JointMeasurement& out) noexcept { return robot_.read(out); }
+control::LinkStatus GraspWorld::read(control::JointMeasurement& out) noexcept {
+  if (silent_) return control::LinkStatus::kNoData;
+  return robot_.read(out);
+}
 
 control::LinkStatus GraspWorld::write(const control::Vector15d& dq_rad) noexcept {
-  const control::LinkStatus st = robot_.write(dq_rad);
+  const control::LinkStatus st = robot_.write(silent_ ? control::Vector15d(control::Vector15d::Zero()) : dq_rad);
   const std::array<Transform, control::kNumArms> X_prev = X_BT_;
   control::forward_kinematics(model_, robot_.q_true(), kin_);
   X_BT_ = kin_.X_BT;

@@ -64,7 +64,8 @@ struct GraspSimSummary {
 
 /// Applies to the world every fault of `pending` whose time (t_s) has come at `t_s`, and removes
 /// it: slip (friction x 0.1), crush (stiffness x 6), ft-stale and ft-bias (+15 N along z) on the
-/// left sensor. Wire faults are not the world's (WireRig applies them).
+/// left sensor, robot-silent (the robot stops answering; lockstep only). Wire faults are not the
+/// world's (WireRig applies them).
 void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFault>& pending, double t_s);
 
 /// The grasp cycle's options for `object` in `world`, from `base`: the sensor frames and tool

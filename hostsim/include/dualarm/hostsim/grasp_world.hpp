@@ -52,6 +52,9 @@ class GraspWorld final : public control::RobotLink, public control::FtSource {
   /// Pad poses at the plant's true configuration after the last tick.
   const std::array<control::Transform, control::kNumArms>& X_BT_true() const noexcept { return X_BT_; }
   double time_s() const noexcept { return robot_.time_s(); }
+  /// Fault injection: the robot stops answering (read() gives kNoData) and holds where it is
+  /// (increments are not applied), as a robot whose link went silent; time still advances.
+  void set_silent(bool silent) noexcept { silent_ = silent; }
 
  private:
   static std::size_t idx(control::Arm a) noexcept { return static_cast<std::size_t>(control::arm_index(a)); }
@@ -65,6 +68,7 @@ class GraspWorld final : public control::RobotLink, public control::FtSource {
   std::array<control::Transform, control::kNumArms> X_BT_{};
   control::KinematicsData kin_{};
   double period_s_;
+  bool silent_ = false;
 };
 
 }  // namespace dualarm::hostsim
