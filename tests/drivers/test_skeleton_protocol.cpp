@@ -105,7 +105,7 @@ TEST(SkeletonProtocol, EveryDecodeErrorHasItsCode) {
 
   auto resealed = [](std::vector<std::uint8_t> b, std::size_t at, std::uint8_t v) {
     b[at] = v;
-    b.resize(b.size() - 4);
+    if (b.size() >= 4) b.erase(b.end() - 4, b.end());  // drop the old CRC (the guard keeps GCC's range analysis quiet)
     seal(b);
     return b;
   };
