@@ -293,9 +293,17 @@ ConvergenceStats iterate_to_targets(const std::vector<ReachCase>& cases, int max
   return st;
 }
 
+// Under the sanitizers (10x slower) a quarter of the random targets: the same seeds, the same
+// bounds; the full sets run in Release.
+#if defined(DUALARM_SANITIZE)
+constexpr int kConvergenceCaseDivisor = 4;
+#else
+constexpr int kConvergenceCaseDivisor = 1;
+#endif
+
 TEST(TaskControl, KinematicIterationConvergesForWellConditionedRandomTargets) {
   const int max_steps = 30000;  // 60 s of commanded motion
-  const ConvergenceStats st = iterate_to_targets(reach_cases(200, 22, true), max_steps);
+  const ConvergenceStats st = iterate_to_targets(reach_cases(200 / kConvergenceCaseDivisor, 22, true), max_steps);
   const double rate = static_cast<double>(st.converged) / static_cast<double>(st.total);
   std::printf("[convergence] well-conditioned: %d / %d reached (< 1e-4 m, < 1e-3 rad) within %d steps: %.1f%%\n",
               st.converged, st.total, max_steps, 100.0 * rate);
@@ -309,7 +317,7 @@ TEST(TaskControl, KinematicIterationNearSingularTargetsStillDescends) {
   // where the damping (beta_max = 0.02 >> sigma^2) slows convergence by sigma^2 / (sigma^2 + beta).
   // The rate is reported, not asserted; every step must still reduce the weighted error.
   const int max_steps = 30000;
-  const ConvergenceStats st = iterate_to_targets(reach_cases(100, 21, false), max_steps);
+  const ConvergenceStats st = iterate_to_targets(reach_cases(100 / kConvergenceCaseDivisor, 21, false), max_steps);
   std::printf("[convergence] unfiltered: %d / %d reached within %d steps: %.1f%%\n", st.converged, st.total,
               max_steps, 100.0 * st.converged / st.total);
   EXPECT_EQ(st.error_increases, 0);
