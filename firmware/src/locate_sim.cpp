@@ -1,6 +1,7 @@
 // `dualarm sim --scenario locate`: visual servoing to the pre-grasp alignment (locate_sim.hpp).
 #include <dualarm/firmware/locate_sim.hpp>
 
+#include <dualarm/firmware/delay_line.hpp>
 #include <dualarm/firmware/executive.hpp>
 
 #include <dualarm/hostsim/simulated_robot.hpp>
@@ -36,26 +37,6 @@ struct SplitMix {
   }
   double uniform(double lo, double hi) noexcept {
     return lo + (hi - lo) * static_cast<double>(next() >> 11) * 0x1.0p-53;
-  }
-};
-
-// A fixed-capacity FIFO of results waiting for their delivery time (the modelled latency).
-struct DelayLine {
-  std::array<vision::VisionResult, 16> items{};
-  std::size_t head = 0, size = 0;
-  bool push(const vision::VisionResult& r) noexcept {
-    if (size == items.size()) return false;
-    items[(head + size) % items.size()] = r;
-    ++size;
-    return true;
-  }
-  // Moves every result due at now_ns into q.
-  void deliver(std::int64_t now_ns, std::int64_t latency_ns, vision::ResultQueue& q) noexcept {
-    while (size > 0 && items[head].t_capture_ns + latency_ns <= now_ns) {
-      (void)q.try_push(items[head]);
-      head = (head + 1) % items.size();
-      --size;
-    }
   }
 };
 
@@ -259,7 +240,7 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
   LocateCycle cycle(model, robot, o.layout, object, o.servo, cp, {K, K}, o.gate);
   if (!cycle.initialize()) throw std::runtime_error("locate: no valid measurement from the simulated robot");
   std::array<vision::ResultQueue, control::kNumArms> to_cycle;
-  std::array<DelayLine, control::kNumArms> delay;
+  std::array<DelayLine<vision::VisionResult, 16, &vision::VisionResult::t_capture_ns>, control::kNumArms> delay;
   const auto period_ns = static_cast<std::int64_t>(std::llround(plant.period_s * 1e9));
   const auto latency_ns = static_cast<std::int64_t>(std::llround(o.latency_s * 1e9));
   for (auto& p : pipelines) p->start();

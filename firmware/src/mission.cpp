@@ -1,5 +1,7 @@
 #include <dualarm/firmware/mission.hpp>
 
+#include <dualarm/firmware/delay_line.hpp>
+
 #include <dualarm/firmware/grasp_sim.hpp>
 #include <dualarm/firmware/timing.hpp>
 
@@ -291,45 +293,6 @@ MissionStep MissionCycle::step(const CycleClock& clock, std::int64_t t_ns, visio
 
 namespace {
 
-// A fixed-capacity FIFO of results waiting for their delivery time (the modelled latency).
-template <typename T, std::size_t N>
-struct Delay {
-  std::array<T, N> items{};
-  std::size_t head = 0, size = 0;
-  bool push(const T& r) noexcept {
-    if (size == items.size()) return false;
-    items[(head + size) % items.size()] = r;
-    ++size;
-    return true;
-  }
-  template <typename Q>
-  void deliver(std::int64_t now_ns, std::int64_t latency_ns, Q& q) noexcept {
-    while (size > 0 && items[head].t_capture_ns + latency_ns <= now_ns) {
-      (void)q.try_push(items[head]);
-      head = (head + 1) % items.size();
-      --size;
-    }
-  }
-};
-
-struct OperatorDelay {
-  std::array<vision::OperatorCommand, 64> items{};
-  std::size_t head = 0, size = 0;
-  bool push(const vision::OperatorCommand& r) noexcept {
-    if (size == items.size()) return false;
-    items[(head + size) % items.size()] = r;
-    ++size;
-    return true;
-  }
-  void deliver(std::int64_t now_ns, std::int64_t latency_ns, vision::OperatorQueue& q) noexcept {
-    while (size > 0 && items[head].t_ns + latency_ns <= now_ns) {
-      (void)q.try_push(items[head]);
-      head = (head + 1) % items.size();
-      --size;
-    }
-  }
-};
-
 template <typename F>
 void wait_for(F done, const char* what) {
   const auto w0 = std::chrono::steady_clock::now();
@@ -400,9 +363,9 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   if (!cycle->initialize()) throw std::runtime_error("mission: the simulated robot gave no measurement");
 
   std::array<vision::ResultQueue, control::kNumArms> to_cycle;
-  std::array<Delay<vision::VisionResult, 16>, control::kNumArms> delay;
+  std::array<DelayLine<vision::VisionResult, 16, &vision::VisionResult::t_capture_ns>, control::kNumArms> delay;
   vision::OperatorQueue op_to_cycle;
-  OperatorDelay op_delay;
+  DelayLine<vision::OperatorCommand, 64, &vision::OperatorCommand::t_ns> op_delay;
   const auto period_ns = static_cast<std::int64_t>(std::llround(wp.plant.period_s * 1e9));
   const auto latency_ns = static_cast<std::int64_t>(std::llround(o.latency_s * 1e9));
   const auto op_latency_ns = static_cast<std::int64_t>(std::llround(o.operator_latency_s * 1e9));
