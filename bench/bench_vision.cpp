@@ -36,6 +36,7 @@ struct Frames {
   dc::TagLayout layout = dh::built_in_tag_layout("cardboard_box");
   dc::CameraIntrinsics K = dh::default_wrist_camera_intrinsics();
   std::vector<dc::GrayFrame> frames;
+  std::vector<dc::Transform> X_CO;  // the views, for BM_Render
 
   Frames() {
     dh::CameraEffects fx;
@@ -54,7 +55,8 @@ struct Frames {
       X_CP.p = dc::Vector3d(0.08 * d * uni(rng), 0.08 * d * uni(rng), d);
       dc::GrayFrame f;
       f.allocate(K.width_px, K.height_px);
-      (void)camera.render(X_CP * layout.planes[0].X_OP.inverse(), static_cast<std::uint32_t>(i + 1), f);
+      X_CO.push_back(X_CP * layout.planes[0].X_OP.inverse());
+      (void)camera.render(X_CO.back(), static_cast<std::uint32_t>(i + 1), f);
       f.sequence = static_cast<std::uint32_t>(i + 1);
       frames.push_back(std::move(f));
     }
@@ -90,6 +92,28 @@ void BM_Pipeline_frame(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
 }
 BENCHMARK(BM_Pipeline_frame)->Unit(benchmark::kMillisecond);
+
+// The simulated camera's renderer on the same 16 views, without blur or noise (as the locate and
+// whole-scenario simulations render), with S x S samples per pixel (range(0)); range(1) = 1 with
+// the whole-pixel shortcut, 0 with every sample evaluated (its anchor: the frames are
+// bit-identical, tests/vision/test_synthetic.cpp).
+void BM_Render(benchmark::State& state) {
+  const Frames& F = frames();
+  dh::CameraEffects fx;
+  fx.supersample = static_cast<int>(state.range(0));
+  dh::SimulatedCamera camera(F.K, F.layout, fx, 5);
+  camera.set_whole_pixel_shortcut(state.range(1) != 0);
+  dc::GrayFrame f;
+  f.allocate(F.K.width_px, F.K.height_px);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(camera.render(F.X_CO[i % kNumFrames], static_cast<std::uint32_t>(i + 1), f));
+    ++i;
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+BENCHMARK(BM_Render)->ArgNames({"S", "shortcut"})->Args({1, 1})->Args({2, 0})->Args({2, 1})->Args({4, 0})->Args({4, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // The pose part alone (both planes: IPPE per tag, vote, refinement) on each frame's detections.
 void BM_PlaneEstimate_only(benchmark::State& state) {

@@ -85,6 +85,15 @@ Eigen::Vector2d undistort(const control::CameraIntrinsics& K, double u, double v
   return x;
 }
 
+// clamp(lround(g), 0, 255) without the library call (a measurable share of a frame): rounds half
+// away from zero exactly (the fraction of a double below 2^52 is exact), NaN gives 0 as before.
+std::uint8_t to_grey_level(double g) noexcept {
+  if (!(g > 0.0)) return 0;
+  if (g >= 255.0) return 255;
+  const auto whole = static_cast<int>(g);
+  return static_cast<std::uint8_t>(g - whole >= 0.5 ? whole + 1 : whole);
+}
+
 bool has_distortion(const control::CameraIntrinsics& K) {
   return std::any_of(K.distortion.begin(), K.distortion.end(), [](double d) { return d != 0.0; });
 }
@@ -94,6 +103,24 @@ struct PlaneView {
   Eigen::Matrix3d H_inv;  // normalised image (x, y, 1) -> plane (x_P, y_P, 1) / depth
   bool facing = false;
   int u0 = 0, u1 = -1, v0 = 0, v1 = -1;  // pixel bounding box
+};
+
+// One tag as the renderer tests it, from the layout once: the same numbers the per-sample code
+// computed each time (so the frames are bit-identical to it), plus a bound beyond which the tag's
+// square cannot contain the point.
+struct TagRaster {
+  double px = 0.0, py = 0.0;  // centre on the plane [m]
+  bool yawed = false;
+  double c = 1.0, s = 0.0;    // cos, sin of the yaw
+  double cell = 0.0;          // edge of one bit cell [m]
+  double bound = 0.0;         // |lx| or |ly| beyond this: outside the tag's total_width cells [m]
+  const std::uint8_t* bits = nullptr;  // total_width^2, row 0 on top
+};
+
+// A pixel corner mapped onto a plane: its plane coordinates, and whether it is in front.
+struct PlanePoint {
+  double x = 0.0, y = 0.0;
+  bool ok = false;
 };
 
 }  // namespace
@@ -106,6 +133,9 @@ struct SimulatedCamera::Impl {
   std::vector<float> scratch;                // W x H (blur)
   std::vector<float> kernel;
   std::vector<PlaneView> views;
+  std::vector<std::vector<TagRaster>> tags;  // per plane, in the layout's order (target first)
+  // Per plane: its pixel corners on the lines above and below the current pixel row (W + 1 each).
+  std::vector<std::vector<PlanePoint>> line_above, line_below;
 };
 
 control::CameraIntrinsics default_wrist_camera_intrinsics() {
@@ -140,6 +170,30 @@ SimulatedCamera::SimulatedCamera(const control::CameraIntrinsics& intrinsics, co
   impl_->radiance.resize(W * H);
   impl_->scratch.resize(W * H);
   impl_->views.resize(layout_.planes.size());
+  const FamilyBitmaps& fam = impl_->family;
+  const double half_tw = 0.5 * fam.total_width;
+  for (const control::TagPlane& plane : layout_.planes) {
+    std::vector<TagRaster> ts;
+    for (std::size_t k = 0; k < plane.num_tags(); ++k) {
+      const control::TagSpec& spec = plane.tag(k);
+      TagRaster t;
+      t.px = spec.p_PG_P.x();
+      t.py = spec.p_PG_P.y();
+      t.yawed = spec.yaw_rad != 0.0;
+      if (t.yawed) {
+        t.c = std::cos(spec.yaw_rad);
+        t.s = std::sin(spec.yaw_rad);
+      }
+      t.cell = spec.size_m / fam.width_at_border;
+      // |l| / cell > half_tw + 1 puts the cell index outside [0, total_width) whatever the rounding.
+      t.bound = (half_tw + 1.0) * t.cell * (1.0 + 1e-9);
+      t.bits = fam.bitmaps[static_cast<std::size_t>(spec.id)].data();
+      ts.push_back(t);
+    }
+    impl_->tags.push_back(std::move(ts));
+  }
+  impl_->line_above.assign(layout_.planes.size(), std::vector<PlanePoint>(W + 1));
+  impl_->line_below.assign(layout_.planes.size(), std::vector<PlanePoint>(W + 1));
   set_effects(effects);
 }
 
@@ -252,13 +306,149 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
   const int S = effects_.supersample;
   const double inv_S = 1.0 / S;
   const auto Wz = static_cast<std::size_t>(W);
+  const std::size_t num_views = im.views.size();
+
+  // The reflectance at plane point (x, y) of plane pi: the ink or paper of the first tag whose
+  // square holds it, else paper.
+  const auto reflectance = [&](std::size_t pi, double x, double y) {
+    for (const TagRaster& t : im.tags[pi]) {
+      double lx = x - t.px;
+      double ly = y - t.py;
+      if (t.yawed) {
+        const double rx = t.c * lx + t.s * ly;
+        ly = -t.s * lx + t.c * ly;
+        lx = rx;
+      }
+      if (std::abs(lx) > t.bound || std::abs(ly) > t.bound) continue;
+      const double col = std::floor(lx / t.cell + half_tw);
+      const double row = std::floor(half_tw - ly / t.cell);
+      if (col < 0.0 || row < 0.0 || col >= tw || row >= tw) continue;
+      return t.bits[static_cast<std::size_t>(row) * static_cast<std::size_t>(tw) + static_cast<std::size_t>(col)] != 0
+                 ? 1.0
+                 : effects_.ink;
+    }
+    return 1.0;
+  };
+
+  // A pixel's corner (cu, cv) in [0, W] x [0, H] mapped onto a plane.
+  const auto corner_on_plane = [&](const PlaneView& view, int cu, int cv) {
+    Eigen::Vector2d ray;
+    if (im.distorted) {
+      ray = im.corner_rays[static_cast<std::size_t>(cv) * (Wz + 1) + static_cast<std::size_t>(cu)].cast<double>();
+    } else {
+      ray = {(cu - 0.5 - K_.cx_px) / K_.fx_px, (cv - 0.5 - K_.cy_px) / K_.fy_px};
+    }
+    const Vector3d q = view.H_inv * Vector3d(ray.x(), ray.y(), 1.0);
+    PlanePoint pp;
+    pp.ok = q.z() > 1e-9;
+    if (pp.ok) {
+      pp.x = q.x() / q.z();
+      pp.y = q.y() / q.z();
+    }
+    return pp;
+  };
+
+  // Whole-pixel shortcut (S >= 2, one plane's box over the pixel). Every sample of the pixel lies
+  // in the convex hull of its four corners, and so does its point on the plane (a projective map
+  // keeps hulls in front of the camera). If the corners' box, widened by far more than rounding,
+  // is off the sheet, or on it and inside one bit cell of one tag (every earlier tag missed), or
+  // on the paper clear of every tag, then every sample has the same value: the cell indices come
+  // from the same monotone floating-point operations as the per-sample test. Gives the value, or
+  // false to sample. The samples' sum is then formed exactly as the per-sample loop forms it.
+  const auto whole_pixel = [&](std::size_t pi, int u, const std::vector<PlanePoint>& above,
+                               const std::vector<PlanePoint>& below, double& value) {
+    const auto uz = static_cast<std::size_t>(u);
+    const PlanePoint* c[4] = {&above[uz], &above[uz + 1], &below[uz], &below[uz + 1]};
+    double xmin = c[0]->x, xmax = c[0]->x, ymin = c[0]->y, ymax = c[0]->y;
+    for (const PlanePoint* p : c) {
+      if (!p->ok) return false;
+      xmin = std::min(xmin, p->x);
+      xmax = std::max(xmax, p->x);
+      ymin = std::min(ymin, p->y);
+      ymax = std::max(ymax, p->y);
+    }
+    constexpr double kEps = 1e-9;  // [m]; rounding is ~1e-16 m here
+    xmin -= kEps;
+    xmax += kEps;
+    ymin -= kEps;
+    ymax += kEps;
+    const control::TagPlane& plane = layout_.planes[pi];
+    const double hx = plane.half_extent_m.x();
+    const double hy = plane.half_extent_m.y();
+    if (xmax < -hx || xmin > hx || ymax < -hy || ymin > hy) {
+      value = effects_.background;  // the sheet is missed by every sample
+      return true;
+    }
+    if (xmin < -hx || xmax > hx || ymin < -hy || ymax > hy) return false;  // on the sheet's edge
+    double refl = 1.0;
+    for (const TagRaster& t : im.tags[pi]) {
+      double lxmin = xmin - t.px, lxmax = xmax - t.px;
+      double lymin = ymin - t.py, lymax = ymax - t.py;
+      if (t.yawed) {
+        double a0 = 1e300, a1 = -1e300, b0 = 1e300, b1 = -1e300;
+        for (const double lx : {lxmin, lxmax})
+          for (const double ly : {lymin, lymax}) {
+            const double rx = t.c * lx + t.s * ly;
+            const double ry = -t.s * lx + t.c * ly;
+            a0 = std::min(a0, rx);
+            a1 = std::max(a1, rx);
+            b0 = std::min(b0, ry);
+            b1 = std::max(b1, ry);
+          }
+        lxmin = a0 - kEps;
+        lxmax = a1 + kEps;
+        lymin = b0 - kEps;
+        lymax = b1 + kEps;
+      }
+      if (lxmin > t.bound || lxmax < -t.bound || lymin > t.bound || lymax < -t.bound) continue;  // clear
+      const double col0 = std::floor(lxmin / t.cell + half_tw);
+      const double col1 = std::floor(lxmax / t.cell + half_tw);
+      const double row0 = std::floor(half_tw - lymax / t.cell);
+      const double row1 = std::floor(half_tw - lymin / t.cell);
+      if (col1 < 0.0 || col0 >= tw || row1 < 0.0 || row0 >= tw) continue;  // clear of this tag
+      if (col0 != col1 || row0 != row1) return false;                      // across cells
+      refl = t.bits[static_cast<std::size_t>(row0) * static_cast<std::size_t>(tw) + static_cast<std::size_t>(col0)] != 0
+                 ? 1.0
+                 : effects_.ink;
+      break;
+    }
+    value = plane.albedo * refl;
+    return true;
+  };
+
   for (int v = 0; v < H; ++v) {
+    if (S >= 2 && whole_pixel_shortcut_) {
+      for (std::size_t pi = 0; pi < num_views; ++pi) {
+        const PlaneView& view = im.views[pi];
+        if (!view.facing || v < view.v0 || v > view.v1) continue;
+        std::vector<PlanePoint>& above = im.line_above[pi];
+        std::vector<PlanePoint>& below = im.line_below[pi];
+        if (v == view.v0) {
+          for (int cu = view.u0; cu <= view.u1 + 1; ++cu) above[static_cast<std::size_t>(cu)] = corner_on_plane(view, cu, v);
+        } else {
+          above.swap(below);
+        }
+        for (int cu = view.u0; cu <= view.u1 + 1; ++cu) below[static_cast<std::size_t>(cu)] = corner_on_plane(view, cu, v + 1);
+      }
+    }
     for (int u = 0; u < W; ++u) {
-      bool any = false;
-      for (const auto& view : im.views)
-        if (view.facing && u >= view.u0 && u <= view.u1 && v >= view.v0 && v <= view.v1) any = true;
-      if (!any) {
+      std::size_t covering = 0, only = 0;
+      for (std::size_t pi = 0; pi < num_views; ++pi) {
+        const PlaneView& view = im.views[pi];
+        if (view.facing && u >= view.u0 && u <= view.u1 && v >= view.v0 && v <= view.v1) {
+          ++covering;
+          only = pi;
+        }
+      }
+      if (covering == 0) {
         im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(effects_.background);
+        continue;
+      }
+      double acc = 0.0;
+      double uniform = 0.0;
+      if (S >= 2 && whole_pixel_shortcut_ && covering == 1 && whole_pixel(only, u, im.line_above[only], im.line_below[only], uniform)) {
+        for (int k = 0; k < S * S; ++k) acc += uniform;
+        im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(acc * inv_S * inv_S);
         continue;
       }
       Eigen::Vector2d r00, r10, r01, r11;
@@ -269,7 +459,6 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
         r01 = im.corner_rays[i00 + Wz + 1].cast<double>();
         r11 = im.corner_rays[i00 + Wz + 2].cast<double>();
       }
-      double acc = 0.0;
       for (int j = 0; j < S; ++j) {
         for (int i = 0; i < S; ++i) {
           const double a = (i + 0.5) * inv_S;  // fraction across the pixel from its left edge
@@ -282,7 +471,7 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
           }
           double value = effects_.background;
           double best_inv_depth = 0.0;  // nearest plane = largest 1 / depth
-          for (std::size_t pi = 0; pi < im.views.size(); ++pi) {
+          for (std::size_t pi = 0; pi < num_views; ++pi) {
             const PlaneView& view = im.views[pi];
             if (!view.facing || u < view.u0 || u > view.u1 || v < view.v0 || v > view.v1) continue;
             const Vector3d q = view.H_inv * Vector3d(ray.x(), ray.y(), 1.0);
@@ -292,29 +481,7 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
             const control::TagPlane& plane = layout_.planes[pi];
             if (std::abs(x) > plane.half_extent_m.x() || std::abs(y) > plane.half_extent_m.y()) continue;
             best_inv_depth = q.z();
-            double refl = 1.0;
-            for (std::size_t k = 0; k < plane.num_tags(); ++k) {
-              const control::TagSpec& spec = plane.tag(k);
-              double lx = x - spec.p_PG_P.x();
-              double ly = y - spec.p_PG_P.y();
-              if (spec.yaw_rad != 0.0) {
-                const double c = std::cos(spec.yaw_rad);
-                const double s = std::sin(spec.yaw_rad);
-                const double rx = c * lx + s * ly;
-                ly = -s * lx + c * ly;
-                lx = rx;
-              }
-              const double cell = spec.size_m / fam.width_at_border;
-              const double col = std::floor(lx / cell + half_tw);
-              const double row = std::floor(half_tw - ly / cell);
-              if (col < 0.0 || row < 0.0 || col >= tw || row >= tw) continue;
-              const auto& bm = fam.bitmaps[static_cast<std::size_t>(spec.id)];
-              refl = bm[static_cast<std::size_t>(row) * static_cast<std::size_t>(tw) + static_cast<std::size_t>(col)] != 0
-                         ? 1.0
-                         : effects_.ink;
-              break;
-            }
-            value = plane.albedo * refl;
+            value = plane.albedo * reflectance(pi, x, y);
           }
           acc += value;
         }
@@ -364,7 +531,7 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
       if (effects_.gamma != 1.0) L = std::pow(L, inv_gamma);
       double g = 255.0 * L;
       if (effects_.noise_sigma > 0.0) g += effects_.noise_sigma * noise(rng);
-      row[u] = static_cast<std::uint8_t>(std::clamp(std::lround(g), 0L, 255L));
+      row[u] = to_grey_level(g);
     }
   }
   return true;

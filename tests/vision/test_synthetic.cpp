@@ -285,6 +285,51 @@ TEST(Synthetic, RenderingIsDeterministicWithASeed) {
   EXPECT_NE(a.frame.pixels, b.frame.pixels);
 }
 
+// The whole-pixel shortcut of the supersampled renderer never changes a pixel: frames with it and
+// with every sample evaluated are bit-identical, for plain and distorted lenses, tags turned on
+// their sheet, close (sheet over the border, across cell edges) and far views, 2 to 4 samples.
+TEST(Synthetic, WholePixelShortcutGivesTheSameFrames) {
+  struct Case {
+    int supersample;
+    bool distorted, yawed;
+    double d_min_m, d_max_m;
+  };
+  for (const Case& c : {Case{2, false, false, 0.25, 0.9}, Case{3, true, false, 0.2, 0.7}, Case{4, false, true, 0.3, 0.8},
+                        Case{2, true, true, 0.12, 0.35}}) {
+    hostsim::CameraEffects e;
+    e.supersample = c.supersample;
+    control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+    if (c.distorted) {
+      K.distortion[0] = -0.12;
+      K.distortion[1] = 0.03;
+    }
+    control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+    if (c.yawed)
+      for (auto& plane : layout.planes) {
+        plane.target.yaw_rad = 0.3;
+        if (!plane.support.empty()) plane.support[0].yaw_rad = -0.7;
+      }
+    SimulatedCamera fast(K, layout, e, 3);
+    SimulatedCamera every_sample(K, layout, e, 3);
+    every_sample.set_whole_pixel_shortcut(false);
+    control::GrayFrame a, b;
+    a.allocate(K.width_px, K.height_px);
+    b.allocate(K.width_px, K.height_px);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    for (std::uint32_t i = 1; i <= 6; ++i) {
+      const double d = c.d_min_m + (c.d_max_m - c.d_min_m) * uni(rng);
+      const Transform X_CP = test::view_of_plane(d, 60 * kDeg * uni(rng), 2 * M_PI * uni(rng), 0.2 * d * (uni(rng) - 0.5),
+                                                 0.2 * d * (uni(rng) - 0.5), 2 * M_PI * uni(rng));
+      const Transform X_CO = X_CP * layout.planes[0].X_OP.inverse();
+      ASSERT_TRUE(fast.render(X_CO, i, a));
+      ASSERT_TRUE(every_sample.render(X_CO, i, b));
+      EXPECT_EQ(a.pixels, b.pixels) << "supersample " << c.supersample << " distorted " << c.distorted << " yawed "
+                                    << c.yawed << " view " << i << " at " << d << " m";
+    }
+  }
+}
+
 // Gain and vignetting act as documented: a darker corner, a brighter frame.
 TEST(Synthetic, GainAndVignetting) {
   hostsim::CameraEffects e;

@@ -70,6 +70,11 @@ class SimulatedCamera final : public control::CameraSource {
   /// `sequence` seeds the noise. Allocation-free after the first call; not real-time (tens of ms).
   bool render(const control::Transform& X_CO, std::uint32_t sequence, control::GrayFrame& out);
 
+  /// With supersampling, a pixel whose samples provably share one value (its footprint on the
+  /// plane inside one bit cell, on clear paper, or off the sheet) is not sampled one by one; the
+  /// frame is bit-identical either way. false evaluates every sample (for the test that shows it).
+  void set_whole_pixel_shortcut(bool on) noexcept { whole_pixel_shortcut_ = on; }
+
   /// Ground truth for X_CO: every tag of the layout.
   [[nodiscard]] std::vector<TagTruth> truth(const control::Transform& X_CO) const;
 
@@ -98,6 +103,7 @@ class SimulatedCamera final : public control::CameraSource {
   std::int64_t last_frame_t_ns_ = 0;
   std::uint32_t next_sequence_ = 1;
   bool have_frame_ = false;
+  bool whole_pixel_shortcut_ = true;
 };
 
 }  // namespace dualarm::hostsim
