@@ -55,16 +55,30 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
                               control::VisualServoParams{}, cp, {K, K}, firmware::LocateGate{}, 2'000'000'000);
   ASSERT_TRUE(cycle.initialize());
 
-  std::uint64_t n = 0;
+  std::uint64_t n = 0, published = 0;
   int faults = 0;
+  bool vision_stalled = false;
+  // A new scene every 17 cycles (34 ms, below the cameras' 30 Hz). The pipelines render and detect
+  // while the cycle keeps stepping; the cycle waits only when a pipeline is more than two frames
+  // behind, so that vision keeps pace with simulated time however slow the host (ASan, a loaded
+  // CI machine) and the servo sees the same frame rate everywhere.
   const auto run = [&](std::uint64_t cycles) {
     for (std::uint64_t i = 0; i < cycles; ++i, ++n) {
       const auto t_ns = static_cast<std::int64_t>(n) * 2'000'000;
-      const control::KinematicsData& kin = cycle.kinematics();
-      for (std::size_t a = 0; a < 2; ++a) cameras[a]->set_scene(kin.X_BC[a].inverse() * X_BO, t_ns);
+      if (n % 17 == 0) {
+        const auto w0 = std::chrono::steady_clock::now();
+        for (auto& p : pipelines)
+          while (p->stats().pushed + p->stats().queue_full + 2 < published && !vision_stalled) {
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
+            vision_stalled = std::chrono::steady_clock::now() - w0 > std::chrono::seconds(20);
+          }
+        const control::KinematicsData& kin = cycle.kinematics();
+        for (std::size_t a = 0; a < 2; ++a) cameras[a]->set_scene(kin.X_BC[a].inverse() * X_BO, t_ns);
+        ++published;
+      }
       const firmware::LocateCycleResult r = cycle.step(t_ns, pipelines[0]->results(), pipelines[1]->results());
       if (r.faulted) ++faults;
-      std::this_thread::sleep_for(std::chrono::microseconds(1000));  // let the pipelines keep up
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
   };
   for (auto& p : pipelines) p->start();
@@ -85,6 +99,7 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
                               << counts.mutex_locks;
   if (!counts.clean()) print_first_event(stderr);
   EXPECT_EQ(faults, 0);
+  EXPECT_FALSE(vision_stalled) << "a pipeline delivered nothing for 20 s";
   // Vision really fed the servo meanwhile, and the servo moved the arms toward the object.
   EXPECT_GE(cycle.fresh_results() - fresh_before, 10U);
   EXPECT_GE(cycle.measurements() - before, 3U);

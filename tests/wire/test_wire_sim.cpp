@@ -39,6 +39,16 @@ GraspSimSummary grasp(bool wire, const std::vector<std::string>& faults = {}, co
   return run_grasp_sim(model(), o);
 }
 
+// Sensor 0 stopped: it is stale from the onset to the end of the run (the run goes on 0.2 s after
+// the fault, ~100 cycles). Sensor 1 kept streaming: it too may miss a few cycles when this
+// non-real-time host stalls the simulator's thread (CI runs two test processes on two cores; one
+// CI run saw 6 stale cycles), but far fewer, and it delivered samples to the end.
+void expect_only_the_stopped_sensor_went_stale(const WireSummary& w) {
+  EXPECT_GT(w.ft[0].stale_cycles, 50u);
+  EXPECT_LT(w.ft[1].stale_cycles, w.ft[0].stale_cycles / 2);
+  EXPECT_GT(w.ft[1].received, w.ft[0].received + 50u);
+}
+
 const GraspSimSummary& lockstep_grasp() {
   static const GraspSimSummary s = grasp(false);
   return s;
@@ -127,8 +137,7 @@ TEST(WireSim, AStoppedSensorStreamIsDetectedByTheGraspMonitor) {
   // The monitor's 10 ms age bound, less up to a period: the last sample may predate the onset.
   EXPECT_GE(s.faults.front().detected_after_ms, 8.0);
   EXPECT_LE(s.faults.front().detected_after_ms, 250.0);  // plus the host's scheduling (see above)
-  EXPECT_GT(s.wire_summary.ft[0].stale_cycles, 0u);
-  EXPECT_EQ(s.wire_summary.ft[1].stale_cycles, 0u);
+  expect_only_the_stopped_sensor_went_stale(s.wire_summary);
 }
 
 TEST(WireSim, SensorsOnCanGraspLikeLockstepAndASilentSensorIsDetected) {
@@ -146,8 +155,7 @@ TEST(WireSim, SensorsOnCanGraspLikeLockstepAndASilentSensorIsDetected) {
     EXPECT_GT(s.wire_summary.can[a].answered, 3000u);
     EXPECT_EQ(s.wire_summary.ft[a].malformed, 0u);
   }
-  EXPECT_GT(s.wire_summary.ft[0].stale_cycles, 0u);
-  EXPECT_EQ(s.wire_summary.ft[1].stale_cycles, 0u);
+  expect_only_the_stopped_sensor_went_stale(s.wire_summary);
 }
 
 TEST(WireSim, WireFaultsNeedWire) {
