@@ -5,6 +5,18 @@ list(REMOVE_ITEM DUALARM_FIRMWARE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.c
 add_library(dualarm_firmware ${DUALARM_FIRMWARE_SOURCES})
 add_library(dualarm::firmware ALIAS dualarm_firmware)
 target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The command files all include CLI11, header-only, which costs ~9 s of compile per translation
+# unit at -O3 (a precompiled header did not help: most of it is code generation, not parsing).
+# They compile as two unity groups: 174 s of compile became 69 s (Release, ninja -j2). Helpers in
+# their anonymous namespaces therefore need names of their own across a group.
+option(DUALARM_UNITY_COMMANDS "Compile the command files (CLI11) as two unity groups" ON)
+if(DUALARM_UNITY_COMMANDS)
+  set_target_properties(dualarm_firmware PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set_source_files_properties(src/cli.cpp src/cmd_doctor.cpp src/cmd_jitter.cpp src/cmd_kinematics.cpp src/cmd_paper.cpp
+                              PROPERTIES UNITY_GROUP commands_a)
+  set_source_files_properties(src/cmd_probe.cpp src/cmd_report.cpp src/cmd_run.cpp src/cmd_sim.cpp src/cmd_vision.cpp
+                              PROPERTIES UNITY_GROUP commands_b)
+endif()
 # The built-in operator script of `dualarm sim` (the whole scenario), from config/operators/.
 file(READ ${PROJECT_SOURCE_DIR}/config/operators/mission.yaml DUALARM_MISSION_OPERATOR_YAML)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/operators/mission.yaml)
