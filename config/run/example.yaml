@@ -24,8 +24,16 @@ ft:
   transport: rdt
   left:
     address: 192.168.1.10:49152
+    mount_z_m: 0.0157              # sensor origin along the flange's z [m] (Mini45 on the flange)
+    mount_yaw_deg: 0.0             # sensor x from the flange's x, about z [deg]
+    tool_mass_kg: 0.12             # pad and adapter below the sensor [kg]: weigh yours
+    tool_com_m: [0.0, 0.0, 0.03]   # its centre of mass in the sensor frame [m]
   right:
     address: 192.168.1.11:49152
+    mount_z_m: 0.0157
+    mount_yaw_deg: 0.0
+    tool_mass_kg: 0.12
+    tool_com_m: [0.0, 0.0, 0.03]
   counts_per_force: 1000000        # rdt: the sensor's counts per N (its configuration page)
   counts_per_torque: 1000000       # rdt: counts per N m
   timeout_ms: 1000                 # start-up: refuse if a sensor sends no sample within this [ms]

@@ -29,6 +29,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -273,8 +274,11 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   GraspCycleOptions copt{};
   for (Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(control::arm_index(arm));
-    copt.X_FS[a] = control::Transform{control::Matrix3d::Identity(), control::Vector3d(0.0, 0.0, wp.sensor_offset_m)};
-    copt.tools[a] = control::ToolLoad{wp.sensors[a].tool_mass_kg, wp.sensors[a].p_SCm_S};
+    const RunFtSensorConfig& sc = cfg.ft.sensors[a];
+    copt.X_FS[a] = control::Transform{
+        Eigen::AngleAxisd(sc.mount_yaw_deg * std::numbers::pi / 180.0, control::Vector3d::UnitZ()).toRotationMatrix(),
+        control::Vector3d(0.0, 0.0, sc.mount_z_m)};
+    copt.tools[a] = control::ToolLoad{sc.tool_mass_kg, sc.p_SCm_S};
   }
   copt.g_B = wp.physics.gravity_B;
   const double g = wp.physics.gravity_B.norm();

@@ -225,13 +225,21 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
     if (!Parser::present(s)) p.fail(f, "required");
     RunFtSensorConfig& sc = c.ft.sensors[a];
     if (c.ft.transport == "rdt") {
-      p.keys(s, f, {"address"});
+      p.keys(s, f, {"address", "mount_z_m", "mount_yaw_deg", "tool_mass_kg", "tool_com_m"});
       sc.address = p.endpoint(s["address"], f + ".address", false, 49152);
     } else {
-      p.keys(s, f, {"interface", "base_id"});
+      p.keys(s, f, {"interface", "base_id", "mount_z_m", "mount_yaw_deg", "tool_mass_kg", "tool_com_m"});
       sc.interface_name = p.str(s["interface"], f + ".interface", true);
       sc.base_id = static_cast<std::uint8_t>(p.integer(s["base_id"], f + ".base_id", 0, 0x7F, 0x20));
     }
+    sc.mount_z_m = p.number(s["mount_z_m"], f + ".mount_z_m", sc.mount_z_m);
+    if (sc.mount_z_m < 0.0 || sc.mount_z_m > 0.3) p.fail(f + ".mount_z_m", "out of range [0, 0.3] m");
+    sc.mount_yaw_deg = p.number(s["mount_yaw_deg"], f + ".mount_yaw_deg", sc.mount_yaw_deg);
+    if (std::abs(sc.mount_yaw_deg) > 360.0) p.fail(f + ".mount_yaw_deg", "out of range [-360, 360] deg");
+    sc.tool_mass_kg = p.number(s["tool_mass_kg"], f + ".tool_mass_kg", sc.tool_mass_kg);
+    if (sc.tool_mass_kg < 0.0 || sc.tool_mass_kg > 10.0) p.fail(f + ".tool_mass_kg", "out of range [0, 10] kg");
+    sc.p_SCm_S = p.vec3(s["tool_com_m"], f + ".tool_com_m", sc.p_SCm_S);
+    if (sc.p_SCm_S.norm() > 0.5) p.fail(f + ".tool_com_m", "more than 0.5 m from the sensor");
   }
 
   // cameras

@@ -8,6 +8,7 @@
 #include <dualarm/firmware/cli.hpp>
 #include <dualarm/firmware/run.hpp>
 #include <dualarm/firmware/run_config.hpp>
+#include <dualarm/hostsim/grasp_world.hpp>
 #include <dualarm/hostsim/hsc_bridge.hpp>
 #include <dualarm/hostsim/periodic_thread.hpp>
 #include <dualarm/hostsim/rdt_server.hpp>
@@ -89,7 +90,7 @@ const char* kGood = R"(robot:
   hsc: {address: "10.0.0.2:50240", local_port: 50241, link_timeout_ms: 500}
 ft:
   transport: can
-  left: {interface: can0, base_id: 0x21}
+  left: {interface: can0, base_id: 0x21, mount_z_m: 0.02, mount_yaw_deg: 90, tool_mass_kg: 0.3, tool_com_m: [0.01, 0, 0.04]}
   right: {interface: can1}
 cameras:
   left: {device: /dev/video0, calibration: /etc/dualarm/left.yaml, width: 1280, height: 720, fps: 60}
@@ -112,6 +113,14 @@ TEST(RunConfig, AGoodFileLoadsEveryField) {
   EXPECT_EQ(c.ft.sensors[0].interface_name, "can0");
   EXPECT_EQ(c.ft.sensors[0].base_id, 0x21);
   EXPECT_EQ(c.ft.sensors[1].base_id, 0x20);  // the default
+  EXPECT_DOUBLE_EQ(c.ft.sensors[0].mount_z_m, 0.02);
+  EXPECT_DOUBLE_EQ(c.ft.sensors[0].mount_yaw_deg, 90.0);
+  EXPECT_DOUBLE_EQ(c.ft.sensors[0].tool_mass_kg, 0.3);
+  EXPECT_TRUE(c.ft.sensors[0].p_SCm_S.isApprox(control::Vector3d(0.01, 0.0, 0.04)));
+  // The right sensor: the simulator's mount and pad (the defaults).
+  EXPECT_DOUBLE_EQ(c.ft.sensors[1].mount_z_m, RunFtSensorConfig{}.mount_z_m);
+  EXPECT_DOUBLE_EQ(c.ft.sensors[1].tool_mass_kg, hostsim::FtSensorParams{}.tool_mass_kg);
+  EXPECT_DOUBLE_EQ(c.ft.sensors[1].mount_z_m, hostsim::GraspWorldParams{}.sensor_offset_m);
   EXPECT_EQ(c.cameras[0].width, 1280);
   EXPECT_DOUBLE_EQ(c.cameras[0].fps, 60.0);
   EXPECT_EQ(c.cameras[0].calibration, "/etc/dualarm/left.yaml");
@@ -169,6 +178,10 @@ object: {name: cooler}
       {"{source: 10.0.0.9}", "{source: 10.0.0.9, port: 70000}", "dualarm.yaml: skeleton.port: 70000 out of range"},
       {"ft: {", "ft: {transport: usb, ", "dualarm.yaml: ft.transport: 'usb': rdt or can"},
       {"{address: 10.0.0.3}", "{adress: 10.0.0.3}", "dualarm.yaml: ft.left.adress: unknown key"},
+      {"{address: 10.0.0.3}", "{address: 10.0.0.3, tool_mass_kg: -0.1}", "dualarm.yaml: ft.left.tool_mass_kg: out of range [0, 10] kg"},
+      {"{address: 10.0.0.4}", "{address: 10.0.0.4, mount_z_m: 0.5}", "dualarm.yaml: ft.right.mount_z_m: out of range [0, 0.3] m"},
+      {"{address: 10.0.0.4}", "{address: 10.0.0.4, tool_com_m: [0, 0]}", "dualarm.yaml: ft.right.tool_com_m: expected three numbers"},
+      {"{address: 10.0.0.4}", "{address: 10.0.0.4, mount_yaw_deg: .nan}", "dualarm.yaml: ft.right.mount_yaw_deg:"},
       {"{name: cooler}", "{name: cooler, file: c.yaml}", "dualarm.yaml: object: give exactly one of"},
       {"{name: cooler}", "{file: c.yaml}", "dualarm.yaml: object.tags: required with object.file"},
   };

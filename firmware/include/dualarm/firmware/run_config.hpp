@@ -34,6 +34,13 @@ struct RunFtSensorConfig {
   std::string address;          ///< rdt: "host[:port]" (port default 49152)
   std::string interface_name;   ///< can: the SocketCAN interface (e.g. can0)
   std::uint8_t base_id = 0x20;  ///< can: the NETCANOEM base id
+  // The mount and the tool below the sensor (load compensation subtracts the tool's weight; the
+  // squeeze and the object's weight are read in the sensor frame). Defaults: the paper's set-up
+  // as the simulator models it (Mini45 on the flange, 0.12 kg pad); measure your own.
+  double mount_z_m = 0.0157;    ///< sensor origin along the flange's z [m], in [0, 0.3]
+  double mount_yaw_deg = 0.0;   ///< sensor x from the flange's x, about z [deg]
+  double tool_mass_kg = 0.12;   ///< pad and adapter below the sensor [kg], in [0, 10]
+  control::Vector3d p_SCm_S{0.0, 0.0, 0.03};  ///< the tool's centre of mass in the sensor frame [m]
 };
 
 struct RunFtConfig {
