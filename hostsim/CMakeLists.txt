@@ -7,3 +7,8 @@ add_library(dualarm::hostsim ALIAS dualarm_hostsim)
 target_include_directories(dualarm_hostsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dualarm_hostsim PUBLIC dualarm::control dualarm::drivers PRIVATE yaml-cpp dualarm_warnings)
 target_link_libraries(dualarm_hostsim PRIVATE PkgConfig::APRILTAG)  # tag bitmaps for the simulated cameras
+if(DUALARM_SANITIZE)
+  # The renderer is the sanitizer suite's hottest code (the locate and whole-scenario tests): at
+  # -O2 instead of the preset's -O1 it takes half the time, still fully instrumented.
+  set_source_files_properties(src/simulated_camera.cpp PROPERTIES COMPILE_OPTIONS -O2)
+endif()
