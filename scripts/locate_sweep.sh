@@ -20,8 +20,8 @@ done
 python3 - "$OUT" <<'PY'
 import json, sys
 runs = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
-print("| object | aligned | aligned after median / max [s] | final pos. err. max [mm] | final rot. err. max [rad] | vision [Hz] |")
-print("|---|---:|---:|---:|---:|---:|")
+print("| object | aligned | aligned after median / max [s] | final pos. err. max [mm] | final rot. err. max [rad] | vision [Hz] | searched |")
+print("|---|---:|---:|---:|---:|---:|---:|")
 for obj in ["cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"]:
     r = [x for x in runs if x["object"] == obj]
     if not r: continue
@@ -30,5 +30,6 @@ for obj in ["cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_buc
     pe = max(max(a["position_error_mm"] for a in x["arms"].values()) for x in r)
     re = max(max(a["orientation_error_rad"] for a in x["arms"].values()) for x in r)
     hz = min(x["vision_rate_hz"] for x in r)
-    print(f"| {obj} | {len(ok)}/{len(r)} | {t[len(t)//2]:.2f} / {t[-1]:.2f} | {pe:.2f} | {re:.4f} | {hz:.1f} |")
+    searched = sum(1 for x in r if x.get("search_legs", 0) > 0)
+    print(f"| {obj} | {len(ok)}/{len(r)} | {t[len(t)//2]:.2f} / {t[-1]:.2f} | {pe:.2f} | {re:.4f} | {hz:.1f} | {searched} |")
 PY

@@ -203,6 +203,7 @@ nlohmann::json to_json(const LocateSimSummary& s) {
                       {"vision_wall_ms_per_frame", s.processing_ms_mean},
                       {"frames", s.frames},
                       {"measurements", s.measurements},
+                      {"search_legs", s.search_legs},
                       {"potentials_active_cycles", {{"fov", s.fov_active_cycles}, {"object", s.object_active_cycles},
                                                     {"body", s.body_active_cycles}}},
                       {"simulated_time_s", s.simulated_time_s},

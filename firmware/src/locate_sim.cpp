@@ -79,6 +79,7 @@ void LocateCycle::use(const vision::VisionResult& r) noexcept {
   for (std::size_t i = 0; i < n; ++i) {
     const vision::PlaneResult& p = r.planes[i];
     if (!p.valid || p.num_votes < gate_.min_votes || p.confidence < gate_.min_confidence) continue;
+    if (!p.X_CP.R.allFinite() || !p.X_CP.p.allFinite()) continue;  // never into the estimate (nor the targets)
     filter_.update(vision::object_in_base(X_BF, model_.X_FC(arm), p.X_CP, X_OP_[i]));
     ++measurements_;
   }
@@ -106,7 +107,35 @@ LocateCycleResult LocateCycle::step(std::int64_t t_ns, vision::ResultQueue& left
     }
     res.measurements = static_cast<int>(measurements_ - before);
     res.have_estimate = filter_.valid();
-    if (filter_.valid()) {
+    if (t_first_ns_ < 0) {
+      t_first_ns_ = t_ns;
+      X_BT_start_ = kin_.X_BT;
+    }
+    if (!filter_.valid() && search_.enabled &&
+        static_cast<double>(t_ns - t_first_ns_) * 1e-9 >= search_.delay_s) {
+      // 3a. Search: the next offset's poses, reached and held for dwell_s, then the one after.
+      res.searching = true;
+      bool there = true;
+      for (Arm arm : kArms) {
+        search_target_.X_BT[idx(arm)] = X_BT_start_[idx(arm)];
+        search_target_.X_BT[idx(arm)].p += search_.offsets_B_m[search_leg_];
+        there = there && (kin_.X_BT[idx(arm)].p - search_target_.X_BT[idx(arm)].p).norm() <= search_.arrive_m;
+      }
+      if (there && arrived_ns_ < 0) {
+        arrived_ns_ = t_ns;
+        ++search_legs_;
+      }
+      if (arrived_ns_ >= 0 && static_cast<double>(t_ns - arrived_ns_) * 1e-9 >= search_.dwell_s) {
+        search_leg_ = (search_leg_ + 1) % search_.offsets_B_m.size();
+        arrived_ns_ = -1;
+      }
+      res.control_status = controller_.step(kin_, q_cmd_, kin_cmd_, search_target_, out_);
+      if (res.control_status == control::Status::kOk && out_.dq_rad.allFinite()) {
+        dq = out_.dq_rad;
+      } else {
+        faulted_ = true;
+      }
+    } else if (filter_.valid()) {
       control::servo_rhs(kin_, filter_.estimate(), object_, servo_, half_fov_[0], controller_.gains(),
                          controller_.error_limits(), Ja_, rhs_, terms_);
       if (terms_.fov_active) ++fov_cycles_;
@@ -328,6 +357,7 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
   }
   s.frames = published;
   s.measurements = cycle.measurements();
+  s.search_legs = cycle.search_legs();
   s.vision_rate_hz = s.simulated_time_s > 0.0
                          ? static_cast<double>(cycle.fresh_results()) / s.simulated_time_s / double{control::kNumArms}
                          : 0.0;

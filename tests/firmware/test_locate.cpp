@@ -83,6 +83,35 @@ TEST_P(LocateEveryObject, AlignsAtRandomReachablePlacements) {
 INSTANTIATE_TEST_SUITE_P(TableI, LocateEveryObject,
                          ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"));
 
+// Placements whose tag planes are out of the cameras' view from the observation pose (outside
+// the random range of the sweep): the cardboard box at (0.69, 0, 0.97) and (0.57, 0, 0.90) m. No
+// plane is accepted at first, so the tools search (LocateSearch) until one is, then align as
+// usual (within the scenario's 12 s; the 8 s aim is for the tested range).
+TEST(Locate, SearchFindsPlanesOutOfViewFromTheObservationPose) {
+  const control::DualArmModel model(control::sda10_params());
+  LocateSimOptions o;
+  o.object = hostsim::built_in_object("cardboard_box");
+  o.layout = hostsim::built_in_tag_layout("cardboard_box");
+  std::vector<control::Vector3d> places{{0.69, 0.0, 0.97}, {0.57, 0.0, 0.90}};
+#if defined(DUALARM_SANITIZE)
+  places.resize(1);  // CI time: one search under the sanitizers, both in Release
+#endif
+  for (const control::Vector3d& d : places) {
+    control::Transform X;
+    X.p = d;
+    o.X_BO = X;
+    const LocateSimSummary s = run_locate_sim(model, o);
+    EXPECT_EQ(s.status, "aligned") << d.transpose() << ": " << s.arms[0].pos_err_m << " " << s.arms[1].pos_err_m;
+    EXPECT_GE(s.search_legs, 1u) << d.transpose();
+    for (const auto& a : s.arms) {
+      EXPECT_LE(a.pos_err_m, 0.002);
+      EXPECT_LE(a.rot_err_rad, 0.02);
+    }
+    std::printf("[ info     ] search: object at (%.2f, %.2f, %.2f) m, aligned after %.2f s, %u search legs\n", d.x(),
+                d.y(), d.z(), s.aligned_after_s, s.search_legs);
+  }
+}
+
 TEST(Locate, RepeatsBitForBit) {
   const control::DualArmModel model(control::sda10_params());
   // 1.5 s of simulated time (44 frame pairs through the pipeline threads) is enough to compare.

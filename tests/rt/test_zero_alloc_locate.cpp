@@ -38,7 +38,7 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   hostsim::SimulatedRobot robot(model, plant, firmware::observation_pose(model, 0.12));
   const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
   hostsim::CameraEffects fx;
-  fx.supersample = 2;
+  fx.supersample = 1;  // the property is the cycle's, not the image's: the cheapest frames
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, 2> cameras;
   std::array<std::unique_ptr<vision::CameraPipeline>, 2> pipelines;
   for (Arm arm : control::kArms) {
@@ -58,14 +58,15 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   std::uint64_t n = 0, published = 0;
   int faults = 0;
   bool vision_stalled = false;
-  // A new scene every 17 cycles (34 ms, below the cameras' 30 Hz). The pipelines render and detect
+  // A new scene every 34 cycles (68 ms, 15 Hz: half the cameras' rate, half the sanitizer
+  // build's rendering). The pipelines render and detect
   // while the cycle keeps stepping; the cycle waits only when a pipeline is more than two frames
   // behind, so that vision keeps pace with simulated time however slow the host (ASan, a loaded
   // CI machine) and the servo sees the same frame rate everywhere.
   const auto run = [&](std::uint64_t cycles) {
     for (std::uint64_t i = 0; i < cycles; ++i, ++n) {
       const auto t_ns = static_cast<std::int64_t>(n) * 2'000'000;
-      if (n % 17 == 0) {
+      if (n % 34 == 0) {
         const auto w0 = std::chrono::steady_clock::now();
         for (auto& p : pipelines)
           while (p->stats().pushed + p->stats().queue_full + 2 < published && !vision_stalled) {
@@ -112,6 +113,48 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
               static_cast<unsigned long long>(cycle.measurements() - before),
               (cycle.kinematics().X_BT[0].p - p0[0]).norm() * 1e3, (cycle.kinematics().X_BT[1].p - p0[1]).norm() * 1e3,
               cycle.terms().pos_err_m[0] * 1e3, cycle.terms().pos_err_m[1] * 1e3);
+}
+
+// Nothing in view: after LocateSearch::delay_s the cycle moves the tools through the search
+// offsets, still without allocation or lock.
+TEST(ZeroAllocLocate, SearchWhileNoPlaneIsInView) {
+  const control::DualArmModel model(control::sda10_params());
+  const hostsim::ObjectParams object = hostsim::built_in_object("cardboard_box");
+  const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+  hostsim::PlantParams plant;
+  hostsim::SimulatedRobot robot(model, plant, firmware::observation_pose(model, 0.12));
+  const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  control::TaskControlParams cp;
+  cp.period_s = plant.period_s;
+  firmware::LocateCycle cycle(model, robot, layout, firmware::servo_object(model, object, layout),
+                              control::VisualServoParams{}, cp, {K, K});
+  ASSERT_TRUE(cycle.initialize());
+  std::array<vision::ResultQueue, 2> empty;
+  const control::Vector3d p0 = cycle.kinematics().X_BT[0].p;
+  int faults = 0, searching = 0;
+  const auto run = [&](std::uint64_t from, std::uint64_t to) {
+    for (std::uint64_t n = from; n < to; ++n) {
+      const firmware::LocateCycleResult r = cycle.step(static_cast<std::int64_t>(n) * 2'000'000, empty[0], empty[1]);
+      if (r.faulted) ++faults;
+      if (r.searching) ++searching;
+    }
+  };
+  run(0, 500);  // past the delay: the first search leg under way (first touches)
+  reset_first_event();
+  AllocationCounts counts;
+  {
+    ScopedAllocationTracking t;
+    run(500, 4000);
+    counts = t.stop();
+  }
+  EXPECT_TRUE(counts.clean()) << "malloc " << counts.malloc_calls << " new " << counts.new_calls << " mutex "
+                              << counts.mutex_locks;
+  if (!counts.clean()) print_first_event(stderr);
+  EXPECT_EQ(faults, 0);
+  EXPECT_GT(searching, 3000);
+  EXPECT_GE(cycle.search_legs(), 2u);  // offsets reached and left
+  EXPECT_FALSE(cycle.filter().valid());
+  EXPECT_GT((cycle.kinematics().X_BT[0].p - p0).norm(), 0.02);  // the tools did move
 }
 
 }  // namespace

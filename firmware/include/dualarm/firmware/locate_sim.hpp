@@ -39,6 +39,25 @@ struct LocateGate {
   double min_confidence = 0.3;   ///< PlaneResult::confidence
 };
 
+/// The search when no tag plane has been accepted yet (the planes out of the cameras' view from
+/// the observation pose). After delay_s without a measurement both tools move together, their
+/// orientations held, round a ring of `offsets_B_m` (in B, from where they started: up, then
+/// forward, down, back; each reached within arrive_m and held dwell_s, a few frames through the
+/// pipeline), round and round, until the first plane is accepted; the servo then takes over from
+/// wherever they are (frames taken on the way count too). The offsets keep the pads beside the
+/// object's contact planes (they move along x and z only, never towards the object along y), at
+/// most 5 cm lower than the start (the table).
+struct LocateSearch {
+  bool enabled = true;
+  double delay_s = 0.8;     ///< [s] after the first cycle
+  double dwell_s = 0.25;    ///< [s] at each offset after arriving
+  double arrive_m = 0.015;  ///< [m] both tools within this of the offset's pose
+  std::array<control::Vector3d, 8> offsets_B_m{
+      control::Vector3d(0.0, 0.0, 0.07),   control::Vector3d(0.08, 0.0, 0.07),  control::Vector3d(0.08, 0.0, 0.0),
+      control::Vector3d(0.08, 0.0, -0.05), control::Vector3d(0.0, 0.0, -0.05),  control::Vector3d(-0.08, 0.0, -0.05),
+      control::Vector3d(-0.08, 0.0, 0.0),  control::Vector3d(-0.08, 0.0, 0.07)};
+};
+
 /// Per-cycle outcome.
 struct LocateCycleResult {
   control::Status control_status = control::Status::kOk;
@@ -47,6 +66,7 @@ struct LocateCycleResult {
   bool have_estimate = false;   ///< the object has been placed at least once
   int fresh_results = 0;        ///< fresh results read this cycle (both cameras)
   int measurements = 0;         ///< plane measurements that passed the gate this cycle
+  bool searching = false;       ///< no plane yet: the tools are moving through LocateSearch
   bool faulted = false;
 };
 
@@ -74,6 +94,10 @@ class LocateCycle {
   /// The link rule of the executive (read_joint_angles): kNoData for more than this many cycles
   /// in a row is a fault; a missed period before that repeats the last measurement.
   void set_stale_cycles_max(int cycles) noexcept { stale_cycles_max_ = cycles; }
+  /// The search before the first plane (start-up; default LocateSearch{}).
+  void set_search(const LocateSearch& search) noexcept { search_ = search; }
+  /// Search offsets reached so far (0: the planes were in view from the start).
+  std::uint32_t search_legs() const noexcept { return search_legs_; }
   const control::Vector15d& q_command() const noexcept { return q_cmd_; }
   const control::ServoTerms& terms() const noexcept { return terms_; }
   const control::ObjectPoseFilter& filter() const noexcept { return filter_; }
@@ -111,6 +135,13 @@ class LocateCycle {
   int stale_cycles_max_ = 20;
   int stale_cycles_ = 0;
   std::uint64_t measurements_ = 0, fresh_ = 0, fov_cycles_ = 0, object_cycles_ = 0, body_cycles_ = 0;
+  LocateSearch search_{};
+  std::int64_t t_first_ns_ = -1;
+  std::array<control::Transform, control::kNumArms> X_BT_start_{};
+  std::size_t search_leg_ = 0;
+  std::int64_t arrived_ns_ = -1;
+  std::uint32_t search_legs_ = 0;
+  control::TaskTarget search_target_{};
 };
 
 /// The servo's view of an object: its contacts, the target tag of the plane of each contact, and
@@ -176,6 +207,7 @@ struct LocateSimSummary {
   double vision_latency_ms = 0.0;  ///< capture to delivery (simulated)
   double processing_ms_mean = 0.0; ///< wall time per published frame until both pipelines delivered
   std::uint64_t frames = 0, measurements = 0;
+  std::uint32_t search_legs = 0;  ///< LocateSearch offsets reached before the first plane
   std::uint64_t fov_active_cycles = 0, object_active_cycles = 0, body_active_cycles = 0;
   double simulated_time_s = 0.0, wall_time_s = 0.0;
   std::uint64_t cycles = 0;
