@@ -136,12 +136,17 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
     else if (in.control_fault) c = BreakCause::kControlFault;
     else if (in.sensor_fault) c = BreakCause::kSensorFault;
     else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.crush) c = BreakCause::kCrush;
-    else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.slip) c = BreakCause::kSlip;
+    // Contact lost before slip: a pad that touches nothing must not keep the squeeze law (the slip
+    // reaction), which would close it on air (found by the whole scenario: an object taken away
+    // while held trips both rules in the same cycle).
     else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.contact_lost) c = BreakCause::kContactLost;
+    else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.slip) c = BreakCause::kSlip;
     else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.force_regulation) c = BreakCause::kForceRegulation;
     // 2. Timeouts of the states that move on their own.
     else if (state_ == S::kLocate && in.t_s - entered_s_ > params_.locate_timeout_s && !in.aligned) c = BreakCause::kObjectNotFound;
-    else if (state_ == S::kApproach && in.t_s - entered_s_ > params_.approach_timeout_s && !in.in_contact) c = BreakCause::kGraspFailed;
+    else if (state_ == S::kApproach && !in.in_contact &&
+             (in.approach_exhausted || in.t_s - entered_s_ > params_.approach_timeout_s))
+      c = BreakCause::kGraspFailed;
     else if ((state_ == S::kLift || state_ == S::kHome || state_ == S::kRelease || state_ == S::kSqueeze) &&
              in.t_s - entered_s_ > params_.motion_timeout_s)
       c = BreakCause::kTargetNotReached;

@@ -44,6 +44,7 @@ struct SimArgs {
   std::string ft_transport = "rdt";
   std::string object_pose, tags;  // --scenario locate and the whole scenario
   std::string operator_file, record_operator;  // the whole scenario
+  bool ground_truth_vision = false;             // the whole scenario and pick
   std::string report;             // --report DIR
 };
 
@@ -312,6 +313,7 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   std::sort(o.faults.begin(), o.faults.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
   o.log_path = args.log;
   o.progress = args.quiet ? nullptr : stderr;
+  o.ground_truth_vision = args.ground_truth_vision;
 
   // The operator: a script (YAML), a recording (CSV), or the built-in script; none for pick.
   std::unique_ptr<hostsim::SimulatedOperator> simulated;
@@ -591,6 +593,9 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--operator", a->operator_file,
                   "the whole scenario: the operator, a script (YAML, config/operators/) or a recorded stream (CSV); "
                   "default: the built-in config/operators/mission.yaml");
+  cmd->add_flag("--ground-truth-vision", a->ground_truth_vision,
+                "the whole scenario and pick: locate from the simulator's true plane poses (the planes a camera "
+                "would see) instead of rendered frames through the two vision pipelines; faster, for what comes after locate");
   cmd->add_option("--record-operator", a->record_operator,
                   "the whole scenario: write the scripted operator's stream to this CSV (replay it with --operator)");
   cmd->add_option("--object-pose", a->object_pose,
@@ -620,7 +625,7 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
       ->capture_default_str();
   cmd->add_option("--fault", a->faults,
                   "inject a fault at T s, repeatable: world faults (the whole scenario and the grasp scenarios) "
-                  "slip@T, crush@T, ft-stale@T, ft-bias@T, robot-silent@T (lockstep: the robot stops answering); wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
+                  "slip@T, crush@T, ft-stale@T, ft-bias@T, object-gone@T (the object is taken away), robot-silent@T (lockstep: the robot stops answering), ft-nan@T (lockstep: non-finite samples from the left sensor); wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
                   "wire-corrupt@T, wire-spoof@T, rdt-stop@T, can-stop@T, hsc-stop@T");
   cmd->add_flag("--wire", a->wire,
                 "run the simulator behind the real protocols (HSC and ATI RDT over UDP on loopback, in its own "

@@ -9,7 +9,7 @@
 namespace dualarm::firmware {
 
 namespace {
-constexpr std::array<std::string_view, 5> kWorldKinds{"slip", "crush", "ft-stale", "ft-bias", "robot-silent"};
+constexpr std::array<std::string_view, 7> kWorldKinds{"slip", "crush", "ft-stale", "ft-bias", "robot-silent", "object-gone", "ft-nan"};
 constexpr std::array<std::string_view, 9> kWireKinds{"wire-loss",  "wire-delay", "wire-reorder",
                                                      "wire-duplicate", "wire-corrupt", "wire-spoof",
                                                      "rdt-stop",   "can-stop",   "hsc-stop"};
@@ -30,7 +30,7 @@ InjectedFault parse_fault(const std::string& text) {
   for (std::string_view k : kWorldKinds) known = known || k == f.kind;
   if (!known)
     throw std::invalid_argument("--fault '" + text +
-                                "': kind must be slip, crush, ft-stale, ft-bias, robot-silent (lockstep), or (with --wire) wire-loss, "
+                                "': kind must be slip, crush, ft-stale, ft-bias, object-gone, robot-silent or ft-nan (lockstep), or (with --wire) wire-loss, "
                                 "wire-delay, wire-reorder, wire-duplicate, wire-corrupt, wire-spoof, rdt-stop, can-stop, hsc-stop");
   char* end = nullptr;
   const std::string t = text.substr(at + 1);

@@ -67,6 +67,8 @@ void GraspCycle::start_approach(const Transform& X_BO_at_grasp) noexcept {
   X_BO_grasp_ = X_BO_at_grasp;
   X_hold_ = kin_.X_BT;
   in_contact_ = {false, false};
+  exhausted_ = {false, false};
+  for (std::size_t a = 0; a < control::kNumArms; ++a) p_approach_start_[a] = kin_.X_BT[a].p;
   phase_ = GraspPhase::kApproach;
 }
 
@@ -169,10 +171,15 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
             in_contact_[a] = true;
             X_hold_[a].p = kin_.X_BT[a].p;  // stop where contact was made
           }
+          if (!in_contact_[a] && !exhausted_[a] &&
+              n.dot(kin_.X_BT[a].p - p_approach_start_[a]) >= options_.approach_travel_max_m) {
+            exhausted_[a] = true;
+            X_hold_[a].p = kin_.X_BT[a].p;  // nothing there: stop, do not close on air
+          }
           control::vector_quaternion(kin_.X_BT[a].R * X_hold_[a].R.transpose(), eps_arm[a], eta_arm[a]);
           e.segment<3>(r) = eps_arm[a];
           Vector3d e_p = kin_.X_BT[a].p - X_hold_[a].p;
-          if (!in_contact_[a]) {
+          if (!in_contact_[a] && !exhausted_[a]) {
             e_p -= n * n.dot(e_p);  // free along the normal: constant-velocity approach
             v.segment<3>(r + 3) = options_.approach_speed_m_s * n;
           }
@@ -264,6 +271,7 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
   res.base.fault = fault_;
   res.phase = phase_;
   res.in_contact = in_contact_;
+  res.approach_exhausted = phase_ == GraspPhase::kApproach && (exhausted_[0] || exhausted_[1]);
   for (Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(control::arm_index(arm));
     res.base.pos_err_m[a] = out_.error.segment<3>(control::task_row(arm) + 3).norm();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <exception>
 #include <memory>
 #include <numbers>
@@ -60,6 +61,17 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
     else if (it->kind == "crush") world.physics().set_stiffness_scale(6.0);
     else if (it->kind == "ft-stale") world.sensor(Arm::kLeft).set_stale(true);
     else if (it->kind == "robot-silent") world.set_silent(true);
+    else if (it->kind == "object-gone") {
+      // Someone takes the object away: it is put down 3 m in front, out of the arms' reach.
+      control::Transform X = world.physics().X_BO();
+      X.p.x() += 3.0;
+      world.physics().reset(X);
+    } else if (it->kind == "ft-nan") {
+      // The left sensor's samples turn non-finite. In lockstep no driver stands between the sensor
+      // and the cycle (the RDT and CAN drivers drop such samples), so the cycle itself must keep
+      // them from the robot.
+      world.sensor(Arm::kLeft).set_bias(control::Vector6d::Constant(std::numeric_limits<double>::quiet_NaN()));
+    }
     else if (it->kind == "ft-bias") {
       control::Vector6d b = control::Vector6d::Zero();
       b[5] = 15.0;
@@ -148,9 +160,12 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   for (const auto& f : o.faults) (is_wire_fault(f.kind) ? wire_faults : pending).push_back(f);
   if (!wire_faults.empty() && !o.wire)
     throw std::invalid_argument("--fault " + wire_faults.front().kind + ": a wire fault needs --wire");
-  for (const auto& f : pending)
+  for (const auto& f : pending) {
     if (o.wire && f.kind == "robot-silent")
       throw std::invalid_argument("--fault robot-silent is the lockstep fault; with --wire use hsc-stop");
+    if (o.wire && f.kind == "ft-nan")
+      throw std::invalid_argument("--fault ft-nan is a lockstep fault (over the wire the drivers drop non-finite samples)");
+  }
   const auto apply_world_faults = [&world](std::vector<InjectedFault>& list, double t) {
     apply_due_world_faults(world, list, t);
   };

@@ -238,7 +238,10 @@ MissionStep MissionCycle::step(const CycleClock& clock, std::int64_t t_ns, visio
         goal_reached && g.object_position_error_m <= p_.at_target_m && g.object_rotation_error_rad <= p_.at_target_rad;
     at_goal_ = at_target;
     switch (s) {
-      case MissionState::kApproach: in.in_contact = g.phase == GraspPhase::kGrasp; break;
+      case MissionState::kApproach:
+        in.in_contact = g.phase == GraspPhase::kGrasp;
+        in.approach_exhausted = g.approach_exhausted;
+        break;
       case MissionState::kSqueeze: {
         const bool ok = std::abs(g.squeeze.e_L_n) < p_.squeeze_band_n && std::abs(g.squeeze.e_R_n) < p_.squeeze_band_n;
         in.squeeze_settled = settled(ok, t, since_s_, p_.squeeze_settle_s) || t - sup_.entered_s() > p_.squeeze_max_s;
@@ -301,6 +304,35 @@ void wait_for(F done, const char* what) {
       throw std::runtime_error(std::string("mission: ") + what + " did not deliver within 10 s");
     std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
+}
+
+// What a camera's pipeline would deliver for X_CO if it were perfect: every plane with at least
+// three of its tags facing the camera and inside the image, at its true pose.
+vision::VisionResult ground_truth_result(const hostsim::SimulatedCamera& camera, Arm arm, const Transform& X_CO,
+                                         std::int64_t t_ns, std::uint32_t sequence) {
+  vision::VisionResult r;
+  r.arm = arm;
+  r.t_capture_ns = t_ns;
+  r.sequence = sequence;
+  const control::TagLayout& layout = camera.layout();
+  r.num_planes = std::min(layout.planes.size(), vision::kMaxPlanes);
+  std::array<int, vision::kMaxPlanes> seen{};
+  for (const hostsim::TagTruth& t : camera.truth(X_CO)) {
+    if (!t.facing || !t.in_image || t.plane_index < 0 || static_cast<std::size_t>(t.plane_index) >= r.num_planes) continue;
+    const auto pi = static_cast<std::size_t>(t.plane_index);
+    ++seen[pi];
+    ++r.num_detections;
+    r.planes[pi].voter_mask |= 1U << static_cast<unsigned>(t.layout_index);
+    if (t.layout_index == 0) r.planes[pi].X_CG_target = t.X_CG;
+  }
+  for (std::size_t i = 0; i < r.num_planes; ++i) {
+    vision::PlaneResult& p = r.planes[i];
+    p.valid = seen[i] >= 3;
+    p.X_CP = X_CO * layout.planes[i].X_OP;
+    p.num_accepted = p.num_votes = seen[i];
+    p.confidence = p.valid ? 1.0 : 0.0;
+  }
+  return r;
 }
 
 }  // namespace
@@ -369,7 +401,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   const auto period_ns = static_cast<std::int64_t>(std::llround(wp.plant.period_s * 1e9));
   const auto latency_ns = static_cast<std::int64_t>(std::llround(o.latency_s * 1e9));
   const auto op_latency_ns = static_cast<std::int64_t>(std::llround(o.operator_latency_s * 1e9));
-  for (auto& p : pipelines) p->start();
+  if (!o.ground_truth_vision)
+    for (auto& p : pipelines) p->start();
   op_pipeline->start();
 
   const double dt = wp.plant.period_s;
@@ -404,9 +437,16 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     // Vision, while locating: publish the scene, wait for both pipelines (deterministic).
     if (state == MissionState::kLocate && n % static_cast<std::uint64_t>(o.frame_cycles) == 0) {
       control::forward_kinematics(model, world.robot().q_true(), kin_true);
-      for (Arm arm : kArms) cameras[idx(arm)]->set_scene(kin_true.X_BC[idx(arm)].inverse() * world.physics().X_BO(), t_ns);
       ++published;
       for (Arm arm : kArms) {
+        const Transform X_CO = kin_true.X_BC[idx(arm)].inverse() * world.physics().X_BO();
+        if (o.ground_truth_vision)
+          (void)delay[idx(arm)].push(ground_truth_result(*cameras[idx(arm)], arm, X_CO, t_ns, static_cast<std::uint32_t>(published)));
+        else
+          cameras[idx(arm)]->set_scene(X_CO, t_ns);
+      }
+      for (Arm arm : kArms) {
+        if (o.ground_truth_vision) break;
         vision::CameraPipeline& p = *pipelines[idx(arm)];
         wait_for([&] {
           const vision::PipelineStats st = p.stats();
@@ -519,7 +559,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
       break;
     }
   }
-  for (auto& p : pipelines) p->stop();
+  if (!o.ground_truth_vision)
+    for (auto& p : pipelines) p->stop();
   op_pipeline->stop();
   if (logger) {
     logger->stop();

@@ -205,6 +205,14 @@ TEST(Supervisor, EveryLoopBreakHasItsReaction) {
   SupervisorInput both;
   both.slip = both.crush = both.robot_link_lost = true;
   EXPECT_EQ(d.step(both).cause, BreakCause::kRobotLinkLost);
+  // Contact lost wins over slip: with a pad touching nothing, the slip reaction's squeeze law
+  // would close it on air.
+  Driver e;
+  drive_to(e, MS::kTeleop);
+  SupervisorInput gone;
+  gone.slip = gone.contact_lost = true;
+  EXPECT_EQ(e.step(gone).cause, BreakCause::kContactLost);
+  EXPECT_EQ(e.sup.reaction(), Reaction::kHoldPosition);
 }
 
 TEST(Supervisor, MonitorFlagsDoNotBreakWhereTheyAreExpected) {
@@ -242,6 +250,19 @@ TEST(Supervisor, TimeoutsBreakTheLoop) {
     for (int i = 0; i < 600; ++i) d.step();
     EXPECT_EQ(d.sup.cause(), BreakCause::kGraspFailed);
     EXPECT_EQ(d.sup.reaction(), Reaction::kHoldPosition);
+  }
+  {
+    // A pad that travelled its limit without contact fails the grasp at once, not at the timeout.
+    Driver d{Supervisor(p)};
+    drive_to(d, MS::kApproach);
+    for (int i = 0; i < 10; ++i) d.step();
+    EXPECT_EQ(d.sup.state(), MS::kApproach);
+    SupervisorInput in;
+    in.approach_exhausted = true;
+    const SupervisorOutput out = d.step(in);
+    EXPECT_TRUE(out.changed);
+    EXPECT_EQ(d.sup.state(), MS::kSafeHold);
+    EXPECT_EQ(d.sup.cause(), BreakCause::kGraspFailed);
   }
   for (MS s : {MS::kLift, MS::kHome}) {
     Driver d{Supervisor(p)};

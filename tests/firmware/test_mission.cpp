@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -128,17 +130,43 @@ steps:
   - {action: hold, duration_s: 6.0}
 )";
 
+// A run whose world fault `kind` comes `t_s` after the supervisor enters `from` (a log if
+// `log_name` is given). Vision from the simulator's truth: these tests are about what comes after
+// locate (the cameras' path: MissionEveryObject, MissionPick, the locate tests).
+MissionSummary run_with_fault(const char* kind, double t_s, MissionState from, MissionRun& r,
+                              const std::string& log_name = "") {
+  r.o.ground_truth_vision = true;
+  r.o.faults = {{kind, t_s}};
+  r.o.faults_from = from;
+  if (!log_name.empty()) r.o.log_path = mission_tmp(log_name);
+  return r.go();
+}
+
+// The loop broke with `cause` (out of state `from`, if given), the supervisor reacted with
+// `reaction` and ended in `final_state`.
+void expect_break(const MissionSummary& s, const char* cause, const char* reaction, const char* final_state,
+                  const char* from = nullptr) {
+  EXPECT_EQ(s.status, "loop_break");
+  EXPECT_EQ(s.cause, cause);
+  EXPECT_EQ(s.reaction, reaction);
+  EXPECT_EQ(s.final_state, final_state);
+  if (from == nullptr) return;
+  ASSERT_FALSE(s.transitions.empty());
+  EXPECT_EQ(s.transitions.back().from, from);
+}
+
+// One CSV line split at its commas.
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> v;
+  std::stringstream ss(line);
+  for (std::string x; std::getline(ss, x, ',');) v.push_back(x);
+  return v;
+}
+
 TEST(Mission, SlipDuringTeleoperationHoldsAndKeepsTheSqueeze) {
   MissionRun r("cardboard_box", kTeleopOnly);
-  r.o.faults = {{"slip", 2.0}};
-  r.o.faults_from = MissionState::kTeleop;
-  const MissionSummary s = r.go();
-  EXPECT_EQ(s.status, "loop_break");
-  EXPECT_EQ(s.final_state, "safe_hold");
-  EXPECT_EQ(s.cause, "slip");
-  EXPECT_EQ(s.reaction, "hold_keep_squeeze");
-  ASSERT_FALSE(s.transitions.empty());
-  EXPECT_EQ(s.transitions.back().from, "teleop");
+  const MissionSummary s = run_with_fault("slip", 2.0, MissionState::kTeleop, r);
+  expect_break(s, "slip", "hold_keep_squeeze", "safe_hold", "teleop");
   ASSERT_FALSE(s.faults.empty());
   EXPECT_EQ(s.faults.front().code, "slip");
   EXPECT_GE(s.faults.front().detected_after_ms, 0.0);
@@ -147,23 +175,13 @@ TEST(Mission, SlipDuringTeleoperationHoldsAndKeepsTheSqueeze) {
 
 TEST(Mission, CrushEasesTheSqueeze) {
   MissionRun r("cardboard_box", kTeleopOnly);
-  r.o.faults = {{"crush", 1.0}};
-  r.o.faults_from = MissionState::kTeleop;
-  r.o.log_path = mission_tmp("crush.csv");
-  const MissionSummary s = r.go();
-  EXPECT_EQ(s.cause, "crush");
-  EXPECT_EQ(s.reaction, "ease_squeeze");
+  const MissionSummary s = run_with_fault("crush", 1.0, MissionState::kTeleop, r, "crush.csv");
+  expect_break(s, "crush", "ease_squeeze", "safe_hold");
   // After the break the set-point is eased to half of what it was (the log's last row).
   const std::string log = read_whole_file(r.o.log_path);
   const std::size_t last = log.rfind('\n', log.size() - 2);
-  std::stringstream row(log.substr(last + 1));
-  const std::string header = log.substr(0, log.find('\n'));
-  std::vector<std::string> names, values;
-  {
-    std::stringstream hs(header);
-    for (std::string v; std::getline(hs, v, ',');) names.push_back(v);
-    for (std::string v; std::getline(row, v, ',');) values.push_back(v);
-  }
+  const std::vector<std::string> names = csv_fields(log.substr(0, log.find('\n')));
+  const std::vector<std::string> values = csv_fields(log.substr(last + 1));
   ASSERT_EQ(names.size(), values.size());
   double set_l = -1.0, set_r = -1.0;
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -177,23 +195,13 @@ TEST(Mission, CrushEasesTheSqueeze) {
 
 TEST(Mission, AStaleSensorHoldsThePoses) {
   MissionRun r("cardboard_box", kTeleopOnly);
-  r.o.faults = {{"ft-stale", 1.0}};
-  r.o.faults_from = MissionState::kTeleop;
-  const MissionSummary s = r.go();
-  EXPECT_EQ(s.cause, "sensor_fault");
-  EXPECT_EQ(s.reaction, "hold_position");
-  EXPECT_EQ(s.final_state, "safe_hold");
+  expect_break(run_with_fault("ft-stale", 1.0, MissionState::kTeleop, r), "sensor_fault", "hold_position", "safe_hold");
 }
 
 TEST(Mission, ARobotThatFallsSilentStopsTheMission) {
   MissionRun r("cardboard_box", kTeleopOnly);
-  r.o.faults = {{"robot-silent", 1.0}};
-  r.o.faults_from = MissionState::kTeleop;
-  const MissionSummary s = r.go();
-  EXPECT_EQ(s.status, "loop_break");
-  EXPECT_EQ(s.final_state, "stopped");
-  EXPECT_EQ(s.cause, "robot_link_lost");
-  EXPECT_EQ(s.reaction, "stop");
+  const MissionSummary s = run_with_fault("robot-silent", 1.0, MissionState::kTeleop, r);
+  expect_break(s, "robot_link_lost", "stop", "stopped");
   ASSERT_GE(s.transitions.size(), 2u);
   const MissionTransition& teleop = s.transitions[s.transitions.size() - 2];
   ASSERT_EQ(teleop.to, "teleop");
@@ -203,6 +211,71 @@ TEST(Mission, ARobotThatFallsSilentStopsTheMission) {
   EXPECT_LT(after_s, 0.060);
 }
 
+// Someone takes the object away during the approach: the pads stop after their travel limit
+// (GraspCycleOptions::approach_travel_max_m, 50 mm at the mission's 6 mm/s: ~8.3 s), long before
+// the 25 s approach timeout, and hold there: they never close on air.
+TEST(Mission, AnObjectTakenAwayDuringTheApproachFailsTheGrasp) {
+  MissionRun r("cardboard_box", kTeleopOnly);
+  const MissionSummary s = run_with_fault("object-gone", 0.3, MissionState::kApproach, r);
+  expect_break(s, "grasp_failed", "hold_position", "safe_hold", "approach");
+  const double in_approach = s.time_in_state_s[static_cast<std::size_t>(MissionState::kApproach)];
+  EXPECT_GT(in_approach, 0.05 / 0.006 - 1.0);
+  EXPECT_LT(in_approach, 0.05 / 0.006 + 1.0);
+  EXPECT_LT(in_approach, r.o.mission.supervisor.approach_timeout_s);
+}
+
+// Taken away while held: both pads lose their contact force at once; contact_lost (3 cycles of
+// normal force under 2 N) fires, and the pads hold where they are instead of closing on air.
+TEST(Mission, AnObjectTakenAwayWhileHeldIsAContactLoss) {
+  MissionRun r("cardboard_box", kTeleopOnly);
+  const MissionSummary s = run_with_fault("object-gone", 1.0, MissionState::kTeleop, r);
+  expect_break(s, "contact_lost", "hold_position", "safe_hold");
+  // Slip's support rule fires in the same cycle (the supervisor ranks contact lost first).
+  const auto lost = std::find_if(s.faults.begin(), s.faults.end(), [](const DetectedFault& f) { return f.code == "contact_lost"; });
+  ASSERT_NE(lost, s.faults.end());
+  EXPECT_LE(lost->detected_after_ms, 10.0);
+}
+
+// Non-finite F/T samples (lockstep: no driver drops them, as the RDT and CAN drivers do) reach
+// the cycle: the monitor calls them invalid input (a sensor fault), the supervisor holds the poses,
+// and not one non-finite command or increment is logged, i.e. sent.
+TEST(Mission, NonFiniteForceSamplesHoldAndNeverReachTheRobot) {
+  MissionRun r("cardboard_box", kTeleopOnly);
+  expect_break(run_with_fault("ft-nan", 1.0, MissionState::kTeleop, r, "ft_nan.csv"), "sensor_fault", "hold_position",
+               "safe_hold");
+  std::ifstream in(r.o.log_path);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const std::vector<std::string> names = csv_fields(line);
+  std::vector<std::size_t> commanded;  // q_cmd_* and dq_* columns
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i].rfind("q_cmd_", 0) == 0 || names[i].rfind("dq_", 0) == 0) commanded.push_back(i);
+  ASSERT_EQ(commanded.size(), 30u);
+  std::size_t rows = 0, bad = 0;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> v = csv_fields(line);
+    ++rows;
+    for (std::size_t c : commanded)
+      if (c >= v.size() || !std::isfinite(std::stod(v[c]))) ++bad;
+  }
+  EXPECT_GT(rows, 1000u);
+  EXPECT_EQ(bad, 0u);
+}
+
+// A lift the arms cannot reach (0.9 m): the object's command climbs, the pads stop at their
+// limits, the lift never completes, and after motion_timeout_s the supervisor holds the object
+// where it is with the squeeze kept.
+TEST(Mission, AnUnreachableLiftIsATargetNotReached) {
+  MissionRun r("cardboard_box", kTeleopOnly);
+  r.o.ground_truth_vision = true;
+  r.o.mission.lift_m = 0.9;
+  r.o.mission.supervisor.motion_timeout_s = 6.0;
+  const MissionSummary s = r.go();
+  expect_break(s, "target_not_reached", "hold_keep_squeeze", "safe_hold", "lift");
+  EXPECT_NEAR(s.time_in_state_s[static_cast<std::size_t>(MissionState::kLift)], 6.0, 0.01);
+  EXPECT_TRUE(s.faults.empty()) << s.faults.front().code;  // held throughout: no slip, no crush
+}
+
 TEST(Mission, AnObjectOutOfViewIsNotFound) {
   MissionRun r("cardboard_box", kTeleopOnly);
   control::Transform far;
@@ -210,9 +283,7 @@ TEST(Mission, AnObjectOutOfViewIsNotFound) {
   r.o.X_BO = far;
   r.o.mission.supervisor.locate_timeout_s = 2.0;
   const MissionSummary s = r.go();
-  EXPECT_EQ(s.status, "loop_break");
-  EXPECT_EQ(s.cause, "object_not_found");
-  EXPECT_EQ(s.reaction, "hold_position");
+  expect_break(s, "object_not_found", "hold_position", "safe_hold");
   ASSERT_EQ(s.transitions.size(), 1u);
   EXPECT_NEAR(s.transitions[0].t_s, 2.0, 0.01);
   EXPECT_DOUBLE_EQ(s.time_in_state_s[static_cast<std::size_t>(MissionState::kApproach)], 0.0);
@@ -232,6 +303,7 @@ steps:
   - {action: stand, duration_s: 3.0}
 )";
   MissionRun r("cardboard_box", kLoss);
+  r.o.ground_truth_vision = true;  // about teleoperation
   const MissionSummary s = r.go();
   const std::vector<std::string> visited = states_visited(s);
   const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift", "home", "ready", "teleop", "pause"};

@@ -53,7 +53,7 @@ const char* to_string(OperatorEvent e) noexcept;
 enum class BreakCause : std::uint8_t {
   kNone = 0,
   kObjectNotFound,  ///< no alignment within locate_timeout_s
-  kGraspFailed,     ///< no contact on both pads within approach_timeout_s
+  kGraspFailed,     ///< no contact on both pads within approach_timeout_s, or a pad's travel exhausted
   kSlip,
   kCrush,
   kContactLost,
@@ -89,6 +89,7 @@ struct SupervisorInput {
   double t_s = 0.0;                ///< cycle time [s], non-decreasing
   bool aligned = false;            ///< kLocate: both tools within tolerance of the pre-grasp poses
   bool in_contact = false;         ///< kApproach: both pads in contact (the grasp phase began)
+  bool approach_exhausted = false; ///< kApproach: a pad travelled its limit without contact (grasp_failed at once)
   bool squeeze_settled = false;    ///< kSqueeze: squeeze error within its band long enough
   bool lifted = false;             ///< kLift: lifted and the weight latched
   bool at_target = false;          ///< kHome: at home; kRelease: the pads are open

@@ -32,6 +32,11 @@ struct GraspCycleOptions {
   bool load_compensation = true;                 ///< eq. 16 with the weight estimate; off: eta_g = 0
   double approach_speed_m_s = 0.004;             ///< along each pad normal until contact [m/s]
   double contact_force_n = 3.0;                  ///< approach ends per arm at this normal force [N]
+  /// A pad that has moved this far along its normal without contact stops there and the approach
+  /// is exhausted (nothing to grasp where vision put it): the pads never close on air. The
+  /// locate hand-over leaves 25 mm to the contact (VisualServoParams::standoff_m), the grasp
+  /// scenarios 15 mm; a soft object takes up to ~10 mm more to reach contact_force_n [m].
+  double approach_travel_max_m = 0.05;
   double correction_gain_1_s = 0.5;              ///< K_c of eq. 14 [1/s]
   std::array<control::Transform, control::kNumArms> X_FS{};   ///< sensor frames in the flanges
   std::array<control::ToolLoad, control::kNumArms> tools{};   ///< tool below each sensor
@@ -43,6 +48,7 @@ struct GraspCycleResult {
   CycleResult base{};
   GraspPhase phase = GraspPhase::kHold;
   std::array<bool, control::kNumArms> in_contact{};
+  bool approach_exhausted = false;  ///< kApproach: a pad travelled approach_travel_max_m without contact
   control::SqueezeOutput squeeze{};
   control::SqueezeSetpoints setpoints{};
   double object_position_error_m = 0.0;
@@ -62,7 +68,8 @@ class GraspCycle {
   // Commands, between cycles on the cycle thread. @note Real-time safe.
   /// Approach: each pad moves along its normal at approach_speed until its contact force is
   /// reached; when both are in contact the grasp offsets are captured against X_BO_at_grasp and the
-  /// phase becomes kGrasp with the object held where it is.
+  /// phase becomes kGrasp with the object held where it is. A pad without contact after
+  /// approach_travel_max_m stops (result: approach_exhausted); the other goes on to its contact.
   void start_approach(const control::Transform& X_BO_at_grasp) noexcept;
   void set_object_target(const control::Transform& X_BO_desired) noexcept { X_BO_d_ = X_BO_desired; }
   /// The object is carried by the pads (after lift-off): gates the monitors' support rule and the
@@ -143,6 +150,8 @@ class GraspCycle {
   std::uint8_t ann_state_ = 0;
   control::Transform ann_X_cmd_{};
   std::array<bool, control::kNumArms> in_contact_{};
+  std::array<bool, control::kNumArms> exhausted_{};
+  std::array<control::Vector3d, control::kNumArms> p_approach_start_{};
   bool lifted_ = false;
   double prev_separation_m_ = 0.0;
   // The robot's own clock: its state sequence, unwrapped (one count per robot period).

@@ -158,6 +158,11 @@ struct MissionSimOptions {
   control::VisualServoParams servo{};
   LocateGate gate{};
   hostsim::CameraEffects effects{};
+  /// Vision from the simulator's truth instead of rendered frames through the two pipelines: each
+  /// frame, every plane a camera would see (>= 3 of its tags facing it and inside the image) at its
+  /// true pose, with the same timing and latency. For what comes after locate (the loop-break
+  /// tests) and quick runs; the cameras' path is tested by the locate and whole-scenario tests.
+  bool ground_truth_vision = false;
   int frame_cycles = 17;
   double latency_s = 0.060;
   double operator_latency_s = 0.040;  ///< capture to the cycle, on top of the stream's own
