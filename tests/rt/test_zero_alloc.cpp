@@ -2,6 +2,7 @@
 // jitter payload, make no heap allocation, no free and take no mutex on the cycle thread.
 // STYLE.md sec. 4 (Drake's limit_malloc); the interposer is tests/rt/alloc_interposer.cpp.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
@@ -31,13 +32,6 @@
 
 namespace dualarm::rt_test {
 
-// Found by ADL (so not in the unnamed namespace) for the failure messages.
-std::ostream& operator<<(std::ostream& os, const AllocationCounts& c);
-std::ostream& operator<<(std::ostream& os, const AllocationCounts& c) {
-  return os << "{malloc " << c.malloc_calls << ", free " << c.free_calls << ", new " << c.new_calls
-            << ", delete " << c.delete_calls << ", mutex " << c.mutex_locks << "}";
-}
-
 namespace {
 
 using control::Arm;
@@ -47,15 +41,6 @@ using firmware::CycleClock;
 using firmware::CycleResult;
 using firmware::TelemetryRing;
 
-// Keeps the compiler from eliding an allocation whose result is otherwise unused (GCC removes
-// new/delete and malloc/free pairs it can see through).
-void escape(const void* p) { asm volatile("" : : "g"(p) : "memory"); }
-
-// On failure: where the first counted event came from.
-void expect_clean(const AllocationCounts& c, const char* what) {
-  EXPECT_TRUE(c.clean()) << what << ": " << c;
-  if (!c.clean()) print_first_event(stderr);
-}
 
 // ---------------------------------------------------------------------------------------------
 // Self-tests: the interposer can fail.
@@ -237,18 +222,6 @@ TEST(AllocInterposer, EigenHeapAllocationAbortsWhereAssertionsAreOn) {
 // ---------------------------------------------------------------------------------------------
 // The full stack, built as run_sim builds it.
 
-std::filesystem::path temp_csv(const char* name) {
-  return std::filesystem::temp_directory_path() /
-         ("dualarm_rt_" + std::to_string(::getpid()) + "_" + name + ".csv");
-}
-
-std::size_t count_lines(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::size_t n = 0;
-  std::string line;
-  while (std::getline(in, line)) ++n;
-  return n;
-}
 
 // Tool poses at a configuration.
 control::TaskTarget poses_at(const control::DualArmModel& model, const control::Vector15d& q) {

@@ -5,6 +5,7 @@
 // dlc, status errors, bus-off and controller error frames, stale, saturation, a host bias).
 // STYLE.md sec. 4; the interposer is tests/rt/alloc_interposer.cpp.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/drivers/ati_can_port.hpp>
 #include <dualarm/drivers/can_bus.hpp>
@@ -24,12 +25,6 @@
 
 namespace dualarm::rt_test {
 namespace {
-
-std::string can_counts_text(const AllocationCounts& c) {
-  return "{malloc " + std::to_string(c.malloc_calls) + ", free " + std::to_string(c.free_calls) + ", new " +
-         std::to_string(c.new_calls) + ", delete " + std::to_string(c.delete_calls) + ", mutex " +
-         std::to_string(c.mutex_locks) + "}";
-}
 
 TEST(ZeroAllocCan, DriverAndSimulatedNodeCyclesAllocateNothing) {
   auto pair = drivers::make_seqpacket_can_pair();
@@ -98,7 +93,7 @@ TEST(ZeroAllocCan, DriverAndSimulatedNodeCyclesAllocateNothing) {
     (void)server.service(sensor.latest().wrench_S);
   }
   const AllocationCounts c = tracking.stop();
-  EXPECT_TRUE(c.clean()) << can_counts_text(c);
+  EXPECT_TRUE(c.clean()) << counts_text(c);
   if (!c.clean()) print_first_event(stderr);
 
   // The cycles really ran through every path.

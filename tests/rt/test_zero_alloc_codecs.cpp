@@ -3,6 +3,7 @@
 // in every way the decoders check, make no heap allocation, no free and take no mutex on the
 // calling thread. STYLE.md sec. 4; the interposer is tests/rt/alloc_interposer.cpp.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/drivers/ati_can.hpp>
 #include <dualarm/drivers/ati_rdt.hpp>
@@ -23,15 +24,6 @@ namespace {
 
 using namespace drivers;
 
-std::string describe(const AllocationCounts& c) {
-  std::string s = "{malloc ";
-  s.append(std::to_string(c.malloc_calls)).append(", free ").append(std::to_string(c.free_calls));
-  s.append(", new ").append(std::to_string(c.new_calls)).append(", delete ").append(std::to_string(c.delete_calls));
-  s.append(", mutex ").append(std::to_string(c.mutex_locks)).append("}");
-  return s;
-}
-
-void escape(const void* p) { asm volatile("" : : "g"(p) : "memory"); }
 
 // A deterministic generator that does not allocate (std::mt19937 would not either, but this
 // keeps the tracked region free of anything but the codecs).
@@ -214,7 +206,7 @@ TEST(ZeroAllocCodecs, EncodeDecodeTrackAssembleConvert) {
     t = run_codecs(kRounds, nullptr);
     c = tracking.stop();
   }
-  EXPECT_TRUE(c.clean()) << "the codecs: " << describe(c);
+  EXPECT_TRUE(c.clean()) << "the codecs: " << counts_text(c);
   if (!c.clean()) print_first_event(stderr);
   expect_did_work(t, kRounds);
 }
@@ -239,9 +231,9 @@ TEST(ZeroAllocCodecs, HarnessCountsAnAllocationInsideTheWorkload) {
     c = tracking.stop();
     expect_did_work(t, kRounds);
   }
-  EXPECT_EQ(c.new_calls, static_cast<std::uint64_t>(kRounds / 500)) << describe(c);
-  EXPECT_EQ(c.delete_calls, static_cast<std::uint64_t>(kRounds / 500)) << describe(c);
-  EXPECT_EQ(c.mutex_locks, static_cast<std::uint64_t>(kRounds / 500)) << describe(c);
+  EXPECT_EQ(c.new_calls, static_cast<std::uint64_t>(kRounds / 500)) << counts_text(c);
+  EXPECT_EQ(c.delete_calls, static_cast<std::uint64_t>(kRounds / 500)) << counts_text(c);
+  EXPECT_EQ(c.mutex_locks, static_cast<std::uint64_t>(kRounds / 500)) << counts_text(c);
   EXPECT_FALSE(c.clean());
 }
 

@@ -6,6 +6,7 @@
 // F/T sensors, so the whole simulated world runs inside the tracked region too.
 // STYLE.md sec. 4; the interposer is tests/rt/alloc_interposer.cpp.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/control/grasp_monitor.hpp>
 #include <dualarm/control/kinematics.hpp>
@@ -49,30 +50,6 @@ using firmware::GraspCycleResult;
 using firmware::GraspPhase;
 using firmware::TelemetryRing;
 
-std::string counts_text(const AllocationCounts& c) {
-  return "{malloc " + std::to_string(c.malloc_calls) + ", free " + std::to_string(c.free_calls) + ", new " +
-         std::to_string(c.new_calls) + ", delete " + std::to_string(c.delete_calls) + ", mutex " +
-         std::to_string(c.mutex_locks) + "}";
-}
-
-// On failure: where the first counted event came from (resolve with addr2line).
-void expect_clean(const AllocationCounts& c, const char* what) {
-  EXPECT_TRUE(c.clean()) << what << ": " << counts_text(c);
-  if (!c.clean()) print_first_event(stderr);
-}
-
-std::filesystem::path temp_csv(const char* name) {
-  return std::filesystem::temp_directory_path() /
-         ("dualarm_rt_grasp_" + std::to_string(::getpid()) + "_" + name + ".csv");
-}
-
-std::size_t count_lines(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::size_t n = 0;
-  std::string line;
-  while (std::getline(in, line)) ++n;
-  return n;
-}
 
 double deg(double d) { return d * std::numbers::pi / 180.0; }
 

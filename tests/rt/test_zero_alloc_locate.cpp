@@ -4,6 +4,7 @@
 // desired poses and the three potentials, solves and commands. The pipeline threads allocate on
 // their own threads only.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>

@@ -4,6 +4,7 @@
 // resume, home, release and exit, with the operator thread feeding the gesture queue. The pipeline
 // threads allocate on their own threads only.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/builtin_operator.hpp>

@@ -4,6 +4,7 @@
 // allocation, no free and take no mutex on the calling thread. STYLE.md sec. 4; the interposer is
 // tests/rt/alloc_interposer.cpp.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/drivers/hsc_protocol.hpp>
 #include <dualarm/drivers/skeleton_layouts.hpp>

@@ -3,6 +3,7 @@
 // camera's scene, records the flange poses, drains the result queue with the age rule and places
 // the object in the base frame at capture time.
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>

@@ -5,6 +5,7 @@
 // thread, also while corrupted, duplicated, reordered and spoofed datagrams arrive and are
 // dropped. Only the cycle thread is tracked (the simulator stands for the robot and the sensors).
 #include "alloc_interposer.hpp"
+#include "rt_helpers.hpp"
 
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
