@@ -39,8 +39,12 @@ target_compile_options(dualarm_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>
   $<$<BOOL:${DUALARM_WERROR}>:-Werror>)
 if(DUALARM_SANITIZE)
-  target_compile_options(dualarm_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                         -fno-sanitize-recover=undefined)
+  # AddressSanitizer on everything; UndefinedBehaviorSanitizer on the project's libraries (all the
+  # code that runs on the robot and in the simulator) but not on the test executables' own
+  # translation units (DUALARM_TEST_TARGET), where it checks mostly GoogleTest's and the tests'
+  # code and doubles the compile time (a unity batch of tests: 31 s with ASan, 59 s with both).
+  target_compile_options(dualarm_warnings INTERFACE -fsanitize=address -fno-omit-frame-pointer
+    $<$<NOT:$<BOOL:$<TARGET_PROPERTY:DUALARM_TEST_TARGET>>>:-fsanitize=undefined -fno-sanitize-recover=undefined>)
   target_link_options(dualarm_warnings INTERFACE -fsanitize=address,undefined)
   target_compile_definitions(dualarm_warnings INTERFACE DUALARM_SANITIZE=1)
 endif()

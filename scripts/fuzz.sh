@@ -56,6 +56,10 @@ done
 [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz.sh: --jobs must be a positive integer" >&2; exit 2; }
 [ ${#targets[@]} -gt 0 ] || targets=("${all_targets[@]}")
 
+if ! command -v clang++-14 >/dev/null 2>&1; then
+  echo "fuzz.sh: clang++-14 not found: run scripts/setup.sh --fuzz (installs clang and libclang-rt-14-dev)" >&2
+  exit 2
+fi
 if [ "$do_build" -eq 1 ]; then
   mkdir -p "$build_dir"
   cmake --preset fuzz -B "$build_dir" >"$build_dir/configure.log" 2>&1 || {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds and runs every test twice: in Release (with the full allocation interposer on the cycle)
-# and under AddressSanitizer + UndefinedBehaviorSanitizer with assertions on (where Eigen's
+# and under AddressSanitizer (everything) + UndefinedBehaviorSanitizer (the libraries) with assertions on (where Eigen's
 # EIGEN_RUNTIME_NO_MALLOC checks fire too). Usage: scripts/test.sh [release|asan]...
 set -euo pipefail
 cd "$(dirname "$0")/.."

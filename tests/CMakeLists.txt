@@ -16,16 +16,13 @@ include(GoogleTest)
 # instantiations, which halves their compile time (most of the suite's build). Each test file
 # keeps its helpers in an anonymous namespace with names of its own.
 option(DUALARM_TEST_UNITY "Compile the tests as unity batches (faster builds)" ON)
-# And a precompiled header of what every test file parses (GoogleTest, Eigen, the standard
-# containers): parsed once per executable instead of once per batch.
-option(DUALARM_TEST_PCH "Precompile GoogleTest's and Eigen's headers for the tests" ON)
+# (A precompiled header of GoogleTest and Eigen was tried and measured: it cost more to build,
+# 7.5 s per executable, than it saved.) DUALARM_TEST_TARGET: no UBSan on the tests' own code
+# under the sanitizer preset (top-level CMakeLists.txt).
 function(dualarm_test_unity target)
+  set_target_properties(${target} PROPERTIES DUALARM_TEST_TARGET ON)
   if(DUALARM_TEST_UNITY)
     set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
-  endif()
-  if(DUALARM_TEST_PCH)
-    target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <Eigen/Core> <Eigen/Geometry> <array> <cmath>
-                              <memory> <string> <vector>)
   endif()
 endfunction()
 
@@ -63,8 +60,7 @@ if(rt_sources)
   target_link_libraries(dualarm_rt_tests PRIVATE dualarm::firmware GTest::gtest GTest::gtest_main
                         dualarm_warnings ${CMAKE_DL_LIBS})
   # The interposer stays a translation unit of its own (it replaces malloc and friends).
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/rt/alloc_interposer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON
-                              SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/rt/alloc_interposer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   dualarm_test_unity(dualarm_rt_tests)
   gtest_discover_tests(dualarm_rt_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rt)
 endif()

@@ -293,10 +293,10 @@ ConvergenceStats iterate_to_targets(const std::vector<ReachCase>& cases, int max
   return st;
 }
 
-// Under the sanitizers (10x slower) a quarter of the random targets: the same seeds, the same
+// Under the sanitizers (10x slower) an eighth of the random targets: the same seeds, the same
 // bounds; the full sets run in Release.
 #if defined(DUALARM_SANITIZE)
-constexpr int kConvergenceCaseDivisor = 4;
+constexpr int kConvergenceCaseDivisor = 8;
 #else
 constexpr int kConvergenceCaseDivisor = 1;
 #endif

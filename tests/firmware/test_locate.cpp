@@ -92,10 +92,10 @@ TEST(Locate, SearchFindsPlanesOutOfViewFromTheObservationPose) {
   LocateSimOptions o;
   o.object = hostsim::built_in_object("cardboard_box");
   o.layout = hostsim::built_in_tag_layout("cardboard_box");
-  std::vector<control::Vector3d> places{{0.69, 0.0, 0.97}, {0.57, 0.0, 0.90}};
 #if defined(DUALARM_SANITIZE)
-  places.resize(1);  // CI time: one search under the sanitizers, both in Release
+  GTEST_SKIP() << "Release only (CI time): under the sanitizers ZeroAllocLocate.SearchWhileNoPlaneIsInView runs the search";
 #endif
+  const std::vector<control::Vector3d> places{{0.69, 0.0, 0.97}, {0.57, 0.0, 0.90}};
   for (const control::Vector3d& d : places) {
     control::Transform X;
     X.p = d;
@@ -113,6 +113,9 @@ TEST(Locate, SearchFindsPlanesOutOfViewFromTheObservationPose) {
 }
 
 TEST(Locate, RepeatsBitForBit) {
+#if defined(DUALARM_SANITIZE)
+  GTEST_SKIP() << "Release only (CI time): determinism is a property of the build that ships";
+#endif
   const control::DualArmModel model(control::sda10_params());
   // 1.5 s of simulated time (44 frame pairs through the pipeline threads) is enough to compare.
   const LocateSimSummary a = run(model, "cardboard_box", 7, 1.5);

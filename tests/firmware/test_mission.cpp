@@ -3,6 +3,7 @@
 // leads to its reaction in simulation (slip, crush, stale sensor, object not found, tracking lost).
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/builtin_operator.hpp>
+#include <dualarm/firmware/cli.hpp>
 #include <dualarm/firmware/mission.hpp>
 #include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
@@ -313,6 +314,19 @@ steps:
   EXPECT_EQ(s.cause, "none");
 }
 
+// `dualarm sim --ground-truth-vision`: the whole scenario with the built-in operator, from the
+// command line, to exit.
+TEST(Mission, TheCommandLineRunsTheWholeScenarioWithGroundTruthVision) {
+  std::vector<std::string> args{"dualarm", "sim", "--ground-truth-vision", "--quiet", "--json"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  ::testing::internal::CaptureStdout();
+  const int rc = run_cli(static_cast<int>(argv.size()), argv.data());
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("\"status\": \"completed\""), std::string::npos) << out.substr(0, 400);
+}
+
 }  // namespace
 }  // namespace dualarm::firmware
 
@@ -328,6 +342,9 @@ TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
   o.layout = hostsim::built_in_tag_layout("cardboard_box");
   o.effects.supersample = 1;
   o.pick = true;
+#if defined(DUALARM_SANITIZE)
+  o.ground_truth_vision = true;  // CI time: MissionEveryObject runs the cameras under the sanitizers
+#endif
   const MissionSummary s = run_mission_sim(sda10(), o);
   EXPECT_EQ(s.status, "completed") << s.final_state << " " << s.cause;
   const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift", "home", "ready"};
