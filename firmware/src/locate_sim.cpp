@@ -65,6 +65,7 @@ bool LocateCycle::initialize() {
     if (link_.read(meas_) == control::LinkStatus::kOk && meas_.q_rad.allFinite()) {
       q_cmd_ = meas_.q_rad;
       control::forward_kinematics(model_, meas_.q_rad, kin_);
+      X_BT_start_ = kin_.X_BT;  // where a search starts from
       return true;
     }
   }
@@ -107,10 +108,7 @@ LocateCycleResult LocateCycle::step(std::int64_t t_ns, vision::ResultQueue& left
     }
     res.measurements = static_cast<int>(measurements_ - before);
     res.have_estimate = filter_.valid();
-    if (t_first_ns_ < 0) {
-      t_first_ns_ = t_ns;
-      X_BT_start_ = kin_.X_BT;
-    }
+    if (t_first_ns_ < 0) t_first_ns_ = t_ns;
     if (!filter_.valid() && search_.enabled &&
         static_cast<double>(t_ns - t_first_ns_) * 1e-9 >= search_.delay_s) {
       // 3a. Search: the next offset's poses, reached and held for dwell_s, then the one after.

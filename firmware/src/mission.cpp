@@ -372,7 +372,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   mp.table_z_m = X_BO0.p.z();
   // The home must be reachable from any placement in the documented range.
 
-  // Vision: one simulated camera and one pipeline per wrist (as the locate scenario).
+  // Vision: one simulated camera and one pipeline per wrist (as the locate scenario); with
+  // ground-truth vision the cameras only say what they would see, and there are no pipelines.
   const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
   const double publish_hz = 1.0 / (wp.plant.period_s * o.frame_cycles);
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, control::kNumArms> cameras;
@@ -382,7 +383,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     vision::PipelineParams pp;
     pp.arm = arm;
     pp.idle_sleep_ns = 200'000;
-    pipelines[idx(arm)] = std::make_unique<vision::CameraPipeline>(*cameras[idx(arm)], o.layout, pp);
+    if (!o.ground_truth_vision)
+      pipelines[idx(arm)] = std::make_unique<vision::CameraPipeline>(*cameras[idx(arm)], o.layout, pp);
   }
   auto op_pipeline = std::make_unique<vision::OperatorPipeline>(o.operator_pipeline);
 
@@ -401,8 +403,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   const auto period_ns = static_cast<std::int64_t>(std::llround(wp.plant.period_s * 1e9));
   const auto latency_ns = static_cast<std::int64_t>(std::llround(o.latency_s * 1e9));
   const auto op_latency_ns = static_cast<std::int64_t>(std::llround(o.operator_latency_s * 1e9));
-  if (!o.ground_truth_vision)
-    for (auto& p : pipelines) p->start();
+  for (auto& p : pipelines)
+    if (p) p->start();
   op_pipeline->start();
 
   const double dt = wp.plant.period_s;
@@ -446,7 +448,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
           cameras[idx(arm)]->set_scene(X_CO, t_ns);
       }
       for (Arm arm : kArms) {
-        if (o.ground_truth_vision) break;
+        if (!pipelines[idx(arm)]) continue;  // ground-truth vision: pushed above
         vision::CameraPipeline& p = *pipelines[idx(arm)];
         wait_for([&] {
           const vision::PipelineStats st = p.stats();
@@ -559,8 +561,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
       break;
     }
   }
-  if (!o.ground_truth_vision)
-    for (auto& p : pipelines) p->stop();
+  for (auto& p : pipelines)
+    if (p) p->stop();
   op_pipeline->stop();
   if (logger) {
     logger->stop();

@@ -1,6 +1,8 @@
 // Tag layouts: the built-ins and the file format (tag_layout.hpp, docs/vision.md).
 #include <dualarm/hostsim/tag_layout.hpp>
 
+#include "yaml_fields.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -23,22 +25,12 @@ using control::Vector3d;
 
 namespace {
 
+using detail::child;
+using detail::element;
+
 // The printed tag with its white margin: for tag36h11 the margin is one cell of the 8 across the
 // black square, so the printed square is 10/8 of the tag size.
 constexpr double kPrintedOverTagSize = 10.0 / 8.0;
-
-std::string child(const std::string& path, std::string_view key) {
-  std::string s = path;
-  if (!s.empty()) s.append(".");
-  s.append(key);
-  return s;
-}
-
-std::string element(const std::string& path, std::size_t i) {
-  std::string s = path;
-  s.append("[").append(std::to_string(i)).append("]");
-  return s;
-}
 
 std::string fmt(double v) {
   if (v == 0.0) v = 0.0;
@@ -59,48 +51,11 @@ std::string fmt2(const Eigen::Vector2d& v) {
   return s;
 }
 
-class Parser {
+// The hostsim YAML field reader (yaml_fields.hpp), plus what tag layouts add: integers written
+// as numbers, 2-vectors, tags.
+class Parser : public detail::Parser {
  public:
-  explicit Parser(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void fail(const std::string& field, const std::string& reason,
-                         const YAML::Mark& mark = YAML::Mark::null_mark()) const {
-    std::string what = file_;
-    what.append(": ");
-    if (!field.empty()) what.append(field).append(": ");
-    what.append(reason);
-    if (!mark.is_null()) what.append(" (line ").append(std::to_string(mark.line + 1)).append(")");
-    throw std::runtime_error(what);
-  }
-
-  void expect_map(const YAML::Node& node, const std::string& path, std::initializer_list<std::string_view> allowed) const {
-    if (!node.IsMap()) fail(path, "expected a mapping", node.Mark());
-    std::vector<std::string> seen;
-    for (const auto& kv : node) {
-      const std::string key = kv.first.Scalar();
-      if (std::find(seen.begin(), seen.end(), key) != seen.end()) fail(child(path, key), "duplicate key", kv.first.Mark());
-      seen.push_back(key);
-      if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
-        fail(child(path, key), "unknown key", kv.first.Mark());
-    }
-  }
-
-  YAML::Node require(const YAML::Node& map, const std::string& path, std::string_view key) const {
-    const YAML::Node value = map[std::string(key)];
-    if (!value.IsDefined()) fail(child(path, key), "missing field", map.Mark());
-    return value;
-  }
-
-  double number(const YAML::Node& node, const std::string& field) const {
-    double value = 0.0;
-    std::string_view s;
-    if (node.IsScalar() && node.Tag() != "!") s = node.Scalar();
-    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), value, std::chars_format::general);
-    if (s.empty() || r.ec != std::errc{} || r.ptr != s.data() + s.size()) fail(field, "expected a number", node.Mark());
-    if (!std::isfinite(value)) fail(field, "must be a finite number", node.Mark());
-    return value;
-  }
+  using detail::Parser::Parser;
 
   int integer(const YAML::Node& node, const std::string& field) const {
     const double v = number(node, field);
@@ -108,19 +63,9 @@ class Parser {
     return static_cast<int>(v);
   }
 
-  Vector3d vec3(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsSequence() || node.size() != 3) fail(field, "expected 3 numbers", node.Mark());
-    return {number(node[0], element(field, 0)), number(node[1], element(field, 1)), number(node[2], element(field, 2))};
-  }
-
   Eigen::Vector2d vec2(const YAML::Node& node, const std::string& field) const {
     if (!node.IsSequence() || node.size() != 2) fail(field, "expected 2 numbers", node.Mark());
     return {number(node[0], element(field, 0)), number(node[1], element(field, 1))};
-  }
-
-  std::string text(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsScalar()) fail(field, "expected a string", node.Mark());
-    return node.Scalar();
   }
 
   TagSpec tag(const YAML::Node& node, const std::string& path) const {
@@ -132,9 +77,6 @@ class Parser {
     if (node["yaw_deg"]) t.yaw_rad = number(node["yaw_deg"], child(path, "yaw_deg")) * M_PI / 180.0;
     return t;
   }
-
- private:
-  std::string file_;
 };
 
 std::string tag_to_yaml(const TagSpec& t) {
@@ -228,12 +170,7 @@ std::optional<control::ConfigError> validate(const TagLayout& layout) {
 
 TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file_name_for_errors) {
   Parser ps(file_name_for_errors);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    ps.fail("", "YAML syntax error: " + e.msg, e.mark);
-  }
+  const YAML::Node root = ps.load(text);
   if (!root.IsMap()) ps.fail("", "not a tag-layout file (expected a mapping)");
   ps.expect_map(root, "", {"object", "family", "planes"});
   TagLayout layout;
@@ -254,9 +191,9 @@ TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file
       else if (c == "none") p.contact = -1;
       else ps.fail(child(base, "contact"), "must be left, right or none", n["contact"].Mark());
     }
-    const Vector3d origin = ps.vec3(ps.require(n, base, "origin_m"), child(base, "origin_m"));
-    const Vector3d normal = ps.vec3(ps.require(n, base, "normal"), child(base, "normal"));
-    const Vector3d up = ps.vec3(ps.require(n, base, "up"), child(base, "up"));
+    const Vector3d origin = ps.vector3(ps.require(n, base, "origin_m"), child(base, "origin_m"));
+    const Vector3d normal = ps.vector3(ps.require(n, base, "normal"), child(base, "normal"));
+    const Vector3d up = ps.vector3(ps.require(n, base, "up"), child(base, "up"));
     if (std::abs(normal.norm() - 1.0) > 1e-6) ps.fail(child(base, "normal"), "must be a unit vector");
     if (up.norm() < 1e-6 || up.normalized().cross(normal).norm() < 1e-3)
       ps.fail(child(base, "up"), "must not be zero or parallel to the normal");

@@ -10,6 +10,7 @@
 #include <dualarm/hostsim/tag_layout.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -324,7 +325,10 @@ TEST(Mission, TheCommandLineRunsTheWholeScenarioWithGroundTruthVision) {
   const int rc = run_cli(static_cast<int>(argv.size()), argv.data());
   const std::string out = ::testing::internal::GetCapturedStdout();
   EXPECT_EQ(rc, 0) << out;
-  EXPECT_NE(out.find("\"status\": \"completed\""), std::string::npos) << out.substr(0, 400);
+  const nlohmann::json j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["status"], "completed");
+  // The estimate is the truth itself (the cameras' path ends some 10 um off).
+  EXPECT_LT(j["vision_estimate_error_m"].get<double>(), 1e-9);
 }
 
 }  // namespace

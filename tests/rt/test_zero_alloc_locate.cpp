@@ -69,8 +69,12 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
       const auto t_ns = static_cast<std::int64_t>(n) * 2'000'000;
       if (n % 34 == 0) {
         const auto w0 = std::chrono::steady_clock::now();
+        const auto behind = [&](const vision::CameraPipeline& p) {
+          const vision::PipelineStats st = p.stats();
+          return st.pushed + st.queue_full + 2 < published;
+        };
         for (auto& p : pipelines)
-          while (p->stats().pushed + p->stats().queue_full + 2 < published && !vision_stalled) {
+          while (behind(*p) && !vision_stalled) {
             std::this_thread::sleep_for(std::chrono::microseconds(200));
             vision_stalled = std::chrono::steady_clock::now() - w0 > std::chrono::seconds(20);
           }
