@@ -1,11 +1,13 @@
 // Real images: the AprilTag project's own test photographs and the corners its detector reports
-// (tests/data/apriltag/SOURCE.md). With the detector at full resolution every expected detection
-// must be found, with the same id and every corner within 0.5 px.
+// (tests/data/apriltag/SOURCE.md). With the detector set as in the project's test every expected
+// detection must be found, with the same id and every corner within 0.5 px.
 #include <dualarm/vision/detector.hpp>
 #include <dualarm/vision/image_io.hpp>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -44,32 +46,31 @@ std::vector<Expected> read_expected(const std::string& path) {
   return out;
 }
 
-// Debian's libapriltag is 3.3; the expected corners come from the AprilTag project's newer
-// detector, whose quad fit differs slightly. Measured with 3.3 (docs/vision.md): 46 of the 47
-// expected tags found, 78 % of corners within 0.5 px, every tag within 0.82 px except one seen at
-// a grazing angle (a 20 deg rhombus, 2.35 px). The bounds below are that, with a small margin; the
-// issue's aim (every tag, every corner within 0.5 px) is not met with 3.3.
-TEST(RealImages, AprilTagProjectImagesMatchTheExpectedCorners) {
+struct RealImageStats {
   int num_expected = 0;
   int num_found = 0;
   int num_corners = 0;
   int num_corners_within_half_px = 0;
-  double worst_non_grazing_px = 0.0;
+  double worst_px = 0.0;              // the worst matched tag's largest corner distance
+  double worst_non_grazing_px = 0.0;  // the same over tags whose smallest interior angle is >= 30 deg
+};
+
+// Detects the three test photographs with `params` and matches every expected tag (same id,
+// nearest corners, corner k to corner k).
+RealImageStats match_real_images(const DetectorParams& params) {
+  RealImageStats s;
   for (const char* name : {"33369213973_9d9bb4cc96_c", "34085369442_304b6bafd9_c", "34139872896_defdb2f8d9_c"}) {
     const std::string base = std::string(DUALARM_SOURCE_DIR) + "/tests/data/apriltag/" + name;
     const control::GrayFrame image = load_gray_image(base + ".jpg");
     const std::vector<Expected> expected = read_expected(base + ".txt");
-    ASSERT_FALSE(expected.empty()) << name;
+    EXPECT_FALSE(expected.empty()) << name;
 
-    DetectorParams p;
-    p.quad_decimate = 1.0F;  // full resolution, as the AprilTag project's test
-    TagDetector detector(p);
+    TagDetector detector(params);
     std::vector<TagDetection> found;
     detector.detect(ImageView(image), found);
 
     for (const auto& e : expected) {
-      ++num_expected;
-      // The detection of the same id whose corners are nearest (corner k to corner k).
+      ++s.num_expected;
       double best = std::numeric_limits<double>::infinity();
       const TagDetection* match = nullptr;
       for (const auto& f : found) {
@@ -86,28 +87,53 @@ TEST(RealImages, AprilTagProjectImagesMatchTheExpectedCorners) {
                     e.corners_px[0].y());
         continue;
       }
-      ++num_found;
+      ++s.num_found;
       // Smallest interior angle of the expected quad: below 30 deg the tag is seen at a grazing angle.
       double min_angle_deg = 180.0;
       for (std::size_t k = 0; k < 4; ++k) {
         const Eigen::Vector2d a = e.corners_px[(k + 3) % 4] - e.corners_px[k];
         const Eigen::Vector2d b = e.corners_px[(k + 1) % 4] - e.corners_px[k];
         min_angle_deg = std::min(min_angle_deg, std::acos(a.normalized().dot(b.normalized())) * 180.0 / M_PI);
-        const double d = (match->corners_px[k] - e.corners_px[k]).norm();
-        ++num_corners;
-        if (d <= 0.5) ++num_corners_within_half_px;
+        ++s.num_corners;
+        if ((match->corners_px[k] - e.corners_px[k]).norm() <= 0.5) ++s.num_corners_within_half_px;
       }
-      if (min_angle_deg >= 30.0) worst_non_grazing_px = std::max(worst_non_grazing_px, best);
+      s.worst_px = std::max(s.worst_px, best);
+      if (min_angle_deg >= 30.0) s.worst_non_grazing_px = std::max(s.worst_non_grazing_px, best);
     }
   }
-  const double recall = static_cast<double>(num_found) / num_expected;
-  const double within = static_cast<double>(num_corners_within_half_px) / num_corners;
-  std::printf("  found %d of %d expected tags; %d of %d corners within 0.5 px (%.1f %%); worst tag with "
-              "angles >= 30 deg: %.3f px\n", num_found, num_expected, num_corners_within_half_px, num_corners,
-              100.0 * within, worst_non_grazing_px);
-  EXPECT_GE(recall, 0.95);
-  EXPECT_GE(within, 0.75);
-  EXPECT_LE(worst_non_grazing_px, 1.0);
+  std::printf("  found %d of %d expected tags; %d of %d corners within 0.5 px; worst tag %.3f px, worst with "
+              "angles >= 30 deg %.3f px\n", s.num_found, s.num_expected, s.num_corners_within_half_px, s.num_corners,
+              s.worst_px, s.worst_non_grazing_px);
+  return s;
+}
+
+// The expected corners are what the AprilTag project's own test (test/test_detection.c) gets with
+// its detector at full resolution and edge refinement off (quad_decimate = 1, refine_edges = false,
+// the other parameters at libapriltag's defaults). With the same settings through our wrapper
+// every expected tag is found with every corner within 0.5 px (measured: the worst 0.14 px).
+TEST(RealImages, AprilTagProjectImagesMatchTheExpectedCorners) {
+  DetectorParams p;
+  p.quad_decimate = 1.0F;
+  p.refine_edges = false;
+  const RealImageStats s = match_real_images(p);
+  EXPECT_EQ(s.num_found, s.num_expected);
+  EXPECT_EQ(s.num_corners_within_half_px, s.num_corners);
+  EXPECT_EQ(s.num_expected, 47);
+}
+
+// dualarm's own default has edge refinement on: it moves the corners off the project's unrefined
+// quad fit (no ground truth says which is closer to the true corner). Measured at full resolution:
+// 46 of the 47 tags (the 47th decodes only from the unrefined quad), 78 % of the corners within
+// 0.5 px of the unrefined ones, every tag within 0.82 px except one seen at a grazing angle (a
+// 20 deg rhombus, 2.35 px). The bounds hold that with a small margin.
+TEST(RealImages, EdgeRefinementStaysNearTheUnrefinedCorners) {
+  DetectorParams p;
+  p.quad_decimate = 1.0F;
+  ASSERT_TRUE(p.refine_edges);
+  const RealImageStats s = match_real_images(p);
+  EXPECT_GE(s.num_found, 45);
+  EXPECT_GE(static_cast<double>(s.num_corners_within_half_px) / s.num_corners, 0.75);
+  EXPECT_LE(s.worst_non_grazing_px, 1.0);
 }
 
 TEST(ImageIo, UnreadableFileGivesAClearError) {
