@@ -131,6 +131,12 @@ Vector15d coupled_joint_potential(const Vector15d& grad_rho_q, const Matrix12x15
 ObjectTaskRhs rigid_object_task_rhs(const Transform& X_BO_hat, const Transform& X_BO_desired,
                                     const std::array<Transform, kNumArms>& X_BT, double k_r, double k_p,
                                     const Vector6d& e_max) noexcept {
+  return rigid_object_task_rhs(X_BO_hat, X_BO_desired, X_BT, X_BO_hat.p, k_r, k_p, e_max);
+}
+
+ObjectTaskRhs rigid_object_task_rhs(const Transform& X_BO_hat, const Transform& X_BO_desired,
+                                    const std::array<Transform, kNumArms>& X_BT_map, const Vector3d& p_BO_map,
+                                    double k_r, double k_p, const Vector6d& e_max) noexcept {
   ObjectTaskRhs out;
   vector_quaternion(X_BO_hat.R * X_BO_desired.R.transpose(), out.sigma, out.eta);
   const Vector3d e_p = X_BO_hat.p - X_BO_desired.p;
@@ -143,7 +149,7 @@ ObjectTaskRhs rigid_object_task_rhs(const Transform& X_BO_hat, const Transform& 
     out.error.segment<3>(r) = out.sigma;
     out.error.segment<3>(r + 3) = e_p;
     out.rhs.segment<3>(r) = k_r * sigma_sat;
-    out.rhs.segment<3>(r + 3) = k_p * e_p_sat - omega.cross(X_BT[a].p - X_BO_hat.p);
+    out.rhs.segment<3>(r + 3) = k_p * e_p_sat - omega.cross(X_BT_map[a].p - p_BO_map);
   }
   return out;
 }

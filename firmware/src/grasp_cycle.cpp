@@ -197,8 +197,11 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
         X_BO_hat_ = control::estimate_object_pose(kin_.X_BT, offsets_);
         control::Vector6d e_max_O;
         e_max_O << e_max.head<3>(), e_max.segment<3>(3);
-        const control::ObjectTaskRhs task =
-            control::rigid_object_task_rhs(X_BO_hat_, X_BO_d_, kin_.X_BT, K[0], K[3], e_max_O);
+        // The error from the measured tools, the rigid map (lever arms here, the Jacobian below)
+        // at the commanded configuration, where the robot will execute this increment.
+        const control::Transform X_BO_cmd = control::estimate_object_pose(kin_cmd_.X_BT, offsets_);
+        const control::ObjectTaskRhs task = control::rigid_object_task_rhs(
+            X_BO_hat_, X_BO_d_, kin_cmd_.X_BT, X_BO_cmd.p, K[0], K[3], e_max_O);
         e = task.error;
         const Vector12d e_c = control::correction_error(kin_.X_BT, offsets_, X_BO_hat_, h_LR);
         res.squeeze = control::squeeze_velocities(options_.squeeze, res.setpoints, F_B[0], F_B[1], h_LR);
@@ -209,12 +212,15 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
         res.object_rotation_error_rad = control::rotation_angle_between(X_BO_hat_.R, X_BO_d_.R);
       }
       // Rotation rows of e, e_c and v are in sigma space (the correction's rotation error is a vector
-      // quaternion too; the squeeze has none), so one V serves the whole right-hand side.
+      // quaternion too; the squeeze has none), so one V serves the whole right-hand side. Holding
+      // the object, the Jacobian is the commanded configuration's (rigid_object_task_rhs says why).
+      const control::Matrix12x15d& J = phase_ == GraspPhase::kGrasp ? kin_cmd_.J : kin_.J;
+      Ja = J;
       for (Arm arm : kArms) {
         const auto a = static_cast<std::size_t>(control::arm_index(arm));
         const int r = control::task_row(arm);
         Ja.block<3, control::kNumJoints>(r, 0) =
-            control::vector_quaternion_jacobian(eps_arm[a], eta_arm[a]) * kin_.J.block<3, control::kNumJoints>(r, 0);
+            control::vector_quaternion_jacobian(eps_arm[a], eta_arm[a]) * J.block<3, control::kNumJoints>(r, 0);
       }
       rhs = phase_ == GraspPhase::kGrasp ? grasp_rhs_ : Vector12d(K.cwiseProduct(e.cwiseMax(-e_max).cwiseMin(e_max)) - v);
       out_.error = e;

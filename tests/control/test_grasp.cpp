@@ -308,5 +308,52 @@ TEST(GraspRigidTask, SaturatedObjectTaskPreservesThePadDistance) {
   }
 }
 
+
+// The same task mapped through another configuration (the commanded one, a dead time ahead of the
+// measured one): the error is still the measured object's, but the motion is rigid about the MAP
+// configuration's lever arms, so it keeps that configuration's pad distance, where the robot will
+// execute it. Mapped through the measured configuration instead, the same object rate changes the
+// distance between the commanded pads at first order in the lag angle.
+TEST(GraspRigidTask, MappedThroughTheCommandedConfigurationKeepsItsPadDistance) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Vector6d e_max;
+  e_max << 0.06, 0.06, 0.06, 0.04, 0.04, 0.04;
+  double worst_measured_map = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Transform X_BO{Eigen::AngleAxisd(u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix(),
+                         Vector3d(0.5, 0.0, 1.0) + 0.1 * Vector3d(u(rng), u(rng), u(rng))};
+    const Transform X_d{Eigen::AngleAxisd(1.5 * u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() *
+                            X_BO.R,
+                        X_BO.p + 0.3 * Vector3d(u(rng), u(rng), u(rng))};
+    // The commanded object: turned 0.03 rad (a 0.2 s lag at 0.15 rad/s) and shifted 5 mm ahead.
+    const Transform X_BO_cmd{Eigen::AngleAxisd(0.03, Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() *
+                                 X_BO.R,
+                             X_BO.p + 0.005 * Vector3d(u(rng), u(rng), u(rng)).normalized()};
+    std::array<Transform, kNumArms> X_BT, X_BT_cmd;
+    X_BT[0].p = X_BO * Vector3d(0.0, 0.18, 0.0);
+    X_BT[1].p = X_BO * Vector3d(0.0, -0.18, 0.0);
+    X_BT_cmd[0].p = X_BO_cmd * Vector3d(0.0, 0.18, 0.0);
+    X_BT_cmd[1].p = X_BO_cmd * Vector3d(0.0, -0.18, 0.0);
+    const Vector3d d_cmd = X_BT_cmd[1].p - X_BT_cmd[0].p;
+
+    const ObjectTaskRhs t = rigid_object_task_rhs(X_BO, X_d, X_BT_cmd, X_BO_cmd.p, 1.6, 1.2, e_max);
+    const Vector3d v_L = -t.rhs.segment<3>(3), v_R = -t.rhs.segment<3>(9);
+    EXPECT_NEAR((v_R - v_L).dot(d_cmd), 0.0, 1e-12) << "trial " << trial;
+    // The error (and so the rotation rows) is the measured object's, whatever the map.
+    const ObjectTaskRhs t_meas = rigid_object_task_rhs(X_BO, X_d, X_BT, 1.6, 1.2, e_max);
+    EXPECT_EQ(t.error, t_meas.error);
+    EXPECT_EQ(t.rhs.segment<3>(0), t_meas.rhs.segment<3>(0));
+    // The measured configuration's map, applied at the commanded pads, opens or closes them.
+    const Vector3d w_L = -t_meas.rhs.segment<3>(3), w_R = -t_meas.rhs.segment<3>(9);
+    const double omega = t_meas.rhs.segment<3>(0).norm();
+    if (omega > 0.05) worst_measured_map = std::max(worst_measured_map, std::abs((w_R - w_L).dot(d_cmd.normalized())));
+    // The 6-argument form is the map through the measured configuration.
+    const ObjectTaskRhs t_same = rigid_object_task_rhs(X_BO, X_d, X_BT, X_BO.p, 1.6, 1.2, e_max);
+    EXPECT_EQ(t_same.rhs, t_meas.rhs);
+  }
+  EXPECT_GT(worst_measured_map, 1e-4);  // m/s: the effect the commanded map removes
+}
+
 }  // namespace
 }  // namespace dualarm::control

@@ -50,14 +50,17 @@ INSTANTIATE_TEST_SUITE_P(TableI, EveryObject,
 class SetpointObjects : public ::testing::TestWithParam<std::string> {};
 
 // Fig. 19's sequence (36 deg up, -72 deg with a leftward shift, a turn about the vertical and
-// down to the right). The Cooler is not in this list: with the default 20 N squeeze it slips out
-// during the -72 deg turn (a real slip in the physics, detected) - see docs/force-control.md.
+// down to the right), every Table I object. The squeeze stays regulated through the turns because
+// the grasp maps the object's motion through the commanded configuration (rigid_object_task_rhs):
+// mapped through the measured one, the rigid Cooler's squeeze swung by 12 N (20 N set-point) and
+// it slipped out in the -72 deg turn. Measured (docs/grasping.md): rms <= 0.28 N, max <= 1.01 N.
 TEST_P(SetpointObjects, FollowTheSequenceWithTheSqueezeRegulated) {
   const GraspSimSummary s = run("setpoints", GetParam());
   EXPECT_EQ(s.status, "ok");
   EXPECT_TRUE(s.completed);
   EXPECT_TRUE(s.faults.empty());
-  EXPECT_LT(s.squeeze_error_max_n, 10.0);
+  EXPECT_LT(s.squeeze_error_rms_n, 1.0);  // the steady-state aim
+  EXPECT_LT(s.squeeze_error_max_n, 3.0);  // its transient aim is 10 N
   // The true object against its target. The non-planar bucket rolls and creeps in the pads over
   // the sequence (Release: 0.8 mm, 0.019 rad; the -O1 ASan build: 6.5 mm — its stick-slip is
   // sensitive to rounding) while the pad-based estimate is on target; the others stay within 3 mm.
@@ -68,12 +71,12 @@ TEST_P(SetpointObjects, FollowTheSequenceWithTheSqueezeRegulated) {
 }
 
 INSTANTIATE_TEST_SUITE_P(TableI, SetpointObjects,
-                         ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "plastic_bucket"));
+                         ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"));
 
 // Fig. 21: the Plastic Tub with the 2.3 kg plate tilted 60 degrees, so the bottom pad carries most of
-// the weight. Compensated, the squeeze stays regulated: ok. Uncompensated, the bottom pad settles
-// about 21 N over its set-point (the paper's run "failed ... due to force overshoot"): the
-// force-regulation monitor ends the run in a fault.
+// the weight. Compensated, the squeeze stays regulated: ok. Uncompensated, the bottom pad is pushed
+// ever further over its set-point as the tilt grows (13 N over, 6.5 s after the lift; the paper's
+// run "failed ... due to force overshoot"): the force-regulation monitor ends the run in a fault.
 TEST(GraspScenarios, TiltFailsWithoutLoadCompensationAndHoldsWithIt) {
   const GraspSimSummary on = run("tilt", "plastic_tub", {}, "", true);
   const GraspSimSummary off = run("tilt", "plastic_tub", {}, "", false);

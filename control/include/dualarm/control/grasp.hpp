@@ -91,6 +91,18 @@ struct ObjectTaskRhs {
                                                   const std::array<Transform, kNumArms>& X_BT, double k_r,
                                                   double k_p, const Vector6d& e_max) noexcept;
 
+/// As above, with the error taken from X_BO_hat but the object rate carried to the tools about
+/// the lever arms p_Ti - p_BO of another configuration (X_BT_map, p_BO_map): the commanded one.
+/// The robot executes an increment where its commanded configuration will be, a dead time
+/// (100-150 ms) after the measured one; mapping a turn of the object through the measured, lagging
+/// lever arms turns each tool's velocity by the lag angle, which has opposite radial parts on the
+/// two pads and opens or closes the grasp (docs/force-control.md: 12 N swings on the rigid cooler).
+/// @note Real-time safe: no allocation, no locks, no throw.
+[[nodiscard]] ObjectTaskRhs rigid_object_task_rhs(const Transform& X_BO_hat, const Transform& X_BO_desired,
+                                                  const std::array<Transform, kNumArms>& X_BT_map,
+                                                  const Vector3d& p_BO_map, double k_r, double k_p,
+                                                  const Vector6d& e_max) noexcept;
+
 /// Eq. 13, per arm, how far the object implied by that arm is from the consensus estimate:
 ///   e_pi = (X_BT_i X_TO_i).p - p_hat,  minus its component along h_LR
 ///   e_Ri = sigma(R_i R_hat^T),  R_i = R_BT_i R_TO_i
