@@ -8,6 +8,8 @@
 /// The law while grasping, in one damped solve (TaskSpaceController::solve):
 ///   rhs    = K sat(e_O) + K_c e_c - [0; v_sq,L; 0; v_sq,R]
 ///   qdot   = -J_a^+ (rhs + walls) - gamma_q grad rho_q,  J_a = V J with V from the object error
+/// The errors come from the measured configuration; J and the lever arms of the rigid map from the
+/// commanded one, where the robot executes the increment (docs/force-control.md, "The rigid map").
 /// e_O: eq. 10 saturated and mapped rigidly (rigid_object_task_rhs), e_c: eq. 13 (correction_error), v_sq: eq. 6/7 with the
 /// set-points of eq. 16 (squeeze_setpoints, weight from LoadEstimator when compensation is on).
 
