@@ -126,7 +126,10 @@ TEST(WireSim, ARobotThatStopsAnsweringIsDeclaredLostAfterTheTimeoutAndTheCycleHo
   // ms before the cycle's), and not long after it.
   EXPECT_GE(s.simulated_time_s, 2.0 + 0.2 - 0.02);
   EXPECT_LE(s.simulated_time_s, 2.0 + 0.2 + 0.3);
-  EXPECT_GE(s.wire_summary.link.missed_cycles, 100u);
+  // Every cycle of the silence counts as missed except the one that declares the loss (it returns
+  // kLost, drivers/src/hsc_link.cpp): at least loss_cycles - 1. (It was asserted >= 100 and held
+  // only when a cycle before the stop happened to miss too; CI's host once gave exactly 99.)
+  EXPECT_GE(s.wire_summary.link.missed_cycles, 99u);
 }
 
 TEST(WireSim, AStoppedSensorStreamIsDetectedByTheGraspMonitor) {
