@@ -28,6 +28,8 @@ std::optional<ConfigError> validate(const TaskControlParams& p, const DualArmMod
   if (!nonneg(p.joint_limit_margin_rad)) return ConfigError{"control.joint_limit_margin_rad", "must be non-negative"};
   if (!nonneg(p.gamma_q_1_s)) return ConfigError{"control.gamma_q_1_s", "must be non-negative"};
   if (!nonneg(p.gamma_p_1_s)) return ConfigError{"control.gamma_p_1_s", "must be non-negative"};
+  if (p.closed_chain_limits != ClosedChainLimits::kNullSpace && p.closed_chain_limits != ClosedChainLimits::kCoupled)
+    return ConfigError{"control.closed_chain_limits", "must be null_space or coupled"};
   if (p.num_walls < 0 || p.num_walls > kMaxWalls)
     return ConfigError{"control.walls", "at most " + std::to_string(kMaxWalls) + " walls"};
   for (int w = 0; w < p.num_walls; ++w) {
@@ -173,9 +175,15 @@ Status TaskSpaceController::solve(const KinematicsData& kin, const Vector15d& q_
   // Joint-limit potential at the commanded configuration.
   Vector15d grad;
   if (joint_limit_potential(model_, params_.joint_limit_margin_rad, q_cmd, grad) > 0.0) {
-    // Holding an object the two arms form a closed chain: eq. 11 carries one arm's repulsion
-    // across the grasp so both tools move as one body.
-    if (closed_chain) grad = coupled_joint_potential(grad, kin_cmd.J, kin_cmd.X_BT);
+    // Holding an object the two arms form a closed chain: the repulsion must not pull the tools
+    // apart. Either it stays in the task's null space (llt_ holds eq. 3's damped J_a J_a^T), or
+    // eq. 11 carries one arm's repulsion across the grasp so both tools move as one body.
+    if (closed_chain) {
+      if (params_.closed_chain_limits == ClosedChainLimits::kCoupled)
+        grad = coupled_joint_potential(grad, kin_cmd.J, kin_cmd.X_BT);
+      else
+        grad -= Ja_.transpose() * llt_.solve(Ja_ * grad);
+    }
     qdot -= params_.gamma_q_1_s * grad;
   }
   out.qdot_rad_s = qdot;

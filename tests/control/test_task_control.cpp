@@ -917,5 +917,46 @@ TEST(TaskControl, SigmaMinEstimateAgreesWithSvdAfterWarmSteps) {
   std::printf("[sigma_min] worst relative error over %zu configurations after 10 steps: %.2e\n", configs.size(), worst);
 }
 
+
+// Holding an object (closed_chain), the joint-limit repulsion of the default mode lives in the
+// task's null space: with no task (rhs = 0) and a joint inside its margin, the step moves the joints
+// so that rho_q decreases, but the tools (J_a qdot) do not move. Eq. 11's coupled mode instead moves
+// the tools, as one rigid body. Every joint, both sides, at a well-conditioned pose.
+TEST(TaskControl, ClosedChainJointLimitRepulsionStaysInTheTaskNullSpace) {
+  const DualArmModel& model = sda10();
+  TaskControlParams coupled;
+  coupled.closed_chain_limits = ClosedChainLimits::kCoupled;
+  TaskSpaceController null_space(model, TaskControlParams{});
+  TaskSpaceController eq11(model, coupled);
+  ASSERT_EQ(TaskControlParams{}.closed_chain_limits, ClosedChainLimits::kNullSpace);
+  int moved_joints = 0;
+  for (int j = 1; j < kNumJoints; ++j) {  // the arm joints (the torso moves both tools anyway)
+    for (double side : {-1.0, 1.0}) {
+      Vector15d q = model.q_home();
+      q[j] = (side > 0 ? model.upper_rad()[j] : model.lower_rad()[j]) - side * 0.05;  // 2.9 deg inside
+      KinematicsData kin;
+      forward_kinematics(model, q, kin);
+      Vector15d grad;
+      ASSERT_GT(joint_limit_potential(model, TaskControlParams{}.joint_limit_margin_rad, q, grad), 0.0);
+      TaskControlOutput out;
+      ASSERT_EQ(null_space.solve(kin, q, kin, kin.J, Vector12d::Zero(), out, true), Status::kOk);
+      const Vector15d& qdot = out.qdot_rad_s;
+      if (out.sigma_min < 0.1) continue;  // the projector is exact only without damping
+      EXPECT_LE((kin.J * qdot).norm(), 1e-6 * (1.0 + qdot.norm())) << "joint " << j << " side " << side;
+      EXPECT_LE(grad.dot(qdot), 0.0) << "joint " << j;  // rho_q does not increase
+      if (qdot.norm() > 1e-3) ++moved_joints;
+      TaskControlOutput out11;
+      ASSERT_EQ(eq11.solve(kin, q, kin, kin.J, Vector12d::Zero(), out11, true), Status::kOk);
+      EXPECT_GT((kin.J * out11.qdot_rad_s).norm(), 1e-3) << "joint " << j;  // eq. 11 moves the tools
+    }
+  }
+  EXPECT_GT(moved_joints, 10);  // the redundancy really is used
+  TaskControlParams bad;
+  bad.closed_chain_limits = static_cast<ClosedChainLimits>(7);
+  const auto err = validate(bad, model);
+  ASSERT_TRUE(err.has_value());
+  EXPECT_EQ(err->field, "control.closed_chain_limits");
+}
+
 }  // namespace
 }  // namespace dualarm::control

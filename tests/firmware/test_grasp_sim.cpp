@@ -61,13 +61,11 @@ TEST_P(SetpointObjects, FollowTheSequenceWithTheSqueezeRegulated) {
   EXPECT_TRUE(s.faults.empty());
   EXPECT_LT(s.squeeze_error_rms_n, 1.0);  // the steady-state aim
   EXPECT_LT(s.squeeze_error_max_n, 3.0);  // its transient aim is 10 N
-  // The true object against its target. The non-planar bucket rolls on its curved faces in the
-  // pads over the sequence (Release: 7.2 mm, 0.013 rad, with no slip at the contacts: slip_m below;
-  // its stick-slip is sensitive to rounding, the -O1 ASan build differs) while the pad-based
-  // estimate is on target; the others stay within 3 mm.
-  const bool bucket = GetParam() == "plastic_bucket";
-  EXPECT_LT(s.pose_error_final_m, bucket ? 2e-2 : 3e-3);
-  EXPECT_LT(s.pose_error_final_rad, bucket ? 0.03 : 0.01);
+  // The true object against its target (Release: at most 0.34 mm, 1e-4 rad). With eq. 11's coupled
+  // joint-limit repulsion instead of the null-space one, the held object was pushed off its target
+  // (the bucket 7.2 mm, 0.013 rad; under -O1 ASan more).
+  EXPECT_LT(s.pose_error_final_m, 3e-3);
+  EXPECT_LT(s.pose_error_final_rad, 0.01);
   EXPECT_LT(s.slip_m, 1e-3);
 }
 

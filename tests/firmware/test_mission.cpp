@@ -340,8 +340,8 @@ namespace {
 // `sim --scenario pick` (the Vision issue): locate, grasp and the setpoints sequence end to end.
 TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
   MissionSimOptions o;
-  // The cardboard box (and the large ball) complete; the plastic tub, the plastic bucket and the
-  // cooler end in a slip loop break (docs/vision.md, "The pick scenario").
+  // Every Table I object completes (docs/vision.md, "The pick scenario"); the widest two have their
+  // own test below.
   o.object = hostsim::built_in_object("cardboard_box");
   o.layout = hostsim::built_in_tag_layout("cardboard_box");
   o.effects.supersample = 1;
@@ -355,11 +355,31 @@ TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
   EXPECT_EQ(states_visited(s), expected);
   EXPECT_TRUE(s.faults.empty());
   // Held through the motions: well inside the paper's +-10 N band of Fig. 20 (a lost squeeze
-  // would be about 20 N rms); the setpoints scenario, grasped from the true pose, gives 2.4 N.
-  EXPECT_LT(s.squeeze_error_rms_n, 5.0);
+  // would be about 20 N rms); measured 0.27 N.
+  EXPECT_LT(s.squeeze_error_rms_n, 1.0);
   // The three waypoints are each held (6 + 7 + 6 s) after being reached.
   EXPECT_GT(s.time_in_state_s[static_cast<std::size_t>(MissionState::kReady)], 19.0);
   EXPECT_NEAR(s.weight_estimate_n, s.weight_true_n, 0.1 * s.weight_true_n);
+}
+
+// The two widest objects take the last waypoint (25 deg about the vertical, 6 cm right and down)
+// with a wrist joint inside its limit margin. With eq. 11's coupled joint-limit repulsion the held
+// object was pushed 2.4 cm off that waypoint onto the table and slipped (a slip loop break at
+// 50.3 / 50.7 s); the null-space repulsion (ClosedChainLimits::kNullSpace) holds it. Ground-truth
+// vision: the cameras are not what this tests.
+TEST(MissionPick, TheWidestObjectsHoldTheLastWaypointNearAJointLimit) {
+  for (const char* name : {"plastic_tub", "plastic_bucket"}) {
+    MissionSimOptions o;
+    o.object = hostsim::built_in_object(name);
+    o.layout = hostsim::built_in_tag_layout(name);
+    o.pick = true;
+    o.ground_truth_vision = true;
+    const MissionSummary s = run_mission_sim(sda10(), o);
+    EXPECT_EQ(s.status, "completed") << name << ": " << s.final_state << " " << s.cause;
+    EXPECT_TRUE(s.faults.empty()) << name;
+    EXPECT_LT(s.squeeze_error_rms_n, 1.0) << name;
+    EXPECT_GT(s.time_in_state_s[static_cast<std::size_t>(MissionState::kReady)], 19.0) << name;
+  }
 }
 
 }  // namespace

@@ -27,6 +27,7 @@
 
 #include <Eigen/Cholesky>
 
+#include <cstdint>
 #include <numbers>
 #include <optional>
 
@@ -44,6 +45,20 @@ struct VirtualWall {
 
 inline constexpr int kMaxWalls = 8;
 
+/// How the joint-limit repulsion acts while the tools hold an object (solve(..., closed_chain)).
+enum class ClosedChainLimits : std::uint8_t {
+  /// Beyond the paper (the default): the repulsion projected into the null space of the task,
+  /// (I - J_a^+ J_a) grad rho_q with eq. 3's damped J_a^+, so it uses the arms' redundancy and does
+  /// not move the tools (to first order; exactly as the damping vanishes). A descent direction of
+  /// rho_q (the projector is symmetric positive semi-definite). Where the task itself drives a joint
+  /// into its margin the repulsion gives way and the position box holds the limit.
+  kNullSpace = 0,
+  /// Eq. 11 (coupled_joint_potential): each arm's repulsion carried across the grasp as a rigid
+  /// motion of both tools. It moves the held object: in `--scenario pick` it pushed the two widest
+  /// objects 2.4 cm off their last waypoint and onto the table (docs/grasping.md).
+  kCoupled,
+};
+
 /// Parameters of TaskSpaceController; defaults are the ones `dualarm sim` uses.
 struct TaskControlParams {
   double period_s = 0.002;                                 ///< cycle period [s]
@@ -57,6 +72,7 @@ struct TaskControlParams {
   double joint_limit_margin_rad = 10.0 * std::numbers::pi / 180.0;      ///< rho_q starts this far inside
   double gamma_q_1_s = 2.0;                                ///< joint-limit potential gain [1/s]
   double gamma_p_1_s = 2.0;                                ///< wall potential gain [1/s]
+  ClosedChainLimits closed_chain_limits = ClosedChainLimits::kNullSpace;  ///< joint limits while holding
   std::array<VirtualWall, kMaxWalls> walls{};              ///< the first `num_walls` are active
   int num_walls = 0;
 };
@@ -120,8 +136,9 @@ class TaskSpaceController {
   /// terms) - gamma_q grad rho_q, then the velocity, wall and position limits as in step().
   /// @param Ja  J with the representation Jacobians applied to its rotation rows
   /// @param rhs K e-like 12-vector in J_a's row space: minus the desired task velocity
-  /// @param closed_chain the tools hold an object: the joint-limit repulsion is coupled across the
-  ///        grasp (eq. 11, coupled_joint_potential) instead of acting on each arm alone
+  /// @param closed_chain the tools hold an object: the joint-limit repulsion acts as
+  ///        params().closed_chain_limits says (null space of the task, or eq. 11's coupling)
+  ///        instead of on each arm alone
   /// @note Real-time safe: no allocation, no locks, no throw.
   [[nodiscard]] Status solve(const KinematicsData& kin, const Vector15d& q_cmd, const KinematicsData& kin_cmd,
                              const Matrix12x15d& Ja, const Vector12d& rhs, TaskControlOutput& out,
