@@ -142,6 +142,20 @@ void servo_rhs(const KinematicsData& kin, const Transform& X_BO_estimate, const 
   }
 }
 
+Transform two_plane_object_pose(const Transform& X_BO_roll, const Vector3d& p_BP0, const Vector3d& p_BP1,
+                                const Vector3d& p_OP0, const Vector3d& p_OP1) noexcept {
+  const Vector3d d_B = p_BP1 - p_BP0;
+  const Vector3d d_roll = X_BO_roll.R * (p_OP1 - p_OP0);
+  if (!d_B.allFinite() || !d_roll.allFinite() || !X_BO_roll.R.allFinite() || d_B.norm() < 1e-3 ||
+      d_roll.norm() < 1e-3)
+    return X_BO_roll;
+  const Eigen::Quaterniond q_align = Eigen::Quaterniond::FromTwoVectors(d_roll, d_B);
+  Transform X;
+  X.R = q_align.toRotationMatrix() * X_BO_roll.R;
+  X.p = 0.5 * (p_BP0 + p_BP1) - X.R * (0.5 * (p_OP0 + p_OP1));
+  return X;
+}
+
 void ObjectPoseFilter::update(const Transform& X_BO_measured) noexcept {
   if (!X_BO_measured.R.allFinite() || !X_BO_measured.p.allFinite()) return;
   if (count_ == 0) {

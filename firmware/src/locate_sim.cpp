@@ -81,7 +81,15 @@ void LocateCycle::use(const vision::VisionResult& r) noexcept {
     const vision::PlaneResult& p = r.planes[i];
     if (!p.valid || p.num_votes < gate_.min_votes || p.confidence < gate_.min_confidence) continue;
     if (!p.X_CP.R.allFinite() || !p.X_CP.p.allFinite()) continue;  // never into the estimate (nor the targets)
-    filter_.update(vision::object_in_base(X_BF, model_.X_FC(arm), p.X_CP, X_OP_[i]));
+    const Transform X_BP = X_BF * model_.X_FC(arm) * p.X_CP;
+    p_BP_latest_[i] = X_BP.p;
+    plane_seen_[i] = true;
+    const Transform X_BO_plane = X_BP * X_OP_[i].inverse();  // vision::object_in_base()
+    // Both contact planes seen: their centres fix the rotation across the squeeze axis.
+    const bool both = num_planes_ >= 2 && plane_seen_[0] && plane_seen_[1];
+    filter_.update(both ? control::two_plane_object_pose(X_BO_plane, p_BP_latest_[0], p_BP_latest_[1], X_OP_[0].p,
+                                                         X_OP_[1].p)
+                        : X_BO_plane);
     ++measurements_;
   }
 }

@@ -212,5 +212,41 @@ TEST(VisualServo, PoseFilterTakesTheFirstAndBlendsTheRest) {
   EXPECT_EQ(f.count(), 2U);
 }
 
+
+// Two planes: from exact plane centres and a rotation that is right only about the plane-to-plane
+// axis (the roll), the true pose comes back exactly; the roll is kept; a depth error (along the axis)
+// moves only the position, by half of it, and tilts nothing; degenerate input returns the input.
+TEST(VisualServo, TwoPlanePoseRecoversTheRotationAcrossTheAxisFromTheCentres) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vector3d p_OP0(0.0, 0.167, 0.0), p_OP1(0.0, -0.167, 0.0);
+  const Vector3d axis_O = (p_OP1 - p_OP0).normalized();
+  for (int trial = 0; trial < 200; ++trial) {
+    const Transform X_BO{servo_random_rotation(rng), Vector3d(0.5 + 0.1 * u(rng), 0.1 * u(rng), 1.0 + 0.1 * u(rng))};
+    const Vector3d p_BP0 = X_BO * p_OP0, p_BP1 = X_BO * p_OP1;
+    // Wrong by up to 0.05 rad about two axes across the squeeze axis, right about the axis itself.
+    Vector3d w = 0.05 * Vector3d(u(rng), u(rng), u(rng));
+    w -= axis_O * axis_O.dot(w);
+    const Transform X_roll{X_BO.R * Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix(),
+                           X_BO.p + Vector3d(0.002, -0.001, 0.003)};
+    const Transform X = two_plane_object_pose(X_roll, p_BP0, p_BP1, p_OP0, p_OP1);
+    EXPECT_LT(rotation_angle_between(X.R, X_BO.R), 2e-7) << trial;  // acos' resolution near 0
+    EXPECT_LT((X.p - X_BO.p).norm(), 1e-12) << trial;
+    // A roll error about the axis is kept as it is.
+    const Transform X_rolled{X_BO.R * Eigen::AngleAxisd(0.03, axis_O).toRotationMatrix(), X_BO.p};
+    EXPECT_NEAR(rotation_angle_between(two_plane_object_pose(X_rolled, p_BP0, p_BP1, p_OP0, p_OP1).R, X_BO.R), 0.03, 1e-9);
+    // 2 mm of depth error on plane 1 (along the axis): the position moves by 1 mm, no tilt.
+    const Vector3d axis_B = X_BO.R * axis_O;
+    const Transform X_depth = two_plane_object_pose(X_BO, p_BP0, p_BP1 + 0.002 * axis_B, p_OP0, p_OP1);
+    EXPECT_LT(rotation_angle_between(X_depth.R, X_BO.R), 2e-7);
+    EXPECT_NEAR((X_depth.p - X_BO.p).norm(), 0.001, 1e-12);
+  }
+  const Transform X_in{Matrix3d::Identity(), Vector3d(1, 2, 3)};
+  const Transform same = two_plane_object_pose(X_in, Vector3d::Zero(), Vector3d(0.0005, 0, 0), p_OP0, p_OP1);
+  EXPECT_EQ(same.p, X_in.p);
+  const Transform nan_in = two_plane_object_pose(X_in, Vector3d(std::nan(""), 0, 0), Vector3d::Zero(), p_OP0, p_OP1);
+  EXPECT_EQ(nan_in.p, X_in.p);
+}
+
 }  // namespace
 }  // namespace dualarm::control

@@ -83,6 +83,25 @@ TEST_P(LocateEveryObject, AlignsAtRandomReachablePlacements) {
 INSTANTIATE_TEST_SUITE_P(TableI, LocateEveryObject,
                          ::testing::Values("cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"));
 
+// The large ball's two placements that did not align while the object was placed from one plane at
+// a time (seeds 1012 and 1014 of the sweep: the estimate 1.0-1.2 mm and 0.007-0.008 rad off, the left
+// pad 2.25 / 2.61 mm off for the whole run). With both planes' centres fixing the rotation across
+// the squeeze axis (two_plane_object_pose) the estimate is within 0.1 mm and both align.
+TEST(Locate, TheLargeBallsHardestPlacementsAlignWithTheTwoPlaneEstimate) {
+#if defined(DUALARM_SANITIZE)
+  GTEST_SKIP() << "Release only (CI time): under the sanitizers LocateEveryObject runs the same cycle";
+#endif
+  const control::DualArmModel model(control::sda10_params());
+  for (const std::uint64_t seed : {1012U, 1014U}) {
+    const LocateSimSummary s = run(model, "large_ball", seed);
+    EXPECT_EQ(s.status, "aligned") << seed;
+    EXPECT_LT(s.aligned_after_s, 8.0) << seed;
+    EXPECT_LT(s.estimate_err_m, 3e-4) << seed;
+    EXPECT_LT(s.estimate_err_rad, 2e-3) << seed;
+    for (const auto& a : s.arms) EXPECT_LE(a.pos_err_m, 0.002) << seed;
+  }
+}
+
 // Placements whose tag planes are out of the cameras' view from the observation pose (outside
 // the random range of the sweep): the cardboard box at (0.69, 0, 0.97) and (0.57, 0, 0.90) m. No
 // plane is accepted at first, so the tools search (LocateSearch) until one is, then align as

@@ -108,6 +108,18 @@ void servo_rhs(const KinematicsData& kin, const Transform& X_BO_estimate, const 
                const VisualServoParams& params, const Eigen::Vector2d& half_fov, const Vector12d& gains,
                const Vector12d& error_limits, Matrix12x15d& Ja, Vector12d& rhs, ServoTerms& terms) noexcept;
 
+/// The object pose from two contact planes seen at once (beyond the paper, which places the object
+/// from one plane's tags): X_BO_roll's rotation turned by the smallest rotation that takes the
+/// object's plane-to-plane vector R (p_OP1 - p_OP0) onto the measured p_BP1 - p_BP0, and the
+/// position that puts the planes' midpoint where it was measured. Each wrist camera sees its
+/// plane nearly face-on, so a plane's position error is mostly depth, along that vector, and its
+/// lateral error is small; two planes ~0.3 m apart then give the two rotations across the squeeze
+/// axis far better than one plane's normal (the roll about the axis stays X_BO_roll's). Returns
+/// X_BO_roll unchanged if either vector is shorter than 1 mm or a number is not finite.
+/// @note Real-time safe: no allocation, no locks, no throw.
+[[nodiscard]] Transform two_plane_object_pose(const Transform& X_BO_roll, const Vector3d& p_BP0, const Vector3d& p_BP1,
+                                              const Vector3d& p_OP0, const Vector3d& p_OP1) noexcept;
+
 /// A static object's pose estimate from a stream of camera measurements: the first accepted
 /// measurement is taken as it is, later ones are blended in with weight `alpha` (position linearly,
 /// rotation by quaternion slerp). Fixed size. @note Real-time safe.

@@ -120,6 +120,9 @@ class LocateCycle {
   std::array<Eigen::Vector2d, control::kNumArms> half_fov_{};
   std::array<control::Transform, kLocateMaxPlanes> X_OP_{};
   std::size_t num_planes_ = 0;
+  /// The latest accepted centre of each plane in B (two_plane_object_pose() needs planes 0 and 1).
+  std::array<control::Vector3d, kLocateMaxPlanes> p_BP_latest_{};
+  std::array<bool, kLocateMaxPlanes> plane_seen_{};
   std::array<vision::ResultReader, control::kNumArms> readers_;
   vision::FlangePoseHistory<256> history_;
   control::ObjectPoseFilter filter_;
