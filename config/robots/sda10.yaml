@@ -111,3 +111,8 @@ tool:  # contact pad in the flange frame
 camera:  # camera optical frame (z forward, x right, y down) in the flange frame
   left: {position: [0.07, 0, 0], rpy_deg: [0, -10, 0]}
   right: {position: [0.07, 0, 0], rpy_deg: [0, -10, 0]}
+# Wrist cameras: pinhole intrinsics [px] (pixel centres at integers, OpenCV's convention) and
+# OpenCV's distortion k1 k2 p1 p2 k3. 640 x 480 with f = 550 px: 60.4 x 47.1 deg field of view.
+camera_intrinsics:
+  left: {image_px: [640, 480], focal_px: [550, 550], principal_px: [319.5, 239.5], distortion: [0, 0, 0, 0, 0]}
+  right: {image_px: [640, 480], focal_px: [550, 550], principal_px: [319.5, 239.5], distortion: [0, 0, 0, 0, 0]}

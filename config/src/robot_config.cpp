@@ -428,7 +428,7 @@ ConfigLoadError::ConfigLoadError(std::string file, std::string field, std::strin
 RobotModelParams parse_robot_yaml(const std::string& text, const std::string& file_name_for_errors) {
   Parser p(file_name_for_errors);
   const YAML::Node root = p.load(text);
-  p.expect_map(root, "", {"name", "joints", "home_deg", "flange", "tool", "camera"});
+  p.expect_map(root, "", {"name", "joints", "home_deg", "flange", "tool", "camera", "camera_intrinsics"});
 
   RobotModelParams params;
   params.name = p.text(p.require(root, "", "name"), "name");
@@ -462,6 +462,31 @@ RobotModelParams parse_robot_yaml(const std::string& text, const std::string& fi
   params.X_BF0 = pose_pair(p, p.require(root, "", "flange"), "flange");
   params.X_FT = pose_pair(p, p.require(root, "", "tool"), "tool");
   params.X_FC = pose_pair(p, p.require(root, "", "camera"), "camera");
+  // Optional: without it both wrist cameras are control::default_wrist_camera().
+  if (const YAML::Node K = root["camera_intrinsics"]; K.IsDefined()) {
+    p.expect_map(K, "camera_intrinsics", {"left", "right"});
+    for (Arm arm : kArms) {
+      const std::string path = child("camera_intrinsics", control::arm_name(arm));
+      const YAML::Node side = p.require(K, "camera_intrinsics", control::arm_name(arm));
+      p.expect_map(side, path, {"image_px", "focal_px", "principal_px", "distortion"});
+      control::CameraIntrinsics& out = params.camera_intrinsics[static_cast<std::size_t>(control::arm_index(arm))];
+      const std::string image_field = child(path, "image_px");
+      const YAML::Node image_node = p.require(side, path, "image_px");
+      const auto image = p.numbers<2>(image_node, image_field);
+      for (double v : image)
+        if (v != std::floor(v) || v < 16.0 || v > 8192.0)
+          p.fail(image_field, "width and height must be whole numbers of pixels, 16..8192", image_node.Mark());
+      out.width_px = static_cast<int>(image[0]);
+      out.height_px = static_cast<int>(image[1]);
+      const auto focal = p.numbers<2>(p.require(side, path, "focal_px"), child(path, "focal_px"));
+      out.fx_px = focal[0];
+      out.fy_px = focal[1];
+      const auto principal = p.numbers<2>(p.require(side, path, "principal_px"), child(path, "principal_px"));
+      out.cx_px = principal[0];
+      out.cy_px = principal[1];
+      out.distortion = p.numbers<5>(p.require(side, path, "distortion"), child(path, "distortion"));
+    }
+  }
 
   if (const auto error = control::validate(params)) {
     const std::string field = p.yaml_field(error->field);
@@ -513,6 +538,19 @@ std::string robot_to_yaml(const RobotModelParams& params) {
     for (Arm arm : kArms)
       out << "  " << control::arm_name(arm) << ": "
           << format_pose((*poses)[static_cast<std::size_t>(control::arm_index(arm))]) << "\n";
+  }
+  out << "camera_intrinsics:  # pinhole [px], pixel centres at integers; distortion k1 k2 p1 p2 k3 (OpenCV)\n";
+  for (Arm arm : kArms) {
+    const control::CameraIntrinsics& K = params.camera_intrinsics[static_cast<std::size_t>(control::arm_index(arm))];
+    out << "  " << control::arm_name(arm) << ": {image_px: "
+        << format_list({format_shortest(K.width_px), format_shortest(K.height_px)})
+        << ", focal_px: " << format_list({format_shortest(K.fx_px), format_shortest(K.fy_px)})
+        << ", principal_px: " << format_list({format_shortest(K.cx_px), format_shortest(K.cy_px)})
+        << ", distortion: "
+        << format_list({format_shortest(K.distortion[0]), format_shortest(K.distortion[1]),
+                        format_shortest(K.distortion[2]), format_shortest(K.distortion[3]),
+                        format_shortest(K.distortion[4])})
+        << "}\n";
   }
   return out.str();
 }

@@ -52,6 +52,17 @@ std::optional<ConfigError> validate(const RobotModelParams& params) {
     if (auto e = check_transform(params.X_BF0[a], "flange." + side)) return e;
     if (auto e = check_transform(params.X_FT[a], "tool." + side)) return e;
     if (auto e = check_transform(params.X_FC[a], "camera." + side)) return e;
+    const CameraIntrinsics& K = params.camera_intrinsics[a];
+    const std::string c = "camera_intrinsics." + side;
+    if (K.width_px < 16 || K.height_px < 16 || K.width_px > 8192 || K.height_px > 8192)
+      return ConfigError{c + ".image_px", "width and height must be 16..8192 px"};
+    if (!std::isfinite(K.fx_px) || !std::isfinite(K.fy_px) || !(K.fx_px > 0.0) || !(K.fy_px > 0.0))
+      return ConfigError{c + ".focal_px", "focal lengths must be positive and finite [px]"};
+    if (!std::isfinite(K.cx_px) || !std::isfinite(K.cy_px) || K.cx_px < -0.5 || K.cy_px < -0.5 ||
+        K.cx_px > K.width_px - 0.5 || K.cy_px > K.height_px - 0.5)
+      return ConfigError{c + ".principal_px", "the principal point must lie inside the image [px]"};
+    for (double d : K.distortion)
+      if (!std::isfinite(d)) return ConfigError{c + ".distortion", "coefficients must be finite"};
   }
   return std::nullopt;
 }

@@ -199,6 +199,8 @@ nlohmann::json to_json(const LocateSimSummary& s) {
                       {"object_position_m", {s.X_BO_true.p.x(), s.X_BO_true.p.y(), s.X_BO_true.p.z()}},
                       {"estimate_error_mm", s.estimate_err_m * 1e3},
                       {"estimate_error_rad", s.estimate_err_rad},
+                      {"camera_image_px", {{"left", {s.camera_intrinsics[0].width_px, s.camera_intrinsics[0].height_px}},
+                                           {"right", {s.camera_intrinsics[1].width_px, s.camera_intrinsics[1].height_px}}}},
                       {"vision_rate_hz", s.vision_rate_hz},
                       {"vision_latency_ms", s.vision_latency_ms},
                       {"vision_wall_ms_per_frame", s.processing_ms_mean},

@@ -257,13 +257,14 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
   const control::Vector15d q0 = observation_pose(model, o.back_m);
   hostsim::SimulatedRobot robot(model, plant, q0);
 
-  const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  const std::array<control::CameraIntrinsics, control::kNumArms> K{model.camera_intrinsics(Arm::kLeft),
+                                                                   model.camera_intrinsics(Arm::kRight)};
   // The camera's frame period must not exceed the publishing period (one frame per publish).
   const double publish_hz = 1.0 / (plant.period_s * o.frame_cycles);
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, control::kNumArms> cameras;
   std::array<std::unique_ptr<vision::CameraPipeline>, control::kNumArms> pipelines;
   for (Arm arm : kArms) {
-    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K, o.layout, o.effects, o.seed * 2 + idx(arm),
+    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects, o.seed * 2 + idx(arm),
                                                                    publish_hz * 1.01);
     vision::PipelineParams pp;
     pp.arm = arm;
@@ -272,7 +273,7 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
   }
   control::TaskControlParams cp;
   cp.period_s = plant.period_s;
-  LocateCycle cycle(model, robot, o.layout, object, o.servo, cp, {K, K}, o.gate);
+  LocateCycle cycle(model, robot, o.layout, object, o.servo, cp, K, o.gate);
   if (!cycle.initialize()) throw std::runtime_error("locate: no valid measurement from the simulated robot");
   std::array<vision::ResultQueue, control::kNumArms> to_cycle;
   std::array<DelayLine<vision::VisionResult, 16, &vision::VisionResult::t_capture_ns>, control::kNumArms> delay;
@@ -361,6 +362,7 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
     s.estimate_err_m = (cycle.filter().estimate().p - X_BO.p).norm();
     s.estimate_err_rad = control::rotation_angle_between(cycle.filter().estimate().R, X_BO.R);
   }
+  for (Arm arm : kArms) s.camera_intrinsics[idx(arm)] = cameras[idx(arm)]->intrinsics();
   s.frames = published;
   s.measurements = cycle.measurements();
   s.search_legs = cycle.search_legs();

@@ -374,12 +374,13 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
 
   // Vision: one simulated camera and one pipeline per wrist (as the locate scenario); with
   // ground-truth vision the cameras only say what they would see, and there are no pipelines.
-  const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  const std::array<control::CameraIntrinsics, control::kNumArms> K{model.camera_intrinsics(Arm::kLeft),
+                                                                   model.camera_intrinsics(Arm::kRight)};
   const double publish_hz = 1.0 / (wp.plant.period_s * o.frame_cycles);
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, control::kNumArms> cameras;
   std::array<std::unique_ptr<vision::CameraPipeline>, control::kNumArms> pipelines;
   for (Arm arm : kArms) {
-    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K, o.layout, o.effects, o.seed * 2 + idx(arm), publish_hz * 1.01);
+    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects, o.seed * 2 + idx(arm), publish_hz * 1.01);
     vision::PipelineParams pp;
     pp.arm = arm;
     pp.idle_sleep_ns = 200'000;
@@ -392,7 +393,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   std::unique_ptr<TelemetryLogger> logger;
   if (!o.log_path.empty()) logger = std::make_unique<TelemetryLogger>(*ring, o.log_path);
   auto cycle = std::make_unique<MissionCycle>(model, world, world, o.layout, servo_obj, o.servo, copt,
-                                              std::array<control::CameraIntrinsics, 2>{K, K}, mp,
+                                              K, mp,
                                               logger ? ring.get() : nullptr, o.gate);
   if (!cycle->initialize()) throw std::runtime_error("mission: the simulated robot gave no measurement");
 

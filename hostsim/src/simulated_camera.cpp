@@ -138,16 +138,7 @@ struct SimulatedCamera::Impl {
   std::vector<std::vector<PlanePoint>> line_above, line_below;
 };
 
-control::CameraIntrinsics default_wrist_camera_intrinsics() {
-  control::CameraIntrinsics K;
-  K.width_px = 640;
-  K.height_px = 480;
-  K.fx_px = 550.0;
-  K.fy_px = 550.0;
-  K.cx_px = 319.5;
-  K.cy_px = 239.5;
-  return K;
-}
+control::CameraIntrinsics default_wrist_camera_intrinsics() { return control::default_wrist_camera(); }
 
 SimulatedCamera::SimulatedCamera(const control::CameraIntrinsics& intrinsics, const control::TagLayout& layout,
                                  const CameraEffects& effects, std::uint64_t seed, double rate_hz)

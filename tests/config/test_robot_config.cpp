@@ -68,6 +68,14 @@ void expect_params_near(const RobotModelParams& a, const RobotModelParams& b, do
     EXPECT_LE(max_abs(a.X_BF0[k].R - b.X_BF0[k].R), tol_rotation);
     EXPECT_LE(max_abs(a.X_FT[k].R - b.X_FT[k].R), tol_rotation);
     EXPECT_LE(max_abs(a.X_FC[k].R - b.X_FC[k].R), tol_rotation);
+    const control::CameraIntrinsics &Ka = a.camera_intrinsics[k], &Kb = b.camera_intrinsics[k];
+    EXPECT_EQ(Ka.width_px, Kb.width_px);
+    EXPECT_EQ(Ka.height_px, Kb.height_px);
+    EXPECT_LE(std::abs(Ka.fx_px - Kb.fx_px), tol_scalar);
+    EXPECT_LE(std::abs(Ka.fy_px - Kb.fy_px), tol_scalar);
+    EXPECT_LE(std::abs(Ka.cx_px - Kb.cx_px), tol_scalar);
+    EXPECT_LE(std::abs(Ka.cy_px - Kb.cy_px), tol_scalar);
+    for (std::size_t i = 0; i < 5; ++i) EXPECT_LE(std::abs(Ka.distortion[i] - Kb.distortion[i]), tol_scalar);
   }
 }
 
@@ -292,7 +300,48 @@ const std::vector<BadCase> kBadRobotCases = {
     {"BothRotations",
      {"tool:", "rpy_deg: [0, 0, 0]", "rpy_deg: [0, 0, 0], quaternion_wxyz: [1, 0, 0, 0]", ""},
      "tool.left", "not both"},
+    // Camera intrinsics (the writer puts left first).
+    {"IntrinsicsFractionalImage", {"camera_intrinsics:", "image_px: [640, 480]", "image_px: [640.5, 480]", ""},
+     "camera_intrinsics.left.image_px", "whole"},
+    {"IntrinsicsTinyImage", {"camera_intrinsics:", "image_px: [640, 480]", "image_px: [8, 480]", ""},
+     "camera_intrinsics.left.image_px", "16..8192"},
+    {"IntrinsicsZeroFocal", {"camera_intrinsics:", "focal_px: [550, 550]", "focal_px: [0, 550]", ""},
+     "camera_intrinsics.left.focal_px", "positive"},
+    {"IntrinsicsPrincipalOutside",
+     {"camera_intrinsics:", "principal_px: [319.5, 239.5]", "principal_px: [700, 239.5]", ""},
+     "camera_intrinsics.left.principal_px", "inside"},
+    {"IntrinsicsFourDistortion",
+     {"camera_intrinsics:", "distortion: [0, 0, 0, 0, 0]", "distortion: [0, 0, 0, 0]", ""},
+     "camera_intrinsics.left.distortion", "5 numbers"},
+    {"IntrinsicsUnknownKey", {"camera_intrinsics:", "focal_px:", "focal:", ""}, "camera_intrinsics.left.focal",
+     "unknown"},
+    {"IntrinsicsMissingSide", {"camera_intrinsics:", "  right: {", "  centre: {", ""},
+     "camera_intrinsics.centre", "unknown"},
 };
+
+// The camera intrinsics are optional: a robot file without them gets the default wrist camera;
+// given, they are read as written (both arms may differ).
+TEST(RobotYaml, CameraIntrinsicsAreOptionalAndPerArm) {
+  std::string text = robot_to_yaml(control::sda10_params());
+  const auto at = text.find("camera_intrinsics:");
+  ASSERT_NE(at, std::string::npos);
+  const RobotModelParams without = parse_robot_yaml(text.substr(0, at), "no_intrinsics.yaml");
+  for (const auto& K : without.camera_intrinsics) {
+    EXPECT_EQ(K.width_px, 640);
+    EXPECT_EQ(K.fx_px, 550.0);
+  }
+  control::RobotModelParams p = control::sda10_params();
+  p.camera_intrinsics[1].width_px = 1280;
+  p.camera_intrinsics[1].height_px = 720;
+  p.camera_intrinsics[1].fx_px = 910.25;
+  p.camera_intrinsics[1].cx_px = 640.5;
+  p.camera_intrinsics[1].distortion = {-0.1, 0.02, 0.001, -0.002, 0.0};
+  const RobotModelParams back = parse_robot_yaml(robot_to_yaml(p), "per_arm.yaml");
+  expect_params_near(back, p, 0.0, 1e-14);
+  EXPECT_EQ(back.camera_intrinsics[0].width_px, 640);
+  EXPECT_EQ(back.camera_intrinsics[1].width_px, 1280);
+  EXPECT_EQ(control::DualArmModel(back).camera_intrinsics(Arm::kRight).fx_px, 910.25);
+}
 
 class BadRobotYaml : public ::testing::TestWithParam<BadCase> {};
 

@@ -102,6 +102,33 @@ TEST(Locate, TheLargeBallsHardestPlacementsAlignWithTheTwoPlaneEstimate) {
   }
 }
 
+// The wrist cameras are the robot config's (camera_intrinsics): a robot whose right camera has
+// 1.5x the resolution (960 x 720, f = 825 px) and a little distortion still aligns, so renderer,
+// pipeline and servo all use the configured intrinsics (one of them on the defaults would place
+// the object wrong by the scale of the image).
+TEST(Locate, UsesTheRobotConfigsCameraIntrinsics) {
+#if defined(DUALARM_SANITIZE)
+  GTEST_SKIP() << "Release only (CI time): a locate run with a 960 x 720 camera";
+#endif
+  control::RobotModelParams params = control::sda10_params();
+  control::CameraIntrinsics& K = params.camera_intrinsics[1];
+  K.width_px = 960;
+  K.height_px = 720;
+  K.fx_px = K.fy_px = 825.0;
+  K.cx_px = 479.5;
+  K.cy_px = 359.5;
+  K.distortion = {-0.05, 0.01, 0.0, 0.0, 0.0};
+  const control::DualArmModel model(params);
+  const LocateSimSummary s = run(model, "cardboard_box", 1000);
+  EXPECT_EQ(s.camera_intrinsics[1].width_px, 960);  // rendered with the configured camera
+  EXPECT_EQ(s.camera_intrinsics[1].fx_px, 825.0);
+  EXPECT_EQ(s.camera_intrinsics[1].distortion[0], -0.05);
+  EXPECT_EQ(s.camera_intrinsics[0].width_px, 640);
+  EXPECT_EQ(s.status, "aligned");
+  EXPECT_LT(s.estimate_err_m, 5e-4);
+  for (const auto& a : s.arms) EXPECT_LE(a.pos_err_m, 0.002);
+}
+
 // Placements whose tag planes are out of the cameras' view from the observation pose (outside
 // the random range of the sweep): the cardboard box at (0.69, 0, 0.97) and (0.57, 0, 0.90) m. No
 // plane is accepted at first, so the tools search (LocateSearch) until one is, then align as

@@ -35,6 +35,19 @@ struct CameraIntrinsics {
   std::array<double, 5> distortion{};
 };
 
+/// The built-in SDA10's wrist camera (the robot model's default, docs/robot-model.md): 640 x 480,
+/// f = 550 px (60.4 x 47.1 deg field of view), principal point at the image centre, no distortion.
+[[nodiscard]] inline CameraIntrinsics default_wrist_camera() noexcept {
+  CameraIntrinsics K;
+  K.width_px = 640;
+  K.height_px = 480;
+  K.fx_px = 550.0;
+  K.fy_px = 550.0;
+  K.cx_px = 319.5;
+  K.cy_px = 239.5;
+  return K;
+}
+
 /// Where a camera sits: its optical frame C in the flange frame F of one arm.
 struct CameraMount {
   Arm arm = Arm::kLeft;

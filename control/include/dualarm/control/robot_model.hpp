@@ -7,6 +7,7 @@
 /// Then X_BF(q) = exp(h_1^ q_1) ... exp(h_8^ q_8) X_BF0 along each 8-joint chain (torso + arm).
 /// docs/robot-model.md states the built-in SDA10's numbers and conventions.
 
+#include <dualarm/control/camera.hpp>
 #include <dualarm/control/types.hpp>
 
 #include <array>
@@ -34,6 +35,8 @@ struct RobotModelParams {
   std::array<Transform, kNumArms> X_FT{};        ///< tool (contact pad centre) in the flange frame
   std::array<Transform, kNumArms> X_FC{};        ///< camera (optical frame: z forward, x right,
                                                  ///< y down) in the flange frame
+  /// Each wrist camera's pinhole intrinsics and distortion (camera.hpp conventions).
+  std::array<CameraIntrinsics, kNumArms> camera_intrinsics{default_wrist_camera(), default_wrist_camera()};
   Vector15d q_home = Vector15d::Zero();          ///< home configuration [rad]
 };
 
@@ -46,7 +49,8 @@ struct ConfigError {
 
 /// Checks a parameter set: unit axes (|h| = 1 within 1e-6), finite numbers, ordered limits
 /// (lower < upper), positive velocity limits, proper rotations (orthonormal, det +1 within 1e-6),
-/// home configuration inside the limits.
+/// home configuration inside the limits, camera intrinsics with an image of 16..8192 px a side,
+/// positive finite focal lengths, the principal point inside the image and finite distortion.
 /// @return the first error found, or nothing when the set is valid.
 [[nodiscard]] std::optional<ConfigError> validate(const RobotModelParams& params);
 
@@ -69,6 +73,9 @@ class DualArmModel {
   const Transform& X_BF0(Arm arm) const noexcept { return X_BF0_[static_cast<std::size_t>(arm_index(arm))]; }
   const Transform& X_FT(Arm arm) const noexcept { return X_FT_[static_cast<std::size_t>(arm_index(arm))]; }
   const Transform& X_FC(Arm arm) const noexcept { return X_FC_[static_cast<std::size_t>(arm_index(arm))]; }
+  const CameraIntrinsics& camera_intrinsics(Arm arm) const noexcept {
+    return params_.camera_intrinsics[static_cast<std::size_t>(arm_index(arm))];
+  }
   const Vector15d& q_home() const noexcept { return q_home_; }
   const std::string& joint_name(int i) const noexcept { return joint_names_[static_cast<std::size_t>(i)]; }
   const RobotModelParams& params() const noexcept { return params_; }

@@ -206,6 +206,7 @@ struct LocateSimSummary {
   double aligned_after_s = -1.0;   ///< start of the settled streak, simulated [s]
   std::array<LocateArmSummary, control::kNumArms> arms{};
   double estimate_err_m = 0.0, estimate_err_rad = 0.0;  ///< final object estimate vs truth
+  std::array<control::CameraIntrinsics, control::kNumArms> camera_intrinsics{};  ///< what the cameras rendered with
   double vision_rate_hz = 0.0;     ///< results used by the cycle per second of simulated time, per camera
   double vision_latency_ms = 0.0;  ///< capture to delivery (simulated)
   double processing_ms_mean = 0.0; ///< wall time per published frame until both pipelines delivered
