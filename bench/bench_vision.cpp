@@ -34,7 +34,7 @@ constexpr std::size_t kNumFrames = 16;
 
 struct Frames {
   dc::TagLayout layout = dh::built_in_tag_layout("cardboard_box");
-  dc::CameraIntrinsics K = dh::default_wrist_camera_intrinsics();
+  dc::CameraIntrinsics K = dc::default_wrist_camera();
   std::vector<dc::GrayFrame> frames;
   std::vector<dc::Transform> X_CO;  // the views, for BM_Render
 

@@ -147,7 +147,6 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
   if (fault_ == CycleFault::kNone) {
     const Vector12d& K = controller_.gains();
     const Vector12d& e_max = controller_.error_limits();
-    control::Matrix12x15d Ja = kin_.J;
     Vector12d rhs = Vector12d::Zero();
     Status st = Status::kOk;
     if (phase_ == GraspPhase::kHold || phase_ == GraspPhase::kRelease) {
@@ -215,7 +214,7 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
       // quaternion too; the squeeze has none), so one V serves the whole right-hand side. Holding
       // the object, the Jacobian is the commanded configuration's (rigid_object_task_rhs says why).
       const control::Matrix12x15d& J = phase_ == GraspPhase::kGrasp ? kin_cmd_.J : kin_.J;
-      Ja = J;
+      control::Matrix12x15d Ja = J;
       for (Arm arm : kArms) {
         const auto a = static_cast<std::size_t>(control::arm_index(arm));
         const int r = control::task_row(arm);

@@ -46,7 +46,7 @@ struct Cell {
 
 int run_vision_sweep(const VisionSweepArgs& args) {
   const control::TagLayout layout = hostsim::built_in_tag_layout(args.object);
-  const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  const control::CameraIntrinsics K = control::default_wrist_camera();
   const control::TagPlane& plane = layout.planes[0];
   vision::DetectorParams dp;
   dp.quad_decimate = args.decimate;

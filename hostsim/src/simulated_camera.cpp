@@ -138,8 +138,6 @@ struct SimulatedCamera::Impl {
   std::vector<std::vector<PlanePoint>> line_above, line_below;
 };
 
-control::CameraIntrinsics default_wrist_camera_intrinsics() { return control::default_wrist_camera(); }
-
 SimulatedCamera::SimulatedCamera(const control::CameraIntrinsics& intrinsics, const control::TagLayout& layout,
                                  const CameraEffects& effects, std::uint64_t seed, double rate_hz)
     : K_(intrinsics), layout_(layout), seed_(seed), impl_(std::make_unique<Impl>()) {

@@ -37,7 +37,7 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   hostsim::PlantParams plant;
   plant.noise_std_rad = 1e-5;
   hostsim::SimulatedRobot robot(model, plant, firmware::observation_pose(model, 0.12));
-  const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  const control::CameraIntrinsics K = control::default_wrist_camera();
   hostsim::CameraEffects fx;
   fx.supersample = 1;  // the property is the cycle's, not the image's: the cheapest frames
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, 2> cameras;
@@ -128,7 +128,7 @@ TEST(ZeroAllocLocate, SearchWhileNoPlaneIsInView) {
   const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
   hostsim::PlantParams plant;
   hostsim::SimulatedRobot robot(model, plant, firmware::observation_pose(model, 0.12));
-  const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  const control::CameraIntrinsics K = control::default_wrist_camera();
   control::TaskControlParams cp;
   cp.period_s = plant.period_s;
   firmware::LocateCycle cycle(model, robot, layout, firmware::servo_object(model, object, layout),

@@ -49,7 +49,7 @@ TEST(ZeroAllocMission, EveryStateAndTransitionWithAllThreadsRunning) {
   mp.X_BO_home.p.z() += mp.lift_m;
   mp.table_z_m = X_BO.p.z();
 
-  const control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  const control::CameraIntrinsics K = control::default_wrist_camera();
   hostsim::CameraEffects fx;
   fx.supersample = 1;
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, 2> cameras;

@@ -48,7 +48,7 @@ TEST(ZeroAllocVision, CycleWithTheVisionPipelineRunning) {
   X_CP.p = control::Vector3d(0.0, 0.0, 0.5);
   const Transform X_BO_true = kin0.X_BC[0] * X_CP * layout.planes[0].X_OP.inverse();
 
-  hostsim::SimulatedCamera camera(hostsim::default_wrist_camera_intrinsics(), layout);
+  hostsim::SimulatedCamera camera(control::default_wrist_camera(), layout);
   vision::CameraPipeline pipeline(camera, layout, vision::PipelineParams{});
   vision::ResultReader reader(2'000'000'000);  // lockstep runs ~4x faster than the wall clock here
   vision::FlangePoseHistory<1024> history;

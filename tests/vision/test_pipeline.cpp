@@ -102,7 +102,7 @@ TEST(Composition, ObjectAndTargetInTheBaseFrame) {
   const Transform X_CP = test::view_of_plane(0.5, 20 * kDeg, 0.5);
   const Transform X_BO_true = X_BF * X_FC * X_CP * layout.planes[0].X_OP.inverse();
 
-  hostsim::SimulatedCamera camera(hostsim::default_wrist_camera_intrinsics(), layout);
+  hostsim::SimulatedCamera camera(control::default_wrist_camera(), layout);
   control::GrayFrame frame;
   frame.allocate(640, 480);
   const Transform X_BC = X_BF * X_FC;
@@ -125,7 +125,7 @@ TEST(Composition, ObjectAndTargetInTheBaseFrame) {
 // The thread: results appear in the queue with the scene's capture time and a correct pose.
 TEST(CameraPipeline, DeliversResultsThroughTheQueue) {
   const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
-  hostsim::SimulatedCamera camera(hostsim::default_wrist_camera_intrinsics(), layout);
+  hostsim::SimulatedCamera camera(control::default_wrist_camera(), layout);
   const Transform X_CP_true = test::view_of_plane(0.45, 25 * kDeg, 0.3);
   const Transform X_CO = X_CP_true * layout.planes[0].X_OP.inverse();
   PipelineParams params;

@@ -24,7 +24,7 @@ constexpr double kDeg = M_PI / 180.0;
 
 struct Rig {
   control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
-  control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  control::CameraIntrinsics K = control::default_wrist_camera();
   std::unique_ptr<SimulatedCamera> camera;
   control::GrayFrame frame;
 
@@ -106,7 +106,7 @@ TEST(Synthetic, DetectedCornersMatchTheTruthSubPixel) {
 
 // With lens distortion the renderer curves the edges; corners stay close to the true ones.
 TEST(Synthetic, CornersWithLensDistortion) {
-  control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+  control::CameraIntrinsics K = control::default_wrist_camera();
   K.distortion = {-0.12, 0.05, 0.001, -0.0005, 0.0};
   Rig rig({}, 7, &K);
   const Transform X_CO = rig.show_left_plane(test::view_of_plane(0.35, 20 * kDeg, 0.3, 0.06, 0.04));
@@ -298,7 +298,7 @@ TEST(Synthetic, WholePixelShortcutGivesTheSameFrames) {
                         Case{2, true, true, 0.12, 0.35}}) {
     hostsim::CameraEffects e;
     e.supersample = c.supersample;
-    control::CameraIntrinsics K = hostsim::default_wrist_camera_intrinsics();
+    control::CameraIntrinsics K = control::default_wrist_camera();
     if (c.distorted) {
       K.distortion[0] = -0.12;
       K.distortion[1] = 0.03;

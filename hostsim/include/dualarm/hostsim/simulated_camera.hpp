@@ -36,10 +36,6 @@ struct CameraEffects {
   double noise_sigma = 0.0;       ///< additive Gaussian read noise [grey levels]
 };
 
-/// Default intrinsics of the simulated wrist cameras: 640 x 480, fx = fy = 550 px (60 deg
-/// horizontal field of view), principal point at the image centre, no distortion.
-[[nodiscard]] control::CameraIntrinsics default_wrist_camera_intrinsics();
-
 /// What the renderer knows of one tag in one frame (for tests; never seen by the pipeline).
 struct TagTruth {
   int id = -1;
