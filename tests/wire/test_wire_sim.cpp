@@ -122,9 +122,11 @@ TEST(WireSim, ARobotThatStopsAnsweringIsDeclaredLostAfterTheTimeoutAndTheCycleHo
   const SimSummary s = run_sim(model(), o);
   EXPECT_EQ(s.fault, "link_lost");
   EXPECT_FALSE(s.converged);
-  // Declared no earlier than the timeout after the last state (the simulator's clock started a few
-  // ms before the cycle's), and not long after it.
-  EXPECT_GE(s.simulated_time_s, 2.0 + 0.2 - 0.02);
+  // Declared about the timeout after the stop and not long after it. The stop is at 2 s on the
+  // simulator's clock, which leads the cycle's by the start offset plus any lag of the cycle thread
+  // (on a loaded 2-core host: measured 24-58 ms), so the lower bound allows 0.1 s; that the loss
+  // came no earlier than the timeout is the missed-cycle count below (the 200 ms in cycles).
+  EXPECT_GE(s.simulated_time_s, 2.0 + 0.2 - 0.1);
   EXPECT_LE(s.simulated_time_s, 2.0 + 0.2 + 0.3);
   // Every cycle of the silence counts as missed except the one that declares the loss (it returns
   // kLost, drivers/src/hsc_link.cpp): at least loss_cycles - 1. (It was asserted >= 100 and held
