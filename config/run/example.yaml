@@ -79,6 +79,8 @@ realtime:
   cpu: -1                          # pin the cycle thread to this CPU (-1: no pinning); see docs/realtime.md
   enforce: true                    # refuse to cycle if a step fails (--no-rt-enforce overrides)
   lock_memory: true                # mlockall: no page faults in the cycle
+  wake_budget_p99_us: 100          # wake-latency budget (docs/realtime.md, "The budget"): dualarm doctor
+  wake_budget_max_us: 500          #   --config judges its jitter run by it; dualarm run reports against it
 
 log:
   csv: /var/log/dualarm/telemetry.csv   # the cycle's telemetry (empty or absent: none); --log overrides

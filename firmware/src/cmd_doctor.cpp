@@ -17,7 +17,8 @@ struct DoctorArgs {
   std::string root = "/";
   std::string config;  ///< a run configuration (docs/run.md): its values unless given on the command line
   bool json = false;
-  CLI::Option *priority = nullptr, *cpu = nullptr, *robot_iface = nullptr, *can_iface = nullptr;
+  CLI::Option *priority = nullptr, *cpu = nullptr, *robot_iface = nullptr, *can_iface = nullptr, *budget_p99 = nullptr,
+              *budget_max = nullptr;
 };
 
 int run(const DoctorArgs& args) {
@@ -28,6 +29,8 @@ int run(const DoctorArgs& args) {
     if (args.cpu->count() == 0) opt.cpu = c.realtime.cpu;
     if (args.robot_iface->count() == 0) opt.robot_iface = c.hsc.interface_name;
     if (args.can_iface->count() == 0 && c.ft.transport == "can") opt.can_iface = c.ft.sensors[0].interface_name;
+    if (args.budget_p99->count() == 0) opt.budget_p99_us = c.realtime.wake_budget_p99_us;
+    if (args.budget_max->count() == 0) opt.budget_max_us = c.realtime.wake_budget_max_us;
   }
   if (opt.priority < 1 || opt.priority > 99) {
     std::fprintf(stderr, "dualarm doctor: error: --priority must be in [1, 99] (got %d)\n", opt.priority);
@@ -77,8 +80,9 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
                   "system calls, uname, getrlimit, SCHED_FIFO, mlockall, interface flags, stay real)")
       ->capture_default_str();
   cmd->add_option("--config", args->config,
-                  "Take --priority, --cpu, --robot-iface and --can-iface from a `dualarm run` configuration "
-                  "(realtime.priority, realtime.cpu, robot.hsc.interface, ft.left.interface); options given here win");
+                  "Take --priority, --cpu, --robot-iface, --can-iface and the budgets from a `dualarm run` "
+                  "configuration (realtime.priority, realtime.cpu, robot.hsc.interface, ft.left.interface, "
+                  "realtime.wake_budget_p99_us, realtime.wake_budget_max_us); options given here win");
   args->priority = cmd->add_option("--priority", args->options.priority, "The cycle's SCHED_FIFO priority [1, 99]")
                        ->capture_default_str();
   args->cpu = cmd->add_option("--cpu", args->options.cpu, "The cycle CPU (default: not given, a warning)");
@@ -88,10 +92,10 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
                   "Length of the `dualarm jitter` run [s] (idle payload, --priority, --cpu); 0 skips it")
       ->capture_default_str();
   cmd->add_option("--period-us", args->options.period_us, "Period of the jitter run [us]")->capture_default_str();
-  cmd->add_option("--budget-p99-us", args->options.budget_p99_us,
+  args->budget_p99 = cmd->add_option("--budget-p99-us", args->options.budget_p99_us,
                   "Wake-latency p99 budget [us]: over it, or any missed deadline, fails")
       ->capture_default_str();
-  cmd->add_option("--budget-max-us", args->options.budget_max_us, "Wake-latency max budget [us]: over it warns")
+  args->budget_max = cmd->add_option("--budget-max-us", args->options.budget_max_us, "Wake-latency max budget [us]: over it warns")
       ->capture_default_str();
   cmd->callback([args, &ctx] { ctx.exit_code = run(*args); });
 }

@@ -815,7 +815,9 @@ ReportResult write_report(const ReportOptions& o) {
       }
       write_data_file(o.out_dir, "timing_missed.dat", "t_s cumulative_missed_deadlines", {thin(time, 1.0), thin(cum, 1.0)});
       b.data_files.push_back("timing_missed.dat");
-      Panel m{"missed deadlines (cumulative): " + num(total), "time [s]", "deadlines missed", {}, true, {}, {}};
+      // No miss: a flat zero line, and an explicit range (gnuplot warns about an empty one).
+      Panel m{"missed deadlines (cumulative): " + num(total), "time [s]", "deadlines missed", {}, true,
+              {total > 0.0 ? "set yrange [0:*]" : "set yrange [0:1]"}, {}};
       m.series.push_back({"timing_missed.dat", 1, 2, "", "steps lw 1.5 lc 7"});
       b.figure.panels.push_back(m);
       timing_json["missed_total"] = total;

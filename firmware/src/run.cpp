@@ -360,6 +360,9 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
 
   std::array<Transition, 256> transitions{};
   std::size_t n_transitions = 0;
+  // The cycle's own wake latency (wake - deadline), judged against the configured budget at the end.
+  auto wake = std::make_unique<LatencyHistogram>();
+  wake->reset();
   // The pipelines start before the robot: from the HSC connect on, every period counts.
   for (auto& p : pipelines)
     if (p) p->start();
@@ -406,6 +409,7 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
       clock.t_s = static_cast<double>(t_ns) * 1e-9;
       clock.wake_latency_us = static_cast<double>(ct.wake_latency_ns) * 1e-3;
       clock.missed = ct.missed;
+      wake->add(ct.wake_latency_ns);
       const MissionStep ms = cycle->step(clock, t_ns, pipelines[0]->results(), pipelines[1]->results(),
                                          op_pipeline->commands(), true);
       ++r.cycles;
@@ -452,6 +456,12 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     r.link_lost_states = link->counters().lost;
     r.compute_p50_us = cycle->grasp().timing().compute.percentile_us(50.0);
     r.compute_p99_us = cycle->grasp().timing().compute.percentile_us(99.0);
+    r.wake_p50_us = wake->percentile_us(50.0);
+    r.wake_p99_us = wake->percentile_us(99.0);
+    r.wake_max_us = static_cast<double>(wake->max_ns()) * 1e-3;
+    r.wake_budget_p99_us = cfg.realtime.wake_budget_p99_us;
+    r.wake_budget_max_us = cfg.realtime.wake_budget_max_us;
+    r.wake_within_budget = r.missed_deadlines == 0 && r.wake_p99_us <= r.wake_budget_p99_us && r.wake_max_us <= r.wake_budget_max_us;
     for (std::size_t i = 0; i < n_transitions; ++i) {
       const Transition& t = transitions[i];
       char buf[256];
@@ -483,6 +493,9 @@ std::string run_report_json(const RunReport& r) {
     j["telemetry_dropped"] = r.telemetry_dropped;
     j["compute_p50_us"] = r.compute_p50_us;
     j["compute_p99_us"] = r.compute_p99_us;
+    j["wake_latency_us"] = {{"p50", r.wake_p50_us}, {"p99", r.wake_p99_us}, {"max", r.wake_max_us},
+                            {"budget_p99", r.wake_budget_p99_us}, {"budget_max", r.wake_budget_max_us},
+                            {"within_budget", r.wake_within_budget}};
     j["link_stale_periods"] = r.link_stale_periods;
     j["link_lost_states"] = r.link_lost_states;
   }
@@ -508,6 +521,10 @@ std::string run_report_text(const RunReport& r) {
                 r.compute_p99_us, static_cast<unsigned long long>(r.telemetry_written),
                 static_cast<unsigned long long>(r.telemetry_dropped), static_cast<unsigned long long>(r.link_stale_periods),
                 static_cast<unsigned long long>(r.link_lost_states), r.wall_time_s);
+  s.append(buf);
+  std::snprintf(buf, sizeof buf, "  wake latency p50 %.0f us, p99 %.0f us, max %.0f us (budget p99 <= %.0f us, max <= %.0f us, no miss): %s\n",
+                r.wake_p50_us, r.wake_p99_us, r.wake_max_us, r.wake_budget_p99_us, r.wake_budget_max_us,
+                r.wake_within_budget ? "within budget" : "OVER BUDGET (this host is not fit to drive the robot: dualarm doctor, docs/realtime.md)");
   s.append(buf);
   return s;
 }

@@ -284,11 +284,18 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
 
   // realtime
   const YAML::Node rt = root["realtime"];
-  p.keys(rt, "realtime", {"priority", "cpu", "enforce", "lock_memory"});
+  p.keys(rt, "realtime", {"priority", "cpu", "enforce", "lock_memory", "wake_budget_p99_us", "wake_budget_max_us"});
   c.realtime.priority = static_cast<int>(p.integer(rt["priority"], "realtime.priority", 1, 99, 80));
   c.realtime.cpu = static_cast<int>(p.integer(rt["cpu"], "realtime.cpu", -1, 1023, -1));
   c.realtime.enforce = p.boolean(rt["enforce"], "realtime.enforce", true);
   c.realtime.lock_memory = p.boolean(rt["lock_memory"], "realtime.lock_memory", true);
+  c.realtime.wake_budget_p99_us = p.number(rt["wake_budget_p99_us"], "realtime.wake_budget_p99_us", 100.0, true);
+  c.realtime.wake_budget_max_us = p.number(rt["wake_budget_max_us"], "realtime.wake_budget_max_us", 500.0, true);
+  for (const auto& [v, f] : {std::pair{c.realtime.wake_budget_p99_us, "realtime.wake_budget_p99_us"},
+                             std::pair{c.realtime.wake_budget_max_us, "realtime.wake_budget_max_us"}})
+    if (v >= 2000.0) p.fail(f, "must be below the 2000 us cycle period (a wake that late is a missed deadline)");
+  if (c.realtime.wake_budget_max_us < c.realtime.wake_budget_p99_us)
+    p.fail("realtime.wake_budget_max_us", "below realtime.wake_budget_p99_us");
 
   // log
   const YAML::Node lg = root["log"];

@@ -15,6 +15,7 @@
 #include <dualarm/hostsim/simulated_robot.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -97,7 +98,7 @@ cameras:
   right: {device: /dev/video2, calibration: right.yaml}
 skeleton: {port: 50301, source: "10.0.0.9:7000", stale_ms: 100}
 object: {file: objects/box.yaml, tags: tags/box.yaml}
-realtime: {priority: 90, cpu: 3, enforce: false, lock_memory: false}
+realtime: {priority: 90, cpu: 3, enforce: false, lock_memory: false, wake_budget_p99_us: 50, wake_budget_max_us: 250}
 log: {csv: telemetry.csv}
 supervisor: {locate_timeout_s: 20}
 teleop: {rpy_BK_deg: [0, 0, 90], scale: 0.5}
@@ -131,6 +132,8 @@ TEST(RunConfig, AGoodFileLoadsEveryField) {
   EXPECT_EQ(c.realtime.priority, 90);
   EXPECT_EQ(c.realtime.cpu, 3);
   EXPECT_FALSE(c.realtime.enforce);
+  EXPECT_DOUBLE_EQ(c.realtime.wake_budget_p99_us, 50.0);
+  EXPECT_DOUBLE_EQ(c.realtime.wake_budget_max_us, 250.0);
   EXPECT_EQ(c.log.csv, "/etc/dualarm/telemetry.csv");
   EXPECT_DOUBLE_EQ(c.supervisor.locate_timeout_s, 20.0);
   EXPECT_DOUBLE_EQ(c.supervisor.approach_timeout_s, control::SupervisorParams{}.approach_timeout_s);
@@ -151,6 +154,8 @@ object: {name: cooler}
   EXPECT_EQ(c.realtime.priority, 80);
   EXPECT_TRUE(c.realtime.enforce);
   EXPECT_TRUE(c.realtime.lock_memory);
+  EXPECT_DOUBLE_EQ(c.realtime.wake_budget_p99_us, 100.0);  // docs/realtime.md, "The budget"
+  EXPECT_DOUBLE_EQ(c.realtime.wake_budget_max_us, 500.0);
   EXPECT_EQ(c.skeleton.port, 50300);
   EXPECT_EQ(c.hsc.link_timeout_ms, 2000);
   EXPECT_TRUE(c.log.csv.empty());
@@ -199,6 +204,10 @@ object: {name: cooler}
       {"realtime: {priority: 120}\n", "dualarm.yaml: realtime.priority: 120 out of range [1, 99]"},
       {"realtime: {enforce: maybe}\n", "dualarm.yaml: realtime.enforce: 'maybe' is not true or false"},
       {"realtime: {cpu: two}\n", "dualarm.yaml: realtime.cpu: 'two' is not an integer"},
+      {"realtime: {wake_budget_p99_us: 0}\n", "dualarm.yaml: realtime.wake_budget_p99_us: must be > 0"},
+      {"realtime: {wake_budget_max_us: 2500}\n", "dualarm.yaml: realtime.wake_budget_max_us: must be below the 2000 us cycle period"},
+      {"realtime: {wake_budget_p99_us: 200, wake_budget_max_us: 150}\n",
+       "dualarm.yaml: realtime.wake_budget_max_us: below realtime.wake_budget_p99_us"},
       {"teleop: {R_BK: [[1, 0, 0], [0, 1, 0], [0, 0, 2]]}\n", "dualarm.yaml: teleop.R_BK: not a rotation"},
       {"teleop: {R_BK: [[1, 0, 0], [0, 1, 0]]}\n", "dualarm.yaml: teleop.R_BK: expected a 3x3 matrix"},
       {"teleop: {scale: -1}\n", "dualarm.yaml: teleop.scale: must be > 0"},
@@ -454,6 +463,17 @@ TEST(Run, CyclesUntilStoppedAndWritesTheLog) {
   EXPECT_EQ(r.final_state, "locate");  // a blank camera: still looking for the object
   EXPECT_GT(r.cycles, 100u);
   EXPECT_GT(r.telemetry_written, 50u);
+  // The cycle's own wake latency, against the configured budget (the defaults here).
+  EXPECT_LE(r.wake_p50_us, r.wake_p99_us);
+  EXPECT_LE(r.wake_p99_us, r.wake_max_us + 1.0);  // p99 is a 1 us bin's upper edge
+  EXPECT_DOUBLE_EQ(r.wake_budget_p99_us, 100.0);
+  EXPECT_DOUBLE_EQ(r.wake_budget_max_us, 500.0);
+  EXPECT_EQ(r.wake_within_budget, r.missed_deadlines == 0 && r.wake_p99_us <= 100.0 && r.wake_max_us <= 500.0);
+  const auto j = nlohmann::json::parse(run_report_json(r));
+  EXPECT_DOUBLE_EQ(j["wake_latency_us"]["max"].get<double>(), r.wake_max_us);
+  EXPECT_EQ(j["wake_latency_us"]["within_budget"].get<bool>(), r.wake_within_budget);
+  EXPECT_NE(run_report_text(r).find(r.wake_within_budget ? "within budget" : "OVER BUDGET"), std::string::npos)
+      << run_report_text(r);
   std::ifstream log(o.log_override);
   std::string header;
   std::getline(log, header);
@@ -476,16 +496,20 @@ ft: {transport: can, left: {interface: vcan7}, right: {interface: vcan8}}
 cameras: {left: {device: /dev/video0, calibration: l.yaml}, right: {device: /dev/video1, calibration: r.yaml}}
 skeleton: {source: 10.0.0.9}
 object: {name: cooler}
-realtime: {priority: 71, cpu: 0}
+realtime: {priority: 71, cpu: 0, wake_budget_p99_us: 60, wake_budget_max_us: 300}
 )");
   std::string out;
   (void)run_command({"doctor", "--config", path, "--jitter-s", "0", "--json"}, &out);
   EXPECT_NE(out.find("\"priority\": 71"), std::string::npos) << out;
   EXPECT_NE(out.find("\"can_iface\": \"vcan7\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"robot_iface\": \"lo\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"budget_p99_us\": 60"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"budget_max_us\": 300"), std::string::npos) << out;
   // The command line wins.
-  (void)run_command({"doctor", "--config", path, "--priority", "60", "--jitter-s", "0", "--json"}, &out);
+  (void)run_command({"doctor", "--config", path, "--priority", "60", "--budget-max-us", "400", "--jitter-s", "0", "--json"}, &out);
   EXPECT_NE(out.find("\"priority\": 60"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"budget_max_us\": 400"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"budget_p99_us\": 60"), std::string::npos) << out;
   // A bad file: exit 2, naming it.
   EXPECT_EQ(run_command({"doctor", "--config", dir + "/none.yaml"}, &out), 2);
   EXPECT_NE(out.find("none.yaml: cannot be read"), std::string::npos) << out;

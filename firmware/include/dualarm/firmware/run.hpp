@@ -60,6 +60,10 @@ struct RunReport {
   std::vector<std::string> transitions;  ///< "t = 1.23 s locate -> approach"
   std::uint64_t cycles = 0, missed_deadlines = 0, telemetry_written = 0, telemetry_dropped = 0;
   double compute_p50_us = 0.0, compute_p99_us = 0.0, wall_time_s = 0.0;
+  /// The cycle's wake latency (wake - deadline) [us] and the configured budget (realtime.wake_budget_*);
+  /// within budget: no missed deadline, p99 and max at or below theirs.
+  double wake_p50_us = 0.0, wake_p99_us = 0.0, wake_max_us = 0.0, wake_budget_p99_us = 0.0, wake_budget_max_us = 0.0;
+  bool wake_within_budget = false;
   std::string stopped_by;           ///< signal | mission | max_time | fault
   std::uint64_t link_stale_periods = 0;  ///< periods without a new robot state (the last one repeated)
   std::uint64_t link_lost_states = 0;    ///< gaps in the robot's state sequence

@@ -76,6 +76,11 @@ struct RunRealtimeConfig {
   int cpu = -1;                   ///< CPU to pin the cycle thread to (-1: none)
   bool enforce = true;            ///< refuse to cycle when a step fails
   bool lock_memory = true;        ///< mlockall
+  /// Wake-latency budget of the cycle (docs/realtime.md, "The budget"): the p99 [us] and the
+  /// max [us] of wake - deadline. `dualarm doctor --config` judges its jitter run by them and
+  /// `dualarm run` reports its own wake latency against them at the end (a warning, not a stop).
+  double wake_budget_p99_us = 100.0;
+  double wake_budget_max_us = 500.0;
 };
 
 struct RunLogConfig {
