@@ -41,8 +41,13 @@ install(FILES ${PROJECT_SOURCE_DIR}/config/run/example.yaml
 # installs it alone.
 set(DUALARM_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE STRING
     "Where the systemd unit is installed, relative to the install prefix")
-set(DUALARM_INSTALL_BINDIR "${CMAKE_INSTALL_PREFIX}/bin")
-configure_file(${PROJECT_SOURCE_DIR}/config/systemd/dualarm.service.in
-               ${PROJECT_BINARY_DIR}/config/systemd/dualarm.service @ONLY)
-install(FILES ${PROJECT_BINARY_DIR}/config/systemd/dualarm.service
+# The unit is configured at install time, so ExecStart names the prefix it is installed under
+# (`cmake --install BUILD --prefix P` gives ExecStart=P/bin/dualarm; DESTDIR only stages).
+install(CODE "
+  set(DUALARM_INSTALL_BINDIR \"\${CMAKE_INSTALL_PREFIX}/bin\")
+  set(DUALARM_SYSTEMD_UNIT_DIR \"${DUALARM_SYSTEMD_UNIT_DIR}\")
+  configure_file(\"${PROJECT_SOURCE_DIR}/config/systemd/dualarm.service.in\"
+                 \"${PROJECT_BINARY_DIR}/config/systemd/install/dualarm.service\" @ONLY)
+" COMPONENT systemd)
+install(FILES ${PROJECT_BINARY_DIR}/config/systemd/install/dualarm.service
         DESTINATION ${DUALARM_SYSTEMD_UNIT_DIR} COMPONENT systemd)

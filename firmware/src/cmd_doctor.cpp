@@ -3,6 +3,7 @@
 #include <dualarm/firmware/doctor.hpp>
 #include <dualarm/firmware/run_config.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -28,7 +29,15 @@ int run(const DoctorArgs& args) {
     if (args.priority->count() == 0) opt.priority = c.realtime.priority;
     if (args.cpu->count() == 0) opt.cpu = c.realtime.cpu;
     if (args.robot_iface->count() == 0) opt.robot_iface = c.hsc.interface_name;
-    if (args.can_iface->count() == 0 && c.ft.transport == "can") opt.can_iface = c.ft.sensors[0].interface_name;
+    opt.config_path = args.config;
+    opt.ft_transport = c.ft.transport;
+    if (args.can_iface->count() == 0 && c.ft.transport == "can") {
+      opt.can_ifaces.clear();
+      for (const auto& sensor : c.ft.sensors)  // one bus for both wrists, or one bus each
+        if (!sensor.interface_name.empty() &&
+            std::find(opt.can_ifaces.begin(), opt.can_ifaces.end(), sensor.interface_name) == opt.can_ifaces.end())
+          opt.can_ifaces.push_back(sensor.interface_name);
+    }
     if (args.budget_p99->count() == 0) opt.budget_p99_us = c.realtime.wake_budget_p99_us;
     if (args.budget_max->count() == 0) opt.budget_max_us = c.realtime.wake_budget_max_us;
   }
@@ -72,7 +81,8 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
       "and IRQ-thread priority of the robot NIC and the CAN interface; the NIC's and CAN's state, CAN "
       "bitrate and restart-ms; a short `dualarm jitter` run against a budget. One line per check: "
       "pass / warn / fail / skip, what was found, the fix. A skip is a check that cannot be made here; "
-      "it counts as a warning only for a device you named (--robot-iface, --can-iface). "
+      "it counts as a warning only for a device you named (--robot-iface, --can-iface, or one the --config "
+      "file should name). "
       "Exit status: 0 all pass, 1 warnings only, 2 any failure (or bad input). See docs/realtime.md.");
   cmd->add_flag("--json", args->json, "Print a JSON object (settings, checks, summary, exit_status) instead of text");
   cmd->add_option("--root", args->root,
@@ -87,7 +97,9 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
                        ->capture_default_str();
   args->cpu = cmd->add_option("--cpu", args->options.cpu, "The cycle CPU (default: not given, a warning)");
   args->robot_iface = cmd->add_option("--robot-iface", args->options.robot_iface, "The network interface that faces the robot");
-  args->can_iface = cmd->add_option("--can-iface", args->options.can_iface, "The wrists' CAN interface (ATI NETCANOEM)");
+  args->can_iface = cmd->add_option("--can-iface", args->options.can_ifaces,
+                                    "The wrists' CAN interface (ATI NETCANOEM); give it twice for one bus per wrist")
+                        ->allow_extra_args(false);
   cmd->add_option("--jitter-s", args->options.jitter_s,
                   "Length of the `dualarm jitter` run [s] (idle payload, --priority, --cpu); 0 skips it")
       ->capture_default_str();

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -84,6 +85,12 @@ std::string join_cpus(const std::vector<int>& cpus) {
   return out;
 }
 
+std::string join_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out.append(out.empty() ? "" : ",").append(n);
+  return out;
+}
+
 bool has_cpu(const std::vector<int>& cpus, int cpu) { return std::binary_search(cpus.begin(), cpus.end(), cpu); }
 
 bool covers(const std::vector<int>& outer, const std::vector<int>& inner) {
@@ -102,7 +109,7 @@ CheckStatus worst(CheckStatus a, CheckStatus b) { return severity(b) > severity(
 
 CheckResult make(std::string id, CheckStatus status, std::string found, std::string fix = {},
                  bool requested = false) {
-  return CheckResult{std::move(id), status, std::move(found), std::move(fix), requested};
+  return CheckResult{std::move(id), status, std::move(found), std::move(fix), requested, {}};
 }
 
 // `key=value` of the kernel command line; nullopt if the key is absent.
@@ -118,6 +125,73 @@ std::optional<std::string> cmdline_value(const std::string& cmdline, const std::
 }
 
 std::string rlimit_text(std::uint64_t v) { return v == Rlimit::kUnlimited ? "unlimited" : std::to_string(v); }
+
+// The unit directories in systemd's order of precedence (the first that has dualarm.service
+// provides it; drop-ins from every directory's dualarm.service.d apply on top).
+constexpr std::array<const char*, 5> kUnitDirs{"/etc/systemd/system", "/run/systemd/system", "/usr/local/lib/systemd/system",
+                                               "/usr/lib/systemd/system", "/lib/systemd/system"};
+
+// The last `key=` line of one unit file (systemd: a later assignment overrides an earlier one).
+std::optional<std::string> last_assignment(const DoctorInputs& in, const std::string& file, const std::string& key) {
+  std::ifstream f(under_root(in.root, file));
+  std::optional<std::string> value;
+  std::string line;
+  while (std::getline(f, line)) {
+    const std::string t = trim(line);
+    if (t.rfind(key + "=", 0) == 0) value = trim(t.substr(key.size() + 1));
+  }
+  return value;
+}
+
+}  // namespace
+
+UnitSetting unit_setting(const DoctorInputs& in, const std::string& key) {
+  UnitSetting out;
+  for (const char* dir : kUnitDirs) {
+    const std::string unit = std::string(dir) + "/dualarm.service";
+    if (!path_exists(in, unit)) continue;
+    out.unit = unit;
+    if (auto v = last_assignment(in, unit, key)) {
+      out.value = std::move(v);
+      out.source = unit;
+    }
+    break;
+  }
+  if (out.unit.empty()) return out;  // no unit installed: its drop-ins do nothing
+  // Drop-ins: by file name across all directories (a name in an earlier directory hides the same
+  // name in a later one), applied in lexical order; the last assignment wins.
+  std::map<std::string, std::string> dropins;
+  for (const char* dir : kUnitDirs) {
+    const std::string d = std::string(dir) + "/dualarm.service.d";
+    for (const std::string& name : list_dir(in, d)) {
+      if (name.size() > 5 && name.substr(name.size() - 5) == ".conf") dropins.emplace(name, d + "/" + name);
+    }
+  }
+  for (const auto& [name, file] : dropins) {
+    if (auto v = last_assignment(in, file, key)) {
+      out.value = std::move(v);
+      out.source = file;
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> cpu_dma_latency_holders(const DoctorInputs& in) {
+  std::vector<std::string> out;
+  for (const std::string& pid : list_dir(in, "/proc")) {
+    if (!all_digits(pid)) continue;
+    for (const std::string& fd : list_dir(in, "/proc/" + pid + "/fd")) {
+      std::error_code ec;
+      const fs::path target = fs::read_symlink(under_root(in.root, "/proc/" + pid + "/fd/" + fd), ec);
+      if (ec || target != "/dev/cpu_dma_latency") continue;
+      out.push_back(pid + " (" + read_text(in, "/proc/" + pid + "/comm").value_or("?") + ")");
+      break;
+    }
+  }
+  return out;
+}
+
+namespace {
 
 // rtprio / memlock lines of limits.conf and limits.d, and the service unit's Limit* lines.
 std::string limit_sources(const DoctorInputs& in, const std::string& item, const std::string& unit_key) {
@@ -140,34 +214,18 @@ std::string limit_sources(const DoctorInputs& in, const std::string& item, const
       }
     }
   }
-  for (const std::string& unit : {std::string("/etc/systemd/system/dualarm.service"),
-                                  std::string("/usr/local/lib/systemd/system/dualarm.service"),
-                                  std::string("/lib/systemd/system/dualarm.service"),
-                                  std::string("/usr/lib/systemd/system/dualarm.service")}) {
-    std::ifstream f(under_root(in.root, unit));
-    std::string line;
-    while (std::getline(f, line)) {
-      const std::string t = trim(line);
-      if (t.rfind(unit_key + "=", 0) == 0) out.append("; ").append(unit).append(": ").append(t);
-    }
-  }
-  return out.empty() ? "; no " + item + " line in limits.conf / limits.d, no dualarm.service" : out;
+  const UnitSetting unit = unit_setting(in, unit_key);
+  if (unit.value) out.append("; ").append(unit.source).append(": ").append(unit_key).append("=").append(*unit.value);
+  if (out.empty()) return "; no " + item + " line in limits.conf / limits.d, no " + unit_key + "= in an installed dualarm.service";
+  return out;
 }
 
 // The value the installed unit gives `unit_key`, if any ("infinity" -> kUnlimited).
 std::optional<std::uint64_t> unit_limit(const DoctorInputs& in, const std::string& unit_key) {
-  for (const char* unit : {"/etc/systemd/system/dualarm.service", "/usr/local/lib/systemd/system/dualarm.service",
-                           "/lib/systemd/system/dualarm.service", "/usr/lib/systemd/system/dualarm.service"}) {
-    std::ifstream f(under_root(in.root, unit));
-    std::string line;
-    while (std::getline(f, line)) {
-      const std::string t = trim(line);
-      if (t.rfind(unit_key + "=", 0) != 0) continue;
-      const std::string v = trim(t.substr(unit_key.size() + 1));
-      if (v == "infinity") return Rlimit::kUnlimited;
-      if (all_digits(v)) return std::stoull(v);
-    }
-  }
+  const UnitSetting u = unit_setting(in, unit_key);
+  if (!u.value) return std::nullopt;
+  if (*u.value == "infinity") return Rlimit::kUnlimited;
+  if (all_digits(*u.value)) return std::stoull(*u.value);
   return std::nullopt;
 }
 
@@ -296,14 +354,41 @@ std::string cycle_cpu_text(const DoctorOptions& opt) {
   return opt.cpu >= 0 ? std::to_string(opt.cpu) : std::string("(not given)");
 }
 
+// Why a device check has no interface to look at: no option given (not counted), or the run
+// configuration names none (counted as a warning: the configuration should name it), or the
+// configuration has no such device (F/T over RDT: no CAN bus; not counted).
+struct Unnamed {
+  std::string found;
+  std::string fix;
+  bool requested = false;
+};
+Unnamed unnamed(const DoctorOptions& opt, bool can, const std::string& option) {
+  if (opt.config_path.empty()) return {"no " + option + " given", "", false};
+  const std::string cfg = "the run configuration " + opt.config_path;
+  if (can && opt.ft_transport != "can") {
+    return {cfg + " reads the F/T sensors over " + (opt.ft_transport == "rdt" ? std::string("RDT (UDP)") : opt.ft_transport) +
+                ": no CAN bus to check",
+            "", false};
+  }
+  if (can) return {cfg + " names no CAN interface (ft.left.interface, ft.right.interface)", "name it there, or give --can-iface", true};
+  return {cfg + " names no robot NIC (robot.hsc.interface)",
+          "add robot.hsc.interface: NAME (the NIC that faces the robot) to it, or give --robot-iface", true};
+}
+
+// Sets `device` on the results from `from` on.
+void tag_device(std::vector<CheckResult>& out, std::size_t from, const std::string& device) {
+  for (std::size_t i = from; i < out.size(); ++i) out[i].device = device;
+}
+
 // The affinity and IRQ-thread checks for one interface.
 void check_device_irqs(const DoctorInputs& in, const DoctorOptions& opt, const std::string& label,
                        const std::string& iface, const std::string& option, std::vector<CheckResult>& out) {
   const std::string aff_id = "interrupts." + label + "_affinity";
   const std::string thr_id = "interrupts." + label + "_irq_thread";
   if (iface.empty()) {
-    out.push_back(make(aff_id, CheckStatus::kSkip, "no " + option + " given"));
-    out.push_back(make(thr_id, CheckStatus::kSkip, "no " + option + " given"));
+    const Unnamed u = unnamed(opt, label == "can", option);
+    out.push_back(make(aff_id, CheckStatus::kSkip, u.found, u.fix, u.requested));
+    out.push_back(make(thr_id, CheckStatus::kSkip, u.found, u.fix, u.requested));
     return;
   }
   if (!path_exists(in, "/sys/class/net/" + iface)) {
@@ -586,11 +671,15 @@ std::vector<CheckResult> check_privileges(const DoctorInputs& in, const DoctorOp
     const auto need = static_cast<std::uint64_t>(std::max(opt.priority, 0));
     if (r.soft >= need) {
       out.push_back(make("privileges.rlimit_rtprio", CheckStatus::kPass, found));
-    } else if (fifo_error == 0 || (unit && *unit >= need)) {
+    } else if (unit && *unit >= need) {
+      // The service runs with its own limit, whatever this shell has.
+      out.push_back(make("privileges.rlimit_rtprio", CheckStatus::kPass,
+                         found + "; below " + p + " in this shell, but the installed service sets enough"));
+    } else if (fifo_error == 0) {
       out.push_back(make("privileges.rlimit_rtprio", CheckStatus::kWarn,
-                         found + (fifo_error == 0 ? "; below " + p + ", SCHED_FIFO works here through CAP_SYS_NICE (root)"
-                                                  : "; below " + p + " in this shell, the service sets enough"),
-                         "keep LimitRTPRIO=" + p + " in the unit (or `rtprio " + p + "` in limits.conf for a user)"));
+                         found + "; below " + p + ", SCHED_FIFO works here through CAP_SYS_NICE (root)",
+                         "install the unit (LimitRTPRIO=" + p + ", docs/realtime.md) or `rtprio " + p +
+                             "` in limits.conf for a user"));
     } else {
       out.push_back(make("privileges.rlimit_rtprio", CheckStatus::kFail, found + "; below " + p,
                          "LimitRTPRIO=" + p + " in the unit, or `@realtime - rtprio " + p + "` in limits.conf"));
@@ -605,11 +694,14 @@ std::vector<CheckResult> check_privileges(const DoctorInputs& in, const DoctorOp
     const auto unit = unit_limit(in, "LimitMEMLOCK");
     if (r.soft == Rlimit::kUnlimited) {
       out.push_back(make("privileges.rlimit_memlock", CheckStatus::kPass, found));
-    } else if (mlock_error == 0 || (unit && *unit == Rlimit::kUnlimited)) {
+    } else if (unit && *unit == Rlimit::kUnlimited) {
+      out.push_back(make("privileges.rlimit_memlock", CheckStatus::kPass,
+                         found + "; finite in this shell, but the installed service sets infinity"));
+    } else if (mlock_error == 0) {
       out.push_back(make("privileges.rlimit_memlock", CheckStatus::kWarn,
-                         found + (mlock_error == 0 ? "; finite: mlockall works through CAP_IPC_LOCK (root) here"
-                                                   : "; finite in this shell, the service sets infinity"),
-                         "LimitMEMLOCK=infinity in the unit (or `memlock unlimited` in limits.conf)"));
+                         found + "; finite: mlockall works through CAP_IPC_LOCK (root) here",
+                         "install the unit (LimitMEMLOCK=infinity, docs/realtime.md) or `memlock unlimited` in "
+                         "limits.conf for a user"));
     } else {
       out.push_back(make("privileges.rlimit_memlock", CheckStatus::kFail, found + "; finite",
                          "LimitMEMLOCK=infinity in the unit, or `@realtime - memlock unlimited` in limits.conf"));
@@ -689,8 +781,10 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
   {
     const int cpu = opt.cpu >= 0 ? opt.cpu : 0;
     std::string deep;
+    bool any_state = false;
     for (const std::string& state : list_dir(in, cpu_dir(cpu) + "/cpuidle")) {
       if (state.rfind("state", 0) != 0) continue;
+      any_state = true;
       const std::string dir = cpu_dir(cpu) + "/cpuidle/" + state;
       const auto latency = read_text(in, dir + "/latency");
       const auto disabled = read_text(in, dir + "/disable");
@@ -705,21 +799,42 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
       std::int32_t value = 0;
       if (f.read(reinterpret_cast<char*>(&value), sizeof value)) target = value;
     }
+    const std::vector<std::string> holders = cpu_dma_latency_holders(in);
+    bool executive = false;
+    std::string held;
+    for (const std::string& h : holders) {
+      executive = executive || contains(h, "(dualarm)");
+      held.append(held.empty() ? "; held open by " : ", ").append(h);
+    }
+    if (executive) held.append(" (the executive)");
     const std::string id = "cpus.cstates";
     const std::string where = "CPU " + std::to_string(cpu);
     const std::string now = target ? "; /dev/cpu_dma_latency now " + std::to_string(*target) + " us" : "";
     const std::string boot_cstate_fix =
         "boot with intel_idle.max_cstate=1 processor.max_cstate=1 (or write 1 to .../cpuidle/stateK/disable), or run "
-        "the executive with its cpu_dma_latency step (dualarm jitter does by default)";
-    if (deep.empty()) {
-      out.push_back(make(id, CheckStatus::kPass, where + ": no enabled idle state with exit latency > 10 us" + now));
-    } else if (target && *target <= 10) {
-      out.push_back(make(id, CheckStatus::kPass, where + " deep states " + deep + now +
-                                                     ": held off by a running process (the cycle's set-up)"));
+        "the executive with its cpu_dma_latency step (dualarm jitter and dualarm run do)";
+    if (target && *target <= 10) {
+      out.push_back(make(id, CheckStatus::kPass,
+                         where + (deep.empty() ? std::string(": no enabled deep state") : " deep states " + deep) + now + held +
+                             ": held off while that process runs"));
+    } else if (!any_state) {
+      const std::string driver = read_text(in, "/sys/devices/system/cpu/cpuidle/current_driver").value_or("not readable");
+      out.push_back(make(id, CheckStatus::kSkip,
+                         where + ": no " + cpu_dir(cpu) + "/cpuidle states (cpuidle driver: " + driver +
+                             "): the idle states cannot be read here" + now + held));
+    } else if (deep.empty()) {
+      out.push_back(make(id, CheckStatus::kPass, where + ": no enabled idle state with exit latency > 10 us" + now + held));
+    } else if (qos && !target) {
+      out.push_back(make(id, CheckStatus::kWarn,
+                         where + " deep states " + deep +
+                             "; /dev/cpu_dma_latency cannot be read (root only): whether a process holds it low is unknown" +
+                             held,
+                         "run dualarm doctor as root (as the service runs), or " + boot_cstate_fix));
     } else if (qos) {
       out.push_back(make(id, CheckStatus::kWarn,
-                         where + " deep states " + deep + now +
-                             ": kept off only while a process holds /dev/cpu_dma_latency (nobody does now)",
+                         where + " deep states " + deep + now + held +
+                             (holders.empty() ? ": kept off only while a process holds /dev/cpu_dma_latency (nobody does now)"
+                                              : ": the holders' target is above 10 us"),
                          boot_cstate_fix));
     } else {
       out.push_back(make(id, CheckStatus::kWarn, where + " deep states " + deep + "; no /dev/cpu_dma_latency",
@@ -755,65 +870,51 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
 std::vector<CheckResult> check_interrupts(const DoctorInputs& in, const DoctorOptions& opt) {
   std::vector<CheckResult> out;
   check_device_irqs(in, opt, "robot_nic", opt.robot_iface, "--robot-iface", out);
-  check_device_irqs(in, opt, "can", opt.can_iface, "--can-iface", out);
+  tag_device(out, 0, opt.robot_iface);
+  if (opt.can_ifaces.empty()) check_device_irqs(in, opt, "can", "", "--can-iface", out);
+  for (const std::string& iface : opt.can_ifaces) {
+    const std::size_t from = out.size();
+    check_device_irqs(in, opt, "can", iface, "--can-iface", out);
+    tag_device(out, from, iface);
+  }
   return out;
 }
 
-std::vector<CheckResult> check_network(const DoctorInputs& in, const DoctorOptions& opt) {
-  std::vector<CheckResult> out;
-  // The robot-facing NIC.
-  if (opt.robot_iface.empty()) {
-    out.push_back(make("network.robot_iface", CheckStatus::kSkip, "no --robot-iface given"));
-  } else if (const auto flags = in.calls.interface_flags(opt.robot_iface); !flags) {
-    out.push_back(make("network.robot_iface", CheckStatus::kFail, "no interface " + opt.robot_iface,
-                       "check the name (`ip link`) and the driver"));
-  } else if (!flags->up) {
-    out.push_back(make("network.robot_iface", CheckStatus::kFail, opt.robot_iface + " is down",
-                       "ip link set " + opt.robot_iface + " up (and configure it at boot)"));
-  } else if (!flags->running) {
-    out.push_back(make("network.robot_iface", CheckStatus::kFail, opt.robot_iface + " is up but has no carrier",
-                       "check the cable and that the robot controller is on"));
-  } else {
-    out.push_back(make("network.robot_iface", CheckStatus::kPass, opt.robot_iface + " is up and running"));
-  }
-  // CAN.
+namespace {
+
+// can.iface and can.bitrate for one interface.
+void check_can(const DoctorInputs& in, const std::string& iface, std::vector<CheckResult>& out) {
   const std::string up_fix =
-      "ip link set " + (opt.can_iface.empty() ? std::string("can0") : opt.can_iface) +
-      " up type can bitrate 500000 restart-ms 100";
-  if (opt.can_iface.empty()) {
-    out.push_back(make("can.iface", CheckStatus::kSkip, "no --can-iface given"));
-    out.push_back(make("can.bitrate", CheckStatus::kSkip, "no --can-iface given"));
-    return out;
-  }
+      "ip link set " + iface + " up type can bitrate 500000 restart-ms 100";
   if (!in.calls.af_can_available()) {
     const std::string why = "no AF_CAN here (socket(PF_CAN, SOCK_RAW, CAN_RAW) fails)";
     out.push_back(make("can.iface", CheckStatus::kSkip, why, "modprobe can can_raw (CONFIG_CAN, CONFIG_CAN_RAW)", true));
     out.push_back(make("can.bitrate", CheckStatus::kSkip, why, "modprobe can can_raw", true));
-    return out;
+    return;
   }
-  const auto flags = in.calls.interface_flags(opt.can_iface);
-  const auto type = read_text(in, "/sys/class/net/" + opt.can_iface + "/type");
+  const auto flags = in.calls.interface_flags(iface);
+  const auto type = read_text(in, "/sys/class/net/" + iface + "/type");
   if (!flags) {
-    out.push_back(make("can.iface", CheckStatus::kFail, "no interface " + opt.can_iface,
+    out.push_back(make("can.iface", CheckStatus::kFail, "no interface " + iface,
                        "check the name (`ip link`) and the CAN adapter's driver"));
   } else if (type && *type != "280") {  // ARPHRD_CAN
-    out.push_back(make("can.iface", CheckStatus::kFail, opt.can_iface + " is not a CAN interface (type " + *type + ")",
+    out.push_back(make("can.iface", CheckStatus::kFail, iface + " is not a CAN interface (type " + *type + ")",
                        "name the CAN interface (`ip -details link show type can`)"));
   } else if (!flags->up) {
-    out.push_back(make("can.iface", CheckStatus::kFail, opt.can_iface + " is down", up_fix));
+    out.push_back(make("can.iface", CheckStatus::kFail, iface + " is down", up_fix));
   } else {
     out.push_back(make("can.iface", CheckStatus::kPass,
-                       opt.can_iface + " is up" + (flags->running ? "" : " (not running)")));
+                       iface + " is up" + (flags->running ? "" : " (not running)")));
   }
-  const auto info = flags ? in.calls.can_link_info(opt.can_iface) : std::nullopt;
+  const auto info = flags ? in.calls.can_link_info(iface) : std::nullopt;
   if (!info) {
     out.push_back(make("can.bitrate", CheckStatus::kSkip,
-                       "cannot read " + opt.can_iface + "'s CAN settings (`ip -details -json link show dev " +
-                           opt.can_iface + "`)",
-                       "check by hand: ip -details link show " + opt.can_iface, true));
+                       "cannot read " + iface + "'s CAN settings (`ip -details -json link show dev " +
+                           iface + "`)",
+                       "check by hand: ip -details link show " + iface, true));
   } else if (info->bitrate == 0) {
     out.push_back(make("can.bitrate", CheckStatus::kSkip,
-                       opt.can_iface + " has no bit timing (a virtual CAN, vcan)", "", true));
+                       iface + " has no bit timing (a virtual CAN, vcan)", "", true));
   } else {
     CheckStatus status = CheckStatus::kPass;
     std::string found = "bitrate " + std::to_string(info->bitrate) + " bit/s, restart-ms " +
@@ -835,10 +936,44 @@ std::vector<CheckResult> check_network(const DoctorInputs& in, const DoctorOptio
     }
     if (info->state == "BUS-OFF") {
       status = CheckStatus::kFail;
-      fix = "check wiring and termination, then ip link set " + opt.can_iface + " type can restart";
+      fix = "check wiring and termination, then ip link set " + iface + " type can restart";
     }
     out.push_back(make("can.bitrate", status, found, fix));
   }
+}
+
+}  // namespace
+
+std::vector<CheckResult> check_network(const DoctorInputs& in, const DoctorOptions& opt) {
+  std::vector<CheckResult> out;
+  // The robot-facing NIC.
+  if (opt.robot_iface.empty()) {
+    const Unnamed u = unnamed(opt, false, "--robot-iface");
+    out.push_back(make("network.robot_iface", CheckStatus::kSkip, u.found, u.fix, u.requested));
+  } else if (const auto flags = in.calls.interface_flags(opt.robot_iface); !flags) {
+    out.push_back(make("network.robot_iface", CheckStatus::kFail, "no interface " + opt.robot_iface,
+                       "check the name (`ip link`) and the driver"));
+  } else if (!flags->up) {
+    out.push_back(make("network.robot_iface", CheckStatus::kFail, opt.robot_iface + " is down",
+                       "ip link set " + opt.robot_iface + " up (and configure it at boot)"));
+  } else if (!flags->running) {
+    out.push_back(make("network.robot_iface", CheckStatus::kFail, opt.robot_iface + " is up but has no carrier",
+                       "check the cable and that the robot controller is on"));
+  } else {
+    out.push_back(make("network.robot_iface", CheckStatus::kPass, opt.robot_iface + " is up and running"));
+  }
+  // CAN: each interface the wrists use.
+  if (opt.can_ifaces.empty()) {
+    const Unnamed u = unnamed(opt, true, "--can-iface");
+    out.push_back(make("can.iface", CheckStatus::kSkip, u.found, u.fix, u.requested));
+    out.push_back(make("can.bitrate", CheckStatus::kSkip, u.found, u.fix, u.requested));
+  }
+  for (const std::string& iface : opt.can_ifaces) {
+    const std::size_t from = out.size();
+    check_can(in, iface, out);
+    tag_device(out, from, iface);
+  }
+  out[0].device = opt.robot_iface;  // network.robot_iface
   return out;
 }
 
@@ -925,7 +1060,8 @@ DoctorReport run_doctor(const DoctorInputs& in, const DoctorOptions& opt, std::F
 std::string format_doctor_text(const DoctorReport& report, const DoctorInputs& in, const DoctorOptions& opt) {
   std::string o = "dualarm doctor: priority " + std::to_string(opt.priority) + ", cycle CPU " + cycle_cpu_text(opt) +
                   ", robot iface " + (opt.robot_iface.empty() ? "(none)" : opt.robot_iface) + ", CAN iface " +
-                  (opt.can_iface.empty() ? "(none)" : opt.can_iface) + ", root " + in.root + "\n";
+                  (opt.can_ifaces.empty() ? "(none)" : join_names(opt.can_ifaces)) + ", root " + in.root +
+                  (opt.config_path.empty() ? "" : ", config " + opt.config_path) + "\n";
   int requested_skips = 0;
   for (const CheckResult& c : report.checks) {
     char head[64];
@@ -959,7 +1095,8 @@ std::string format_doctor_json(const DoctorReport& report, const DoctorInputs& i
                       {"status", to_string(c.status)},
                       {"found", c.found},
                       {"fix", c.fix},
-                      {"requested", c.requested}});
+                      {"requested", c.requested},
+                      {"device", c.device}});
   }
   json j;
   j["tool"] = "dualarm doctor";
@@ -967,7 +1104,8 @@ std::string format_doctor_json(const DoctorReport& report, const DoctorInputs& i
                    {"priority", opt.priority},
                    {"cpu", opt.cpu},
                    {"robot_iface", opt.robot_iface},
-                   {"can_iface", opt.can_iface},
+                   {"can_ifaces", opt.can_ifaces},
+                   {"config", opt.config_path},
                    {"jitter_s", opt.jitter_s},
                    {"period_us", opt.period_us},
                    {"budget_p99_us", opt.budget_p99_us},

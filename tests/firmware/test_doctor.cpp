@@ -109,7 +109,7 @@ class FakeHost {
     in.calls = calls;
     opt.cpu = 1;
     opt.robot_iface = "eth1";
-    opt.can_iface = "can0";
+    opt.can_ifaces = {"can0"};
     opt.jitter_s = 0.0;
   }
   ~FakeHost() {
@@ -168,7 +168,7 @@ class FakeHost {
 // ---- the rule and the parsing ----
 
 TEST(DoctorExitStatus, FollowsTheRule) {
-  const auto r = [](CheckStatus s, bool requested = false) { return CheckResult{"x.y", s, "", "", requested}; };
+  const auto r = [](CheckStatus s, bool requested = false) { return CheckResult{"x.y", s, "", "", requested, ""}; };
   EXPECT_EQ(doctor_exit_status({}), 0);
   EXPECT_EQ(doctor_exit_status({r(CheckStatus::kPass), r(CheckStatus::kPass)}), 0);
   EXPECT_EQ(doctor_exit_status({r(CheckStatus::kPass), r(CheckStatus::kSkip)}), 0);  // not asked for
@@ -278,19 +278,69 @@ TEST(DoctorPrivileges, RtprioBelowPriorityWarnsWhenRootMakesItWork) {
 TEST(DoctorPrivileges, LimitSourcesAndTheServiceUnit) {
   FakeHost h;
   h.fifo_error = EPERM;
+  h.mlock_error = EPERM;
   h.rtprio = Rlimit{0, 0};
+  h.memlock = Rlimit{65536, 65536};
   h.write("/etc/security/limits.d/99-realtime.conf", "# comment\n@realtime - rtprio 95\n@realtime - memlock unlimited\n");
+  // Nothing makes up for this shell's limits yet: fail.
+  EXPECT_EQ(h.check("privileges.rlimit_rtprio").status, CheckStatus::kFail);
+  EXPECT_EQ(h.find(h.last.checks, "privileges.rlimit_memlock").status, CheckStatus::kFail);
+  // The installed service runs with its own limits: pass, whatever this shell has.
   h.write("/lib/systemd/system/dualarm.service", "[Service]\nLimitRTPRIO=80\nLimitMEMLOCK=infinity\n");
   const CheckResult c = h.check("privileges.rlimit_rtprio");
-  EXPECT_EQ(c.status, CheckStatus::kWarn) << "this shell lacks it, the service sets it";
+  EXPECT_EQ(c.status, CheckStatus::kPass) << c.found;
   EXPECT_NE(c.found.find("@realtime - rtprio 95"), std::string::npos) << c.found;
-  EXPECT_NE(c.found.find("LimitRTPRIO=80"), std::string::npos) << c.found;
+  EXPECT_NE(c.found.find("/lib/systemd/system/dualarm.service: LimitRTPRIO=80"), std::string::npos) << c.found;
+  EXPECT_NE(c.found.find("the installed service sets enough"), std::string::npos) << c.found;
+  const CheckResult m = h.find(h.last.checks, "privileges.rlimit_memlock");
+  EXPECT_EQ(m.status, CheckStatus::kPass) << m.found;
+  EXPECT_NE(m.found.find("LimitMEMLOCK=infinity"), std::string::npos) << m.found;
+  // A drop-in (`systemctl edit dualarm`) overrides the unit: the last assignment wins.
+  h.write("/etc/systemd/system/dualarm.service.d/override.conf", "[Service]\nLimitRTPRIO=50\n");
+  const CheckResult low = h.check("privileges.rlimit_rtprio");
+  EXPECT_EQ(low.status, CheckStatus::kFail) << low.found;
+  EXPECT_NE(low.found.find("dualarm.service.d/override.conf: LimitRTPRIO=50"), std::string::npos) << low.found;
+  // A later drop-in (by file name) raises it again.
+  h.write("/lib/systemd/system/dualarm.service.d/zz-rt.conf", "[Service]\nLimitRTPRIO=\nLimitRTPRIO=90\n");
+  EXPECT_EQ(h.check("privileges.rlimit_rtprio").status, CheckStatus::kPass);
+  // A unit in /etc hides the one in /lib (the drop-ins still apply).
+  h.remove("/lib/systemd/system/dualarm.service.d");
+  h.remove("/etc/systemd/system/dualarm.service.d");
+  h.write("/etc/systemd/system/dualarm.service", "[Service]\nLimitRTPRIO=10\n");
+  EXPECT_EQ(h.check("privileges.rlimit_rtprio").status, CheckStatus::kFail);
+  EXPECT_EQ(h.find(h.last.checks, "privileges.rlimit_memlock").status, CheckStatus::kFail);  // /etc's unit has none
+  // Drop-ins without an installed unit do nothing.
+  h.remove("/etc/systemd/system/dualarm.service");
+  h.remove("/lib/systemd/system/dualarm.service");
+  h.write("/etc/systemd/system/dualarm.service.d/override.conf", "[Service]\nLimitRTPRIO=90\n");
+  EXPECT_EQ(h.check("privileges.rlimit_rtprio").status, CheckStatus::kFail);
+}
+
+TEST(DoctorPrivileges, UnitSettingFollowsSystemdsOrder) {
+  FakeHost h;
+  EXPECT_TRUE(unit_setting(h.in, "LimitRTPRIO").unit.empty());
+  h.write("/usr/lib/systemd/system/dualarm.service", "[Service]\nLimitRTPRIO=70\nLimitRTPRIO=75\n");
+  UnitSetting u = unit_setting(h.in, "LimitRTPRIO");
+  EXPECT_EQ(u.unit, "/usr/lib/systemd/system/dualarm.service");
+  ASSERT_TRUE(u.value.has_value());
+  EXPECT_EQ(*u.value, "75");
+  // Same drop-in name in /etc and /lib: /etc's hides /lib's; b.conf is applied after a.conf.
+  h.write("/lib/systemd/system/dualarm.service.d/a.conf", "LimitRTPRIO=1\n");
+  h.write("/etc/systemd/system/dualarm.service.d/a.conf", "LimitRTPRIO=2\n");
+  u = unit_setting(h.in, "LimitRTPRIO");
+  EXPECT_EQ(*u.value, "2");
+  EXPECT_EQ(u.source, "/etc/systemd/system/dualarm.service.d/a.conf");
+  h.write("/run/systemd/system/dualarm.service.d/b.conf", "LimitRTPRIO=3\n");
+  EXPECT_EQ(*unit_setting(h.in, "LimitRTPRIO").value, "3");
+  EXPECT_FALSE(unit_setting(h.in, "LimitMEMLOCK").value.has_value());
 }
 
 TEST(DoctorPrivileges, Memlock) {
   FakeHost h;
   h.memlock = Rlimit{65536, 65536};
-  EXPECT_EQ(h.check("privileges.rlimit_memlock").status, CheckStatus::kWarn);  // mlockall still works
+  const CheckResult root = h.check("privileges.rlimit_memlock");
+  EXPECT_EQ(root.status, CheckStatus::kWarn);  // mlockall still works
+  EXPECT_NE(root.found.find("CAP_IPC_LOCK"), std::string::npos) << root.found;
   h.mlock_error = ENOMEM;
   EXPECT_EQ(h.check("privileges.rlimit_memlock").status, CheckStatus::kFail);
   const CheckResult m = h.find(h.last.checks, "privileges.mlockall");
@@ -356,6 +406,47 @@ TEST(DoctorCpus, DeepCStates) {
   EXPECT_EQ(h.check("cpus.cstates").status, CheckStatus::kPass);
 }
 
+TEST(DoctorCpus, DeepCStatesSayWhatTheyCannotSeeAndWhoHoldsTheDevice) {
+  FakeHost h;
+  h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/name", "C6\n");
+  h.write("/sys/devices/system/cpu/cpu1/cpuidle/state2/latency", "133\n");
+  // The device is there but gives nothing (as for a user who may not read it): unknown, said so.
+  h.write("/dev/cpu_dma_latency", "");
+  const CheckResult unreadable = h.check("cpus.cstates");
+  EXPECT_EQ(unreadable.status, CheckStatus::kWarn) << unreadable.found;
+  EXPECT_NE(unreadable.found.find("cannot be read"), std::string::npos) << unreadable.found;
+  EXPECT_NE(unreadable.fix.find("as root"), std::string::npos) << unreadable.fix;
+  // Held at 0 us by the executive, seen through its open file descriptor.
+  h.write("/dev/cpu_dma_latency", std::string(4, '\0'));
+  h.write("/proc/4242/comm", "dualarm\n");
+  fs::create_directories(fs::path(h.in.root) / "proc/4242/fd");
+  fs::create_symlink("/dev/cpu_dma_latency", fs::path(h.in.root) / "proc/4242/fd/7");
+  fs::create_symlink("/dev/null", fs::path(h.in.root) / "proc/4242/fd/0");
+  const std::vector<std::string> holders = cpu_dma_latency_holders(h.in);
+  ASSERT_EQ(holders.size(), 1u);
+  EXPECT_EQ(holders[0], "4242 (dualarm)");
+  const CheckResult held = h.check("cpus.cstates");
+  EXPECT_EQ(held.status, CheckStatus::kPass) << held.found;
+  EXPECT_NE(held.found.find("held open by 4242 (dualarm) (the executive)"), std::string::npos) << held.found;
+  // Held, but too high a target (another process asked for 100 us): a warning naming it.
+  h.write("/dev/cpu_dma_latency", std::string("\x64\0\0\0", 4));
+  h.write("/proc/4242/comm", "tuned\n");
+  const CheckResult high = h.check("cpus.cstates");
+  EXPECT_EQ(high.status, CheckStatus::kWarn) << high.found;
+  EXPECT_NE(high.found.find("4242 (tuned)"), std::string::npos) << high.found;
+  EXPECT_NE(high.found.find("target is above 10 us"), std::string::npos) << high.found;
+  // No cpuidle states at all (a VM, cpuidle driver "none"): cannot be checked, not a pass.
+  h.remove("/sys/devices/system/cpu/cpu1/cpuidle");
+  h.write("/sys/devices/system/cpu/cpuidle/current_driver", "none\n");
+  const CheckResult none = h.check("cpus.cstates");
+  EXPECT_EQ(none.status, CheckStatus::kSkip) << none.found;
+  EXPECT_FALSE(none.requested);
+  EXPECT_NE(none.found.find("cpuidle driver: none"), std::string::npos) << none.found;
+  // ... unless the device is held low: then no deep state can be entered anyway.
+  h.write("/dev/cpu_dma_latency", std::string(4, '\0'));
+  EXPECT_EQ(h.check("cpus.cstates").status, CheckStatus::kPass);
+}
+
 TEST(DoctorCpus, SmtSibling) {
   FakeHost h;
   h.write("/sys/devices/system/cpu/cpu1/topology/thread_siblings_list", "0-1\n");
@@ -364,6 +455,14 @@ TEST(DoctorCpus, SmtSibling) {
   EXPECT_NE(c.found.find("CPU 0"), std::string::npos) << c.found;
   h.write("/sys/devices/system/cpu/isolated", "0-1\n");
   EXPECT_EQ(h.check("cpus.smt_sibling").status, CheckStatus::kPass);
+  h.remove("/sys/devices/system/cpu/cpu1/topology");
+  const CheckResult no_topology = h.check("cpus.smt_sibling");
+  EXPECT_EQ(no_topology.status, CheckStatus::kSkip);
+  EXPECT_NE(no_topology.found.find("thread_siblings_list"), std::string::npos) << no_topology.found;
+  h.opt.cpu = -1;
+  const CheckResult no_cpu = h.check("cpus.smt_sibling");
+  EXPECT_EQ(no_cpu.status, CheckStatus::kSkip);
+  EXPECT_NE(no_cpu.found.find("no --cpu"), std::string::npos) << no_cpu.found;
 }
 
 // ---- interrupts ----
@@ -452,11 +551,33 @@ TEST(DoctorInterrupts, NotThreadedOrNotFoundIsARequestedSkip) {
   EXPECT_TRUE(a.requested);
   EXPECT_NE(a.found.find("no IRQ found for eth9"), std::string::npos) << a.found;
   h.opt.robot_iface.clear();  // not asked for: a skip that does not count
-  h.opt.can_iface.clear();
+  h.opt.can_ifaces.clear();
   const CheckResult none = h.check("interrupts.robot_nic_affinity");
   EXPECT_EQ(none.status, CheckStatus::kSkip);
   EXPECT_FALSE(none.requested);
   EXPECT_EQ(h.last.exit_status(), 0);
+}
+
+TEST(DoctorInterrupts, WithoutTheCycleCpuTheyCannotBeJudgedAndSaySo) {
+  FakeHost h;
+  h.opt.cpu = -1;
+  h.irq(40, "0", 50, "eth1");  // at or below the cycle: without --cpu, assumed to share it
+  const CheckResult a = h.check("interrupts.robot_nic_affinity");
+  EXPECT_EQ(a.status, CheckStatus::kSkip);
+  EXPECT_TRUE(a.requested);
+  EXPECT_NE(a.found.find("no --cpu given to compare with"), std::string::npos) << a.found;
+  const CheckResult t = h.find(h.last.checks, "interrupts.robot_nic_irq_thread");
+  EXPECT_EQ(t.status, CheckStatus::kWarn) << t.found;
+  EXPECT_NE(t.found.find("assuming they share its CPU"), std::string::npos) << t.found;
+  EXPECT_EQ(h.find(h.last.checks, "interrupts.can_irq_thread").status, CheckStatus::kPass);  // FIFO 90
+  // The CAN interface's missing-interface skip, as the NIC's.
+  h.opt.cpu = 1;
+  h.opt.can_ifaces = {"can7"};
+  const CheckResult c = h.check("interrupts.can_affinity");
+  EXPECT_EQ(c.status, CheckStatus::kSkip);
+  EXPECT_TRUE(c.requested);
+  EXPECT_NE(c.found.find("no interface can7"), std::string::npos) << c.found;
+  EXPECT_EQ(c.device, "can7");
 }
 
 // ---- network and CAN ----
@@ -494,6 +615,80 @@ TEST(DoctorNetwork, CanInterfaceAndBitrate) {
   EXPECT_EQ(h.check("can.iface").status, CheckStatus::kFail);
 }
 
+TEST(DoctorNetwork, CanInterfaceMissingDownOrUnreadable) {
+  FakeHost h;
+  h.ifaces["can0"] = {false, false};
+  const CheckResult down = h.check("can.iface");
+  EXPECT_EQ(down.status, CheckStatus::kFail);
+  EXPECT_NE(down.fix.find("ip link set can0 up type can bitrate 500000 restart-ms 100"), std::string::npos) << down.fix;
+  h.ifaces.erase("can0");
+  const CheckResult missing = h.check("can.iface");
+  EXPECT_EQ(missing.status, CheckStatus::kFail);
+  EXPECT_NE(missing.found.find("no interface can0"), std::string::npos) << missing.found;
+  EXPECT_EQ(h.last.exit_status(), 2);
+  h.ifaces["can0"] = {true, true};
+  h.can_info.reset();  // `ip -details -json link` gave nothing
+  const CheckResult unknown = h.check("can.bitrate");
+  EXPECT_EQ(unknown.status, CheckStatus::kSkip);
+  EXPECT_TRUE(unknown.requested);
+  EXPECT_NE(unknown.found.find("cannot read can0's CAN settings"), std::string::npos) << unknown.found;
+  EXPECT_EQ(h.last.exit_status(), 1);
+}
+
+TEST(DoctorNetwork, OneCanBusPerWristIsCheckedBusByBus) {
+  FakeHost h;
+  h.opt.can_ifaces = {"can0", "can1"};
+  h.write("/sys/class/net/can1/type", "280\n");
+  h.ifaces["can1"] = {false, false};
+  h.irq(51, "0-1", 50, "can1");
+  h.write("/proc/interrupts", "           CPU0       CPU1\n  40:   100   0  PCI-MSIX eth1-TxRx-0\n"
+                              "  41:   100   0  PCI-MSIX eth1-TxRx-1\n  50:   7   0  IO-APIC can0\n  51:   7   0  IO-APIC can1\n");
+  (void)h.check("can.iface");
+  std::map<std::string, std::map<std::string, CheckStatus>> by_device;
+  for (const CheckResult& c : h.last.checks) {
+    if (c.id.rfind("can.", 0) == 0 || c.id.rfind("interrupts.can_", 0) == 0) by_device[c.device][c.id] = c.status;
+  }
+  ASSERT_EQ(by_device.size(), 2u);
+  EXPECT_EQ(by_device["can0"]["can.iface"], CheckStatus::kPass);
+  EXPECT_EQ(by_device["can0"]["interrupts.can_affinity"], CheckStatus::kPass);
+  EXPECT_EQ(by_device["can1"]["can.iface"], CheckStatus::kFail);                  // down
+  EXPECT_EQ(by_device["can1"]["interrupts.can_affinity"], CheckStatus::kWarn);    // allowed on CPU 1
+  EXPECT_EQ(by_device["can1"]["interrupts.can_irq_thread"], CheckStatus::kWarn);  // FIFO 50 there
+  const auto j = nlohmann::json::parse(format_doctor_json(h.last, h.in, h.opt));
+  EXPECT_EQ(j["settings"]["can_ifaces"].size(), 2u);
+  int can_lines = 0;
+  for (const auto& c : j["checks"])
+    if (c["id"] == "can.iface") ++can_lines;
+  EXPECT_EQ(can_lines, 2);
+  EXPECT_NE(format_doctor_text(h.last, h.in, h.opt).find("CAN iface can0,can1"), std::string::npos);
+}
+
+TEST(DoctorNetwork, AnInterfaceTheRunConfigurationDoesNotNameIsSaidAndCounted) {
+  FakeHost h;
+  h.opt.config_path = "/etc/dualarm/dualarm.yaml";
+  h.opt.robot_iface.clear();
+  h.opt.can_ifaces.clear();
+  h.opt.ft_transport = "rdt";
+  const CheckResult nic = h.check("network.robot_iface");
+  EXPECT_EQ(nic.status, CheckStatus::kSkip);
+  EXPECT_TRUE(nic.requested);
+  EXPECT_NE(nic.found.find("/etc/dualarm/dualarm.yaml names no robot NIC (robot.hsc.interface)"), std::string::npos) << nic.found;
+  EXPECT_TRUE(h.find(h.last.checks, "interrupts.robot_nic_affinity").requested);
+  // F/T over RDT: there is no CAN bus, and that is not a warning.
+  const CheckResult can = h.find(h.last.checks, "can.iface");
+  EXPECT_EQ(can.status, CheckStatus::kSkip);
+  EXPECT_FALSE(can.requested);
+  EXPECT_NE(can.found.find("RDT (UDP)"), std::string::npos) << can.found;
+  EXPECT_EQ(h.last.exit_status(), 1);  // only because of the unnamed NIC
+  h.opt.robot_iface = "eth1";
+  EXPECT_EQ(h.check("network.robot_iface").status, CheckStatus::kPass);
+  EXPECT_EQ(h.last.exit_status(), 0);
+  // F/T over CAN without an interface: counted.
+  h.opt.ft_transport = "can";
+  EXPECT_TRUE(h.check("can.iface").requested);
+  EXPECT_EQ(h.last.exit_status(), 1);
+}
+
 TEST(DoctorNetwork, NoAfCanSaysSo) {
   FakeHost h;
   h.af_can = false;
@@ -528,6 +723,24 @@ TEST(DoctorJitter, JudgedAgainstTheBudget) {
   JitterReport missed = synthetic_jitter(1000, 40'000, 0, 0);
   missed.stats->misses = 1;
   EXPECT_EQ(judge_jitter(missed, opt).status, CheckStatus::kFail);
+  // A budget from the configuration is the one judged against.
+  DoctorOptions tight = opt;
+  tight.budget_p99_us = 30.0;
+  EXPECT_EQ(judge_jitter(synthetic_jitter(1000, 40'000, 0, 0), tight).status, CheckStatus::kFail);
+  // No cycle: a failure, never a pass.
+  EXPECT_EQ(judge_jitter(synthetic_jitter(0, 0, 0, 0), opt).status, CheckStatus::kFail);
+  JitterReport refused = synthetic_jitter(0, 0, 0, 0);
+  refused.refused = true;
+  refused.realtime.steps.push_back(StepResult{RealtimeStep::kSchedFifo, StepStatus::kFailed, EPERM, "priority 80: Operation not permitted"});
+  const CheckResult r = judge_jitter(refused, opt);
+  EXPECT_EQ(r.status, CheckStatus::kFail);
+  EXPECT_NE(r.found.find("no cycle ran"), std::string::npos) << r.found;
+  // Within budget, but a set-up step failed (not enforced): a warning naming the step.
+  JitterReport weak = synthetic_jitter(1000, 40'000, 0, 0);
+  weak.realtime.steps.push_back(StepResult{RealtimeStep::kLockMemory, StepStatus::kFailed, ENOMEM, "Cannot allocate memory"});
+  const CheckResult w = judge_jitter(weak, opt);
+  EXPECT_EQ(w.status, CheckStatus::kWarn);
+  EXPECT_NE(w.found.find("set-up step failed"), std::string::npos) << w.found;
 }
 
 TEST(DoctorJitter, RunsRunJitterWhenAsked) {
@@ -716,9 +929,8 @@ TEST(SystemdUnit, InstalledWithRestartNoAndTheLimits) {
   }
   EXPECT_EQ(restart, (std::vector<std::string>{"Restart=no"}));
   ASSERT_EQ(exec.size(), 1u);
-  const std::string tail = "/bin/dualarm run --config /etc/dualarm/dualarm.yaml";
-  ASSERT_GE(exec[0].size(), tail.size());
-  EXPECT_EQ(exec[0].substr(exec[0].size() - tail.size()), tail) << exec[0];
+  // ExecStart names the binary under the prefix it was installed to (configured at install time).
+  EXPECT_EQ(exec[0], "ExecStart=" + prefix.string() + "/bin/dualarm run --config /etc/dualarm/dualarm.yaml");
   for (const char* want : {"\nLimitRTPRIO=80\n", "\nLimitMEMLOCK=infinity\n", "\nCPUAffinity=", "[Install]"}) {
     EXPECT_NE(text.find(want), std::string::npos) << want;
   }
@@ -730,7 +942,10 @@ TEST(SystemdUnit, InstalledWithRestartNoAndTheLimits) {
   const std::string staged = "DESTDIR=\"" + stage.string() + "\" cmake --install \"" + DUALARM_BINARY_DIR +
                              "\" --component systemd --prefix /opt/dualarm > /dev/null";
   ASSERT_EQ(std::system(staged.c_str()), 0) << staged;
-  EXPECT_TRUE(fs::exists(stage / "opt/dualarm/lib/systemd/system/dualarm.service"));
+  const fs::path staged_unit = stage / "opt/dualarm/lib/systemd/system/dualarm.service";
+  ASSERT_TRUE(fs::exists(staged_unit));
+  EXPECT_NE(read_all(staged_unit).find("\nExecStart=/opt/dualarm/bin/dualarm run --config /etc/dualarm/dualarm.yaml\n"),
+            std::string::npos) << "DESTDIR stages; the unit names the final prefix";
   fs::remove_all(prefix);
   fs::remove_all(stage);
 }

@@ -501,7 +501,9 @@ realtime: {priority: 71, cpu: 0, wake_budget_p99_us: 60, wake_budget_max_us: 300
   std::string out;
   (void)run_command({"doctor", "--config", path, "--jitter-s", "0", "--json"}, &out);
   EXPECT_NE(out.find("\"priority\": 71"), std::string::npos) << out;
-  EXPECT_NE(out.find("\"can_iface\": \"vcan7\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"vcan7\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"vcan8\""), std::string::npos) << out;  // one bus per wrist: both checked
+  EXPECT_NE(out.find("\"config\": \"" + path + "\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"robot_iface\": \"lo\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"budget_p99_us\": 60"), std::string::npos) << out;
   EXPECT_NE(out.find("\"budget_max_us\": 300"), std::string::npos) << out;

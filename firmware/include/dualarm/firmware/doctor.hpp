@@ -37,6 +37,7 @@ struct CheckResult {
   std::string found;   ///< what was found, one line
   std::string fix;     ///< how to fix it; empty on pass
   bool requested = false;  ///< a skip of something the user asked for (a named device) warns
+  std::string device;      ///< the interface a device check is about ("eth1", "can0"); empty otherwise
 };
 
 /// A resource limit as getrlimit() gives it; kUnlimited stands for RLIM_INFINITY.
@@ -85,12 +86,34 @@ struct DoctorOptions {
   int priority = 80;            ///< SCHED_FIFO priority of the cycle (the executive's default)
   int cpu = -1;                 ///< the cycle CPU; -1 = not given
   std::string robot_iface;      ///< the NIC that faces the robot; empty = not given
-  std::string can_iface;        ///< the wrists' CAN interface; empty = not given
+  /// The wrists' CAN interfaces (one, or one per wrist); empty = not given. Each gets its own
+  /// can.* and interrupts.can_* lines (CheckResult::device names it).
+  std::vector<std::string> can_ifaces;
+  /// The run configuration the values came from (`--config`), or empty. With it, an interface
+  /// the configuration does not name is a requested skip that says so (not "no option given").
+  std::string config_path;
+  /// The configuration's F/T transport ("rdt", "can"), or empty: with "rdt" there is no CAN bus.
+  std::string ft_transport;
   double jitter_s = 5.0;        ///< [s] length of the jitter run; 0 = skip it
   std::int64_t period_us = 2000;  ///< [us] the cycle period for the jitter run
   double budget_p99_us = 100.0;   ///< [us] wake latency p99 must be <= this
   double budget_max_us = 500.0;   ///< [us] wake latency max must be <= this
 };
+
+/// A setting of the installed dualarm.service as systemd would apply it: the unit file first
+/// found in /etc/systemd/system, /run/systemd/system, /usr/local/lib/systemd/system,
+/// /usr/lib/systemd/system, /lib/systemd/system (under the root), then its drop-ins
+/// (`dualarm.service.d/*.conf` in any of them, `systemctl edit dualarm`) in file-name order;
+/// the last assignment wins.
+struct UnitSetting {
+  std::string unit;                  ///< the unit file found; empty = none installed
+  std::optional<std::string> value;  ///< the effective value; nullopt = not set
+  std::string source;                ///< the file the value came from
+};
+[[nodiscard]] UnitSetting unit_setting(const DoctorInputs& in, const std::string& key);
+
+/// The processes holding /dev/cpu_dma_latency open (from /proc/PID/fd links), as "PID (comm)".
+[[nodiscard]] std::vector<std::string> cpu_dma_latency_holders(const DoctorInputs& in);
 
 /// The path `p` (absolute, e.g. "/proc/cmdline") under `root`.
 [[nodiscard]] std::string under_root(const std::string& root, const std::string& p);
