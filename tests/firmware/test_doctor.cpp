@@ -910,6 +910,94 @@ TEST(JitterLoad, IdleThenLoadedSideBySide) {
   EXPECT_EQ(j["loaded"]["cycles"].get<std::uint64_t>(), r.loaded.cycles);
 }
 
+// A fake stress-ng on its own PATH directory: `body` is the script after the #! line.
+fs::path fake_stress_ng(const std::string& body) {
+  const fs::path dir = fresh_dir("stressng");
+  std::ofstream(dir / "stress-ng") << "#!/bin/sh\n" << body << "\n";
+  fs::permissions(dir / "stress-ng", fs::perms::owner_all);
+  return dir;
+}
+
+// `dualarm ARGS...` through the real command line; stdout captured into *out.
+int jitter_cli(std::vector<std::string> args, std::string* out = nullptr) {
+  args.insert(args.begin(), "dualarm");
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  testing::internal::CaptureStdout();
+  const int status = run_cli(static_cast<int>(argv.size()), argv.data());
+  const std::string captured = testing::internal::GetCapturedStdout();
+  if (out != nullptr) *out = captured;
+  return status;
+}
+
+// Sets PATH for one scope.
+class ScopedPath {
+ public:
+  explicit ScopedPath(const std::string& path) : old_(std::getenv("PATH") != nullptr ? std::getenv("PATH") : "") {
+    ::setenv("PATH", path.c_str(), 1);
+  }
+  ~ScopedPath() { ::setenv("PATH", old_.c_str(), 1); }
+  ScopedPath(const ScopedPath&) = delete;
+  ScopedPath& operator=(const ScopedPath&) = delete;
+
+ private:
+  std::string old_;
+};
+
+TEST(JitterLoad, StressNgIsStartedStoppedAndAnEarlyExitIsAnError) {
+  const fs::path sleeper = fake_stress_ng("exec sleep 30");
+  LoadOptions lo;
+  lo.kind = LoadKind::kCpu;
+  lo.path_env = sleeper.string();
+  std::unique_ptr<LoadGenerator> load = make_load(lo);
+  load->start();
+  EXPECT_NE(load->description().find((sleeper / "stress-ng").string() + " "), std::string::npos) << load->description();
+  const auto t0 = std::chrono::steady_clock::now();
+  load->stop();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4)) << "SIGTERM ends it, no 5 s SIGKILL fallback";
+  EXPECT_NE(load->description().find("stopped with SIGTERM"), std::string::npos) << load->description();
+
+  const fs::path quitter = fake_stress_ng("exit 3");  // e.g. a bad argument
+  lo.path_env = quitter.string();
+  std::unique_ptr<LoadGenerator> bad = make_load(lo);
+  try {
+    bad->start();
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ended at once (exit status 3)"), std::string::npos) << e.what();
+  }
+  fs::remove_all(sleeper);
+  fs::remove_all(quitter);
+}
+
+TEST(JitterLoad, TheCommandLineRefusesBadLoadsAndRunsBesideAFakeStressNg) {
+  EXPECT_EQ(jitter_cli({"jitter", "--duration-s", "0.1", "--load", "disk"}), 2);
+  EXPECT_EQ(jitter_cli({"jitter", "--duration-s", "0.1", "--load-only"}), 2);
+  {
+    const fs::path empty = fresh_dir("nopath");
+    ScopedPath path(empty.string());
+    testing::internal::CaptureStderr();
+    EXPECT_EQ(jitter_cli({"jitter", "--duration-s", "0.1", "--load", "cpu", "--quiet"}), 1);
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_NE(err.find("stress-ng"), std::string::npos) << err;
+    fs::remove_all(empty);
+  }
+  const fs::path sleeper = fake_stress_ng("exec sleep 30");
+  ScopedPath path(sleeper.string() + ":/usr/bin:/bin");
+  std::string out;
+  ASSERT_EQ(jitter_cli({"jitter", "--duration-s", "0.1", "--period-us", "1000", "--load", "cpu", "--load-warmup-s", "0",
+                        "--no-mlock", "--quiet", "--json"},
+                       &out),
+            0)
+      << out;
+  const auto j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["load"]["kind"], "cpu");
+  EXPECT_GT(j["idle"]["cycles"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(j["loaded"]["cycles"].get<std::uint64_t>(), 0u);
+  EXPECT_NE(j["load"].dump().find("stopped with SIGTERM"), std::string::npos) << j["load"].dump();
+  fs::remove_all(sleeper);
+}
+
 // ---- the systemd unit ----
 
 TEST(SystemdUnit, InstalledWithRestartNoAndTheLimits) {
