@@ -285,10 +285,13 @@ GraspSimSummary grasp_run(Paper& p, const std::string& scenario, const std::stri
   return s;
 }
 
-// Columns for plots from a run's log: t, f_L, f_R, f_L^d, f_R^d, e_L, e_R (NaN outside the grasp),
-// object true z [mm] and roll [deg].
+// Columns for plots from a run's log: t, f_L, f_R, f_L^d, f_R^d (NaN outside the grasp), e_L, e_R
+// (NaN outside the report's squeeze window: from the lift start, or while carried; the contact
+// transient is left out, it is in the force curves), object true z [mm] and roll [deg].
 struct Trace {
   std::vector<double> t, fL, fR, sL, sR, eL, eR, z_mm, roll_deg;
+  double t_window_s = kNaN;  ///< first row of the squeeze window [s]
+  std::string window;        ///< its rule (squeeze_window())
 };
 
 Trace trace_of(const std::string& log) {
@@ -305,14 +308,17 @@ Trace trace_of(const std::string& log) {
   const auto& qx = tb.col("obj_true_qx");
   const auto& qy = tb.col("obj_true_qy");
   const auto& qz = tb.col("obj_true_qz");
+  const SqueezeWindow w = squeeze_window(tb);
+  tr.t_window_s = w.t_start_s;
+  tr.window = w.rule;
   for (std::size_t r = 0; r < tb.rows(); ++r) {
     const bool g = ph[r] == 2.0;
     tr.fL.push_back(fL[r]);
     tr.fR.push_back(fR[r]);
     tr.sL.push_back(g ? sL[r] : kNaN);
     tr.sR.push_back(g ? sR[r] : kNaN);
-    tr.eL.push_back(g ? fL[r] - sL[r] : kNaN);
-    tr.eR.push_back(g ? fR[r] - sR[r] : kNaN);
+    tr.eL.push_back(w.in[r] ? fL[r] - sL[r] : kNaN);
+    tr.eR.push_back(w.in[r] ? fR[r] - sR[r] : kNaN);
     tr.z_mm.push_back(z[r] * 1e3);
     tr.roll_deg.push_back(std::atan2(2.0 * (qw[r] * qx[r] + qy[r] * qz[r]), 1.0 - 2.0 * (qx[r] * qx[r] + qy[r] * qy[r])) *
                           180.0 / std::numbers::pi);
@@ -346,6 +352,17 @@ std::vector<double> spikes(const Trace& tr, double t0, double threshold, double 
   return out;
 }
 
+// The largest |e_L|, |e_R| of a trace (its windowed error) [N]; 0 if none.
+double peak_error(const Trace& tr) {
+  double m = 0.0;
+  for (const auto* v : {&tr.eL, &tr.eR})
+    for (double e : *v)
+      if (std::isfinite(e)) m = std::max(m, std::abs(e));
+  return m;
+}
+
+double last_time(const Trace& tr) { return tr.t.empty() ? 0.0 : tr.t.back(); }
+
 std::string squeeze_numbers(const GraspSimSummary& s) {
   return fmt("rms %.2f N", s.squeeze_error_rms_n) + ", " + fmt("peak %.2f N", s.squeeze_error_max_n);
 }
@@ -360,18 +377,33 @@ void fig20(Paper& p) {
   Figure f = figure("fig20_setpoints", "Fig. 20: the Fig. 19 set-point sequence, every Table I object", 3, 2);
   f.subtitle = "scenario setpoints | " + kGraspGains + ", eta_s 20 N";
   f.height_px = 640;
-  Panel z{"object height (true)", "time [s]", "z_B [mm]", {}, false, {"set xrange [0:50]"}, {}};
+  Panel z{"object height (true)", "time [s]", "z_B [mm]", {}, true, {}, {}};
+  double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
   nlohmann::json j = nlohmann::json::object();
   std::vector<Panel> force;
+  double peak = 0.0;
+  f.t_min_s = 0.0;
+  f.t_max_s = 0.0;
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const std::string obj = objects[i];
     const GraspSimSummary s = grasp_run(p, "setpoints", obj, true, "fig20_" + obj + ".csv");
     const Trace tr = trace_of((fs::path(p.dir) / ("fig20_" + obj + ".csv")).string());
     const std::string dat = "fig20_" + obj + ".dat";
     write_trace(p, dat, tr);
+    peak = std::max(peak, peak_error(tr));
+    f.t_max_s = std::max(f.t_max_s, last_time(tr));
     z.series.push_back({dat, 1, 8, obj, style(static_cast<int>(i) + 1)});
-    Panel e{obj + ": squeeze error", "time [s]", "f - f_d [N]", {}, false, {"set xrange [0:50]", "set yrange [-12:12]"}, {}};
+    for (double v : tr.z_mm)
+      if (std::isfinite(v)) z_lo = std::min(z_lo, v), z_hi = std::max(z_hi, v);
+    // The error from the lift start (the contact transient, up to -20 N, is left out: it would
+    // set the scale); its detected faults on its own panel, and on the height panel with its name.
+    Panel e{obj + ": squeeze error from the lift start" + (std::isfinite(tr.t_window_s) ? fmt(" (%.1f s)", tr.t_window_s) : std::string()),
+            "time [s]", "f - f_d [N]", {}, true, {}, {}};
     e.series = {{dat, 1, 6, "e_L", style(1)}, {dat, 1, 7, "e_R", style(2)}};
+    for (const auto& fl : s.faults) {
+      e.markers.push_back({fl.t_s, fl.code});
+      z.markers.push_back({fl.t_s, obj + " " + fl.code});
+    }
     force.push_back(e);
     const std::string paper = obj == std::string("cooler")
                                   ? "\"much wilder fluctuations\" (potential-field approach) (Fig. 20d); no numbers"
@@ -384,6 +416,16 @@ void fig20(Paper& p) {
       p.rows.push_back({"Fig. 20", obj + ": contact to squeeze settled (1 N, 0.3 s)", fmt("%.2f s", s.t_lift_s - s.t_grasp_s), "not reported"});
     j[obj] = {{"status", s.status}, {"completed", s.completed}, {"squeeze_error_rms_n", s.squeeze_error_rms_n},
               {"squeeze_error_max_n", s.squeeze_error_max_n}, {"fault", fault_text(s)}, {"pose_error_final_mm", s.pose_error_final_m * 1e3}};
+  }
+  // One y range for the five error panels, fitted to the largest error after the lift (nothing
+  // clipped).
+  const double y = std::max(2.0, std::ceil(1.15 * peak));
+  for (auto& e : force) e.extra.push_back(fmt("set yrange [-%g:", y) + fmt("%g]", y));
+  // The height panel's key inside, in headroom above the curves (five entries below a panel this
+  // narrow would squash it).
+  if (z_hi > z_lo) {
+    z.extra.push_back(fmt("set yrange [%.0f:", z_lo - 0.05 * (z_hi - z_lo)) + fmt("%.0f]", z_hi + 0.6 * (z_hi - z_lo)));
+    z.extra.push_back("set key inside top center horizontal maxrows 2 samplen 2 font \",7\"");
   }
   f.panels.push_back(z);
   for (auto& e : force) f.panels.push_back(e);
@@ -402,20 +444,24 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   write_trace(p, id + "_off.dat", t_off);
   Figure f = figure(id + "_" + scenario, title, 3, 1);
   f.subtitle = "object " + object + " | scenario " + scenario + " | " + kGraspGains + ", eta_s 40 N";
-  f.height_px = 620;
-  const std::string c = tag + "-C (compensated)", uc = tag + "-UC (uncompensated)";
+  f.height_px = 680;
+  // Short names in the force and error keys (one row below each panel); the roll key spells them out.
+  const std::string c = tag + "-C", uc = tag + "-UC";
   Panel roll{"object roll about x_B (true)", "time [s]", "roll [deg]", {}, false, {}, {}};
-  roll.series = {{id + "_on.dat", 1, 9, c, style(1)}, {id + "_off.dat", 1, 9, uc, style(2, true)}};
+  roll.series = {{id + "_on.dat", 1, 9, c + " (compensated)", style(1)}, {id + "_off.dat", 1, 9, uc + " (uncompensated)", style(2, true)}};
   Panel force{"squeeze force per pad", "time [s]", "force [N]", {}, false, {}, {}};
   force.series = {{id + "_on.dat", 1, 2, c + " f_L", style(1)}, {id + "_on.dat", 1, 3, c + " f_R", style(3)},
                   {id + "_off.dat", 1, 2, uc + " f_L", style(2, true)}, {id + "_off.dat", 1, 3, uc + " f_R", style(4, true)}};
-  Panel err{"squeeze error f - f_d", "time [s]", "error [N]", {}, false, {}, {}};
+  Panel err{"squeeze error f - f_d from the lift start" + fmt(" (C %.1f s, ", t_on.t_window_s) + fmt("UC %.1f s)", t_off.t_window_s),
+            "time [s]", "error [N]", {}, false, {}, {}};
   err.series = {{id + "_on.dat", 1, 6, c + " e_L", style(1)}, {id + "_on.dat", 1, 7, c + " e_R", style(3)},
                 {id + "_off.dat", 1, 6, uc + " e_L", style(2, true)}, {id + "_off.dat", 1, 7, uc + " e_R", style(4, true)}};
   // Fault markers of the uncompensated run.
   for (const auto& fl : off.faults) f.markers.push_back({fl.t_s, tag + "-UC " + fl.code});
   for (const auto& fl : on.faults) f.markers.push_back({fl.t_s, tag + "-C " + fl.code});
   roll.time_axis = force.time_axis = err.time_axis = true;
+  f.t_min_s = 0.0;
+  f.t_max_s = std::max(last_time(t_on), last_time(t_off));
   f.panels = {roll, force, err};
   render_figure(p.dir, f);
   p.figures.push_back({id, f.name, f.title, ""});
@@ -557,7 +603,11 @@ void fig23(Paper& p) {
     pan.series.push_back({"fig23_mission.dat", 1, 8 + k, ax[static_cast<std::size_t>(k)], style(c)});
     pan.series.push_back({"fig23_mission.dat", 1, 2 + k, "", style(c, true)});
   }
-  Panel err{"squeeze error f - f_d", "time [s]", "error [N]", {}, true, {"set yrange [-15:15]"}, {}};
+  Panel err{"squeeze error f - f_d while carried (lift to release" +
+                (std::isfinite(tr.t_window_s) ? fmt(", from %.1f s)", tr.t_window_s) : std::string(")")),
+            "time [s]", "error [N]", {}, true, {}, {}};
+  f.t_min_s = tb.col("t_s").front();
+  f.t_max_s = tb.col("t_s").back();
   err.series = {{"fig23_mission.dat", 1, 14, "e_L", style(1)}, {"fig23_mission.dat", 1, 15, "e_R", style(2)}};
   f.panels = {pos, rot, err};
   render_figure(p.dir, f);
@@ -646,8 +696,9 @@ int run(const PaperArgs& a) {
     if (f.name.empty()) {
       h.append("<p>").append(html_escape(f.note)).append("</p>\n");
     } else {
-      h.append("<img src=\"").append(f.name).append(".png\" alt=\"").append(html_escape(f.title)).append("\"><p><a href=\"")
-          .append(f.name).append(".gp\">gnuplot script</a></p>\n");
+      // Embedded: the page shows its figures away from its folder; the script is a file beside it.
+      h.append("<img src=\"").append(png_data_uri((fs::path(a.out) / (f.name + ".png")).string())).append("\" alt=\"")
+          .append(html_escape(f.title)).append("\"><p><a href=\"").append(f.name).append(".gp\">gnuplot script</a></p>\n");
     }
   }
   h.append("</body></html>\n");

@@ -4,6 +4,7 @@
 #include <dualarm/control/grasp_monitor.hpp>
 #include <dualarm/control/robot_link.hpp>
 #include <dualarm/control/status.hpp>
+#include <dualarm/control/supervisor.hpp>
 #include <dualarm/control/types.hpp>
 
 #include <nlohmann/json.hpp>
@@ -163,6 +164,8 @@ TelemetryTable read_telemetry_csv(const std::string& path) {
   std::size_t pos = 0, line_no = 0;
   bool header = true;
   std::vector<double> cells;
+  std::vector<std::uint8_t> bad;  // per cell of the current row: 1 = not a number
+  std::vector<UnparsableCells> per_column;
   while (pos < text.size()) {
     std::size_t end = text.find('\n', pos);
     const bool has_newline = end != std::string::npos;
@@ -179,17 +182,21 @@ TelemetryTable read_telemetry_csv(const std::string& path) {
       if (t.names.size() < 2 || t.names.front() != "cycle")
         throw ReportInputError(path + ": line 1 is not a dualarm telemetry header (it must start with 'cycle,t_s')");
       t.columns.assign(t.names.size(), {});
+      per_column.assign(t.names.size(), {});
       header = false;
       continue;
     }
     cells.clear();
+    bad.clear();
     std::size_t p = 0;
     while (true) {
       const std::size_t c = line.find(',', p);
       const std::string cell = line.substr(p, c == std::string::npos ? std::string::npos : c - p);
       char* e = nullptr;
       const double v = std::strtod(cell.c_str(), &e);
-      cells.push_back(cell.empty() || e == cell.c_str() || *e != '\0' ? kNaN : v);
+      const bool not_a_number = cell.empty() || e == cell.c_str() || *e != '\0';
+      cells.push_back(not_a_number ? kNaN : v);
+      bad.push_back(not_a_number ? 1 : 0);
       if (c == std::string::npos) break;
       p = c + 1;
     }
@@ -205,9 +212,20 @@ TelemetryTable read_telemetry_csv(const std::string& path) {
                            ": the last row has no newline (the log was cut off mid-row): row dropped");
       continue;
     }
-    for (std::size_t i = 0; i < cells.size(); ++i) t.columns[i].push_back(cells[i]);
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      t.columns[i].push_back(cells[i]);
+      if (bad[i] && per_column[i].count++ == 0) per_column[i].first_line = line_no;
+    }
   }
   if (header) throw ReportInputError(path + ": empty file (no header line)");
+  for (std::size_t i = 0; i < per_column.size(); ++i) {
+    if (per_column[i].count == 0) continue;
+    per_column[i].column = t.names[i];
+    t.unparsable.push_back(per_column[i]);
+    t.warnings.push_back(path + ":" + std::to_string(per_column[i].first_line) + ": column '" + t.names[i] + "': " +
+                         std::to_string(per_column[i].count) + (per_column[i].count == 1 ? " cell is" : " cells are") +
+                         " not a number (the first on this line), read as NaN (gaps in its curves)");
+  }
   return t;
 }
 
@@ -298,11 +316,48 @@ std::string describe(const RunMetadata& m) {
 
 // ---------------------------------------------------------------- gnuplot
 
+namespace {
+
+// Marker lines and labels of one time panel. Labels of detected faults sit at the top (red),
+// those of injected faults at the bottom (grey), boxed (opaque) so curves do not hide them; a label
+// past 85 % of the figure's time range goes left of its line (right-aligned) so it is not clipped
+// at the right edge; labels closer than 12 % of the range to the previous one in the same row move
+// one row inward.
+void append_markers(std::string& s, const Figure& f, const Panel& p) {
+  std::vector<TimeMarker> detected = f.markers;
+  detected.insert(detected.end(), p.markers.begin(), p.markers.end());
+  std::stable_sort(detected.begin(), detected.end(), [](const TimeMarker& a, const TimeMarker& b) { return a.t_s < b.t_s; });
+  const bool have_range = std::isfinite(f.t_min_s) && std::isfinite(f.t_max_s) && f.t_max_s > f.t_min_s;
+  const auto frac = [&](double t) { return have_range ? (t - f.t_min_s) / (f.t_max_s - f.t_min_s) : 0.0; };
+  int tag = 1;
+  const auto draw = [&](double t_s, const std::string& label, const char* colour, const char* dash, double y0, double dy,
+                        std::vector<double>& last_in_row) {
+    s.append("set arrow ").append(std::to_string(tag)).append(" from ").append(num(t_s)).append(", graph 0 to ")
+        .append(num(t_s)).append(", graph 1 nohead lc rgb \"").append(colour).append("\" ").append(dash).append(" lw 1\n");
+    const double x = frac(t_s);
+    std::size_t row = 0;
+    while (row < last_in_row.size() && std::abs(x - last_in_row[row]) < 0.12) ++row;
+    if (row == last_in_row.size()) last_in_row.push_back(x);
+    else last_in_row[row] = x;
+    const bool right = have_range && x > 0.85;
+    s.append("set label ").append(std::to_string(100 + tag)).append(" ").append(gq(label)).append(" at ").append(num(t_s))
+        .append(", graph ").append(num(y0 + dy * static_cast<double>(row))).append(right ? " right offset -0.5,0" : " left offset 0.5,0")
+        .append(" boxed front tc rgb \"").append(colour).append("\" font \",7\"\n");
+    ++tag;
+  };
+  std::vector<double> rows_top, rows_bottom;
+  for (const TimeMarker& m : detected) draw(m.t_s, m.label, "#d62728", "dt 3", 0.93, -0.08, rows_top);
+  for (const InjectedMarker& m : f.injections) draw(m.t_s, "inj: " + m.kind, "#7f7f7f", "dt 2", 0.06, 0.08, rows_bottom);
+}
+
+}  // namespace
+
 std::string gnuplot_script(const Figure& f) {
   std::string s;
   s.append("# ").append(f.name).append(": made by dualarm ").append(kDualarmVersion).append(". Re-run: gnuplot ")
       .append(f.name).append(".gp (in this folder)\n");
   s.append("set datafile missing 'NaN'\n");
+  s.append("set style textbox opaque noborder margins 0.5,0.5\n");
   s.append("do for [fmt in ").append(f.svg ? "\"png svg\"" : "\"png\"").append("] {\n");
   s.append("if (fmt eq \"png\") {\n  set terminal pngcairo size ").append(std::to_string(f.width_px)).append(",")
       .append(std::to_string(f.height_px)).append(" noenhanced font \"sans,9\"\n  set output ")
@@ -313,19 +368,18 @@ std::string gnuplot_script(const Figure& f) {
   if (!f.subtitle.empty()) title.append("\n").append(f.subtitle);
   s.append("set multiplot layout ").append(std::to_string(f.rows)).append(",").append(std::to_string(f.cols))
       .append(" title ").append(gq(title)).append("\n");
+  const bool have_range = std::isfinite(f.t_min_s) && std::isfinite(f.t_max_s) && f.t_max_s > f.t_min_s;
+  // Keys go outside, below the plot, so they cover no curve and no marker label; every panel gets
+  // the same left and right margins, so the plot areas of stacked panels line up and a time sits at
+  // one horizontal position in each.
   for (const Panel& p : f.panels) {
-    s.append("unset arrow; unset label; unset logscale; set autoscale; set border; set tics; set grid; set key top right font \",8\"\n");
+    s.append("unset arrow; unset label; unset logscale; set autoscale; set border; set tics; set grid; "
+             "set key outside below center horizontal font \",8\"; set lmargin 11; set rmargin 4\n");
     s.append("set title ").append(gq(p.title)).append("\nset xlabel ").append(gq(p.xlabel)).append("\nset ylabel ")
         .append(gq(p.ylabel)).append("\n");
     if (p.time_axis) {
-      int tag = 1;
-      for (const TimeMarker& m : f.markers) {
-        s.append("set arrow ").append(std::to_string(tag)).append(" from ").append(num(m.t_s)).append(", graph 0 to ")
-            .append(num(m.t_s)).append(", graph 1 nohead lc rgb \"#d62728\" dt 3 lw 1\n");
-        s.append("set label ").append(std::to_string(100 + tag)).append(" ").append(gq(m.label)).append(" at ")
-            .append(num(m.t_s)).append(", graph 0.93 left offset 0.4,0 tc rgb \"#d62728\" font \",7\"\n");
-        ++tag;
-      }
+      if (have_range) s.append("set xrange [").append(num(f.t_min_s)).append(":").append(num(f.t_max_s)).append("]\n");
+      append_markers(s, f, p);
     }
     if (p.series.empty()) {
       s.append("unset border; unset tics; unset grid; set xlabel \"\"; set ylabel \"\"\n");
@@ -464,6 +518,115 @@ std::string html_escape(const std::string& text) {
   return o;
 }
 
+std::string base64_encode(const std::string& bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const std::uint32_t v = (static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[i])) << 16) |
+                            (static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[i + 1])) << 8) |
+                            static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[i + 2]));
+    for (int k = 3; k >= 0; --k) out.push_back(kAlphabet[(v >> (6 * k)) & 0x3FU]);
+  }
+  const std::size_t rest = bytes.size() - i;
+  if (rest > 0) {
+    std::uint32_t v = static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[i])) << 16;
+    if (rest == 2) v |= static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[i + 1])) << 8;
+    out.push_back(kAlphabet[(v >> 18) & 0x3FU]);
+    out.push_back(kAlphabet[(v >> 12) & 0x3FU]);
+    out.push_back(rest == 2 ? kAlphabet[(v >> 6) & 0x3FU] : '=');
+    out.push_back('=');
+  }
+  return out;
+}
+
+std::string png_data_uri(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot read the figure to embed it in the page: " + std::strerror(errno));
+  return "data:image/png;base64," + base64_encode(slurp(in));
+}
+
+std::vector<InjectedMarker> injected_markers(const std::vector<std::string>& faults, std::vector<std::string>* warnings) {
+  std::vector<InjectedMarker> out;
+  for (const std::string& f : faults) {
+    const auto at = f.rfind('@');
+    const std::string t = at == std::string::npos ? std::string() : f.substr(at + 1);
+    char* end = nullptr;
+    const double t_s = t.empty() ? kNaN : std::strtod(t.c_str(), &end);
+    if (at == std::string::npos || at == 0 || t.empty() || *end != '\0' || !std::isfinite(t_s) || t_s < 0.0) {
+      if (warnings != nullptr)
+        warnings->push_back("metadata fault '" + f + "' is not KIND@T (T in seconds): not drawn as an injection marker");
+      continue;
+    }
+    out.push_back({t_s, f.substr(0, at)});
+  }
+  std::stable_sort(out.begin(), out.end(), [](const InjectedMarker& a, const InjectedMarker& b) { return a.t_s < b.t_s; });
+  return out;
+}
+
+SqueezeWindow squeeze_window(const TelemetryTable& t) {
+  SqueezeWindow w;
+  const std::size_t n = t.rows();
+  w.in.assign(n, 0);
+  for (const char* c : {"grasp_phase", "squeeze_l_n", "squeeze_r_n", "squeeze_setpoint_l_n", "squeeze_setpoint_r_n"})
+    if (!t.has(c)) return w;
+  const auto& time = t.col("t_s");
+  const auto& ph = t.col("grasp_phase");
+  constexpr double kGrasp = 2.0;  // GraspPhase::kGrasp (firmware/grasp_cycle.hpp)
+  // Whole scenario: the supervisor's states while the object is carried (mission.cpp's statistics).
+  bool mission = false;
+  if (t.has("sup_state")) {
+    const auto& st = t.col("sup_state");
+    mission = std::any_of(st.begin(), st.end(), [](double v) {
+      return v == static_cast<double>(static_cast<int>(control::MissionState::kLift));
+    });
+    if (mission) {
+      w.name = "while_carried";
+      w.rule = "while carried: supervisor state lift, home, ready, teleop or pause, grasp phase grasp (as dualarm sim's "
+               "whole-scenario summary)";
+      for (std::size_t r = 0; r < n; ++r) {
+        const double v = st[r];
+        const bool carried = ph[r] == kGrasp && v >= static_cast<double>(static_cast<int>(control::MissionState::kLift)) &&
+                             v <= static_cast<double>(static_cast<int>(control::MissionState::kPause));
+        w.in[r] = carried ? 1 : 0;
+      }
+    }
+  }
+  if (!mission) {
+    w.name = "after_squeeze_settled";
+    w.rule = "from the lift start (both |f - f_d| < 1 N held 0.3 s after contact, or 4 s after contact: dualarm sim's "
+             "lift rule) to the end of the grasp phase";
+    const auto& fL = t.col("squeeze_l_n");
+    const auto& fR = t.col("squeeze_r_n");
+    const auto& sL = t.col("squeeze_setpoint_l_n");
+    const auto& sR = t.col("squeeze_setpoint_r_n");
+    double t_contact = kNaN, settle_since = kNaN;
+    bool started = false;
+    for (std::size_t r = 0; r < n; ++r) {
+      if (ph[r] != kGrasp) {
+        if (started) break;  // the grasp ended (release, fault): the window ends with it
+        t_contact = settle_since = kNaN;
+        continue;
+      }
+      if (!std::isfinite(t_contact)) t_contact = time[r];
+      if (!started) {
+        const bool ok = std::abs(fL[r] - sL[r]) < 1.0 && std::abs(fR[r] - sR[r]) < 1.0;
+        settle_since = ok ? (std::isfinite(settle_since) ? settle_since : time[r]) : kNaN;
+        // The tolerance keeps 0.3 s of 2 ms rows (150 of them) from missing by a rounding.
+        started = (std::isfinite(settle_since) && time[r] - settle_since >= 0.3 - 1e-9) || time[r] - t_contact > 4.0;
+      }
+      w.in[r] = started ? 1 : 0;
+    }
+  }
+  for (std::size_t r = 0; r < n; ++r)
+    if (w.in[r]) {
+      w.t_start_s = time[r];
+      break;
+    }
+  return w;
+}
+
 // ---------------------------------------------------------------- the per-run report
 
 namespace {
@@ -548,6 +711,15 @@ ReportResult write_report(const ReportOptions& o) {
   const auto& time = t.col("t_s");
   res.duration_s = time.back() - time.front();
   res.markers = fault_markers(t);
+  if (meta) {
+    std::vector<std::string> w;
+    res.injections = injected_markers(meta->faults, &w);
+    for (const auto& x : w) {
+      res.warnings.push_back(metadata_path(o.log_path) + ": " + x);
+      if (o.progress != nullptr) std::fprintf(o.progress, "dualarm report: warning: %s\n", res.warnings.back().c_str());
+    }
+  }
+  const SqueezeWindow sq_window = squeeze_window(t);
   const std::string subtitle =
       meta ? describe(*meta) : std::string("no metadata (").append(file_name(metadata_path(o.log_path))).append(" not found)");
   const std::size_t n = t.rows();
@@ -568,6 +740,9 @@ ReportResult write_report(const ReportOptions& o) {
     b.figure.cols = cols;
     b.figure.height_px = h;
     b.figure.markers = res.markers;
+    b.figure.injections = res.injections;
+    b.figure.t_min_s = time.front();
+    b.figure.t_max_s = time.back();
     b.info.name = name;
     b.info.title = title;
     return b;
@@ -671,14 +846,20 @@ ReportResult write_report(const ReportOptions& o) {
         const auto& sL = t.col("squeeze_setpoint_l_n");
         const auto& sR = t.col("squeeze_setpoint_r_n");
         std::vector<double> sLg(n), sRg(n);
+        // The error is plotted over summary.json's window (the contact transient is in the force
+        // panel); if the window is empty, over the whole grasp.
+        const bool windowed = std::isfinite(sq_window.t_start_s);
         for (std::size_t r = 0; r < n; ++r) {
           const bool g = ph[r] == 2.0;
-          eL[r] = g ? fL[r] - sL[r] : kNaN;
-          eR[r] = g ? fR[r] - sR[r] : kNaN;
+          const bool e = windowed ? sq_window.in[r] : g;
+          eL[r] = e ? fL[r] - sL[r] : kNaN;
+          eR[r] = e ? fR[r] - sR[r] : kNaN;
           sLg[r] = g ? sL[r] : kNaN;
           sRg[r] = g ? sR[r] : kNaN;
         }
-        write_data_file(o.out_dir, "squeeze.dat", "t_s f_L_n f_L_setpoint_n f_R_n f_R_setpoint_n e_L_n e_R_n (set-points and errors while grasping)",
+        write_data_file(o.out_dir, "squeeze.dat",
+                        "t_s f_L_n f_L_setpoint_n f_R_n f_R_setpoint_n e_L_n e_R_n (set-points while grasping; errors " +
+                            (windowed ? "over the window: " + sq_window.rule : std::string("while grasping")) + ")",
                         {time, fL, sLg, fR, sRg, eL, eR});
         b.data_files.push_back("squeeze.dat");
         Panel f{"squeeze force per pad", "time [s]", "force [N]", {}, true, {}, {}};
@@ -686,7 +867,11 @@ ReportResult write_report(const ReportOptions& o) {
                     {"squeeze.dat", 1, 3, "f_L set-point", style(1, true)},
                     {"squeeze.dat", 1, 4, "f_R", style(2)},
                     {"squeeze.dat", 1, 5, "f_R set-point", style(2, true)}};
-        Panel e{"squeeze error f - f_d (while grasping)", "time [s]", "error [N]", {}, true, {}, {}};
+        Panel e{windowed ? (sq_window.name == "while_carried" ? "squeeze error f - f_d while carried (lift to release), from t = "
+                                                               : "squeeze error f - f_d from the lift start (the squeeze settled) at t = ") +
+                               num(sq_window.t_start_s) + " s: the window of summary.json"
+                         : std::string("squeeze error f - f_d while grasping (the squeeze never settled)"),
+                "time [s]", "error [N]", {}, true, {}, {}};
         e.series = {{"squeeze.dat", 1, 6, "e_L", style(1)}, {"squeeze.dat", 1, 7, "e_R", style(2)}};
         b.figure.panels = {f, e};
         b.info.made = true;
@@ -803,13 +988,15 @@ ReportResult write_report(const ReportOptions& o) {
         const Stats st = stats_of(t.col(names[k]));
         timing_json[names[k]] = {{"p50", finite_or_null(st.p50)}, {"p99", finite_or_null(st.p99)}, {"max", finite_or_null(st.max)}, {"n", st.n}};
         if (h[0].empty()) {
-          p.empty_note = std::string(names[k]).append(": not measured (lockstep runs have no wall-clock compute time)");
+          p.empty_note = std::string(names[k]).append(": not measured\n(lockstep runs have no wall-clock compute time)");
         } else {
           write_data_file(o.out_dir, file, std::string("bin_centre_us cycles (").append(names[k]).append(")"), h);
           b.data_files.push_back(file);
-          std::string t2 = "p50 " + num(st.p50) + ", p99 " + num(st.p99) + ", max " + num(st.max) + " us";
-          if (!wall && k != 1) t2.append(" (lockstep: simulated clock)");
-          p.series.push_back({file, 1, 2, t2, "boxes lc 3"});
+          // The numbers go in the panel title (a key this long overflows the panel).
+          p.title.append("\np50 ").append(num(st.p50)).append(", p99 ").append(num(st.p99)).append(", max ")
+              .append(num(st.max)).append(" us");
+          if (!wall && k != 1) p.title.append(" (lockstep: simulated clock)");
+          p.series.push_back({file, 1, 2, "", "boxes lc 3"});
         }
         b.figure.panels.push_back(p);
       }
@@ -859,15 +1046,13 @@ ReportResult write_report(const ReportOptions& o) {
                        {"right_position_mm", t.col("pos_err_r_m").back() * 1e3},
                        {"left_rotation_rad", t.col("rot_err_l_rad").back()},
                        {"right_rotation_rad", t.col("rot_err_r_rad").back()}};
-  if (t.has("grasp_phase") && t.has("squeeze_l_n") && t.has("squeeze_setpoint_l_n") && t.has("squeeze_r_n") &&
-      t.has("squeeze_setpoint_r_n")) {
+  if (std::isfinite(sq_window.t_start_s)) {
     double s2 = 0.0, mx = 0.0;
     std::size_t k = 0;
-    const auto& ph = t.col("grasp_phase");
     const std::array<std::pair<const std::vector<double>*, const std::vector<double>*>, 2> pads{
         {{&t.col("squeeze_l_n"), &t.col("squeeze_setpoint_l_n")}, {&t.col("squeeze_r_n"), &t.col("squeeze_setpoint_r_n")}}};
     for (std::size_t r = 0; r < n; ++r) {
-      if (ph[r] != 2.0) continue;
+      if (!sq_window.in[r]) continue;
       for (const auto& [f, d] : pads) {
         const double e = (*f)[r] - (*d)[r];
         if (!std::isfinite(e)) continue;
@@ -876,8 +1061,20 @@ ReportResult write_report(const ReportOptions& o) {
         ++k;
       }
     }
-    if (k > 0) sj["squeeze_error_while_grasping"] = {{"rms_n", std::sqrt(s2 / static_cast<double>(k))}, {"peak_n", mx}};
+    if (k > 0) {
+      res.squeeze_window = sq_window.name;
+      res.squeeze_error_rms_n = std::sqrt(s2 / static_cast<double>(k));
+      res.squeeze_error_peak_n = mx;
+      sj["squeeze_error"] = {{"window", sq_window.name}, {"rule", sq_window.rule}, {"t_start_s", sq_window.t_start_s},
+                             {"samples", k}, {"rms_n", res.squeeze_error_rms_n}, {"peak_n", mx}};
+    }
   }
+  nlohmann::json uc = nlohmann::json::array();
+  for (const auto& u : t.unparsable) uc.push_back({{"column", u.column}, {"count", u.count}, {"first_line", u.first_line}});
+  sj["unparsable_cells"] = uc;
+  nlohmann::json inj = nlohmann::json::array();
+  for (const auto& m : res.injections) inj.push_back({{"t_s", m.t_s}, {"kind", m.kind}});
+  sj["injected_faults"] = inj;
   if (!timing_json.is_null()) sj["timing_us"] = timing_json;
   res.summary_path = (fs::path(o.out_dir) / "summary.json").string();
   {
@@ -914,19 +1111,31 @@ ReportResult write_report(const ReportOptions& o) {
   for (const auto& w : res.warnings) h.append("<p class=\"warn\">Warning: ").append(html_escape(w)).append("</p>\n");
   h.append("<h2>Fault markers</h2>\n");
   if (res.markers.empty()) {
-    h.append("<p>None: no grasp fault latched, control and link stayed ok.</p>\n");
+    h.append("<p>Detected: none (no grasp fault latched, control and link stayed ok).</p>\n");
   } else {
-    h.append("<p>Drawn as red dotted lines on every time axis.</p><table><tr><th>t [s]</th><th>event</th></tr>");
+    h.append("<p>Detected faults, drawn as red dotted lines (labels at the top) on every time axis.</p><table><tr><th>t [s]</th><th>event</th></tr>");
     for (const auto& m : res.markers) h.append("<tr><td>").append(num(m.t_s)).append("</td><td>").append(html_escape(m.label)).append("</td></tr>");
     h.append("</table>\n");
   }
+  if (!res.injections.empty()) {
+    h.append("<p>Injected faults (the metadata's <code>faults</code>), drawn as grey dashed lines labelled <code>inj: KIND</code> "
+             "(labels at the bottom) on every time axis.</p><table><tr><th>t [s]</th><th>injected</th></tr>");
+    for (const auto& m : res.injections) h.append("<tr><td>").append(num(m.t_s)).append("</td><td>").append(html_escape(m.kind)).append("</td></tr>");
+    h.append("</table>\n");
+  }
+  if (std::isfinite(res.squeeze_error_rms_n))
+    h.append("<p>Squeeze error ").append(html_escape(sq_window.rule)).append(" (from t = ").append(num(sq_window.t_start_s))
+        .append(" s): rms ").append(num(res.squeeze_error_rms_n)).append(" N, peak ").append(num(res.squeeze_error_peak_n)).append(" N.</p>\n");
   for (const Built& b : figs) {
     h.append("<h2>").append(html_escape(b.info.title)).append("</h2>\n");
     if (!b.info.made) {
       h.append("<p class=\"skip\">").append(html_escape(b.info.note)).append("</p>\n");
       continue;
     }
-    h.append("<img src=\"").append(b.info.name).append(".png\" alt=\"").append(html_escape(b.info.title)).append("\">\n<p><a href=\"")
+    // The PNG is embedded (the page shows its figures away from its folder); the SVG, the script
+    // and the data are links to the files beside it.
+    h.append("<img src=\"").append(png_data_uri((fs::path(o.out_dir) / (b.info.name + ".png")).string())).append("\" alt=\"")
+        .append(html_escape(b.info.title)).append("\">\n<p><a href=\"")
         .append(b.info.name).append(".svg\">SVG</a> &middot; <a href=\"").append(b.info.name).append(".gp\">gnuplot script</a>");
     for (const auto& d : b.data_files) h.append(" &middot; <a href=\"").append(d).append("\">").append(d).append("</a>");
     h.append("</p>\n");

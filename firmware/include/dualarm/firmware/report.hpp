@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -28,12 +29,20 @@ class ReportInputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Cells of one column that were not numbers (read as NaN): one entry per affected column.
+struct UnparsableCells {
+  std::string column;
+  std::size_t count = 0;       ///< unparsable cells in the kept rows
+  std::size_t first_line = 0;  ///< 1-based line of the first one
+};
+
 /// The telemetry CSV, column-major, read by header name.
 struct TelemetryTable {
   std::string path;
   std::vector<std::string> names;             ///< header order
   std::vector<std::vector<double>> columns;   ///< columns[i][row]; unparsable cells are NaN
-  std::vector<std::string> warnings;          ///< e.g. a truncated last row (dropped), naming the line
+  std::vector<UnparsableCells> unparsable;    ///< per column with any, in header order
+  std::vector<std::string> warnings;          ///< dropped rows (naming the line), then one per column with unparsable cells
   [[nodiscard]] std::size_t rows() const noexcept { return columns.empty() ? 0 : columns.front().size(); }
   [[nodiscard]] bool has(const std::string& name) const noexcept;
   /// The column `name`; throws ReportInputError naming the file and the column if it is missing.
@@ -46,7 +55,9 @@ struct TelemetryTable {
 
 /// Reads a telemetry CSV (csv_header() layout, extra columns allowed, optional groups may be
 /// missing). A row with fewer or more cells than the header is dropped with a warning naming its
-/// line; the last row may be truncated (a log cut off mid-write). @throws ReportInputError on an
+/// line; so is a last row without its newline (a log cut off mid-write: its last number may be cut
+/// short). A cell that is not a number (empty, or text; `nan` is a number) is read as NaN and
+/// counted: one warning per column (name, count, first line). @throws ReportInputError on an
 /// unreadable or empty file.
 [[nodiscard]] TelemetryTable read_telemetry_csv(const std::string& path);
 
@@ -77,9 +88,20 @@ void write_run_metadata(const std::string& log_path, const RunMetadata& meta);
 
 /// A vertical marker on every time axis of a figure.
 struct TimeMarker {
-  double t_s = 0.0;
+  double t_s = 0.0;  ///< on the log's time axis [s]
   std::string label;
 };
+
+/// An injected fault from the metadata sidecar (`kind@T`, T [s]).
+struct InjectedMarker {
+  double t_s = 0.0;
+  std::string kind;
+};
+
+/// The injected faults of `meta.faults` (`kind@T`); an entry that is not `kind@T` with a finite
+/// T >= 0 is left out and named in `warnings`.
+[[nodiscard]] std::vector<InjectedMarker> injected_markers(const std::vector<std::string>& faults,
+                                                           std::vector<std::string>* warnings = nullptr);
 
 /// One curve: columns of a data file (1-based, gnuplot's `using x:y`).
 struct Series {
@@ -92,9 +114,10 @@ struct Series {
 struct Panel {
   std::string title, xlabel, ylabel;
   std::vector<Series> series;
-  bool time_axis = true;             ///< draws the figure's markers
+  bool time_axis = true;             ///< draws the figure's markers and takes its time range
   std::vector<std::string> extra;    ///< raw gnuplot lines before `plot` (ranges, labels)
   std::string empty_note;            ///< no series: this note is drawn instead
+  std::vector<TimeMarker> markers = {};  ///< this panel's own detected-fault markers (beside the figure's)
 };
 
 struct Figure {
@@ -104,11 +127,16 @@ struct Figure {
   int rows = 1, cols = 1;
   int width_px = 1000, height_px = 600;
   std::vector<Panel> panels;
-  std::vector<TimeMarker> markers;
+  std::vector<TimeMarker> markers;          ///< detected faults: red dotted lines, red labels at the top
+  std::vector<InjectedMarker> injections;   ///< injected faults: grey dashed lines, "inj: KIND" at the bottom
+  /// One x range [s] for every time panel (so a marker sits at one horizontal position in all of
+  /// them); NaN = gnuplot's autoscale. Marker labels past 85 % of it are put left of their line.
+  double t_min_s = std::numeric_limits<double>::quiet_NaN(), t_max_s = std::numeric_limits<double>::quiet_NaN();
   bool svg = true;
 };
 
 /// The gnuplot script of a figure (PNG via pngcairo, then SVG), reading data relative to its folder.
+/// Keys are opaque (curves do not run through their text).
 [[nodiscard]] std::string gnuplot_script(const Figure& figure);
 /// The gnuplot executable: $DUALARM_GNUPLOT if set, else `gnuplot` on PATH; empty if not found.
 [[nodiscard]] std::string find_gnuplot();
@@ -132,6 +160,26 @@ void write_data_file(const std::string& dir, const std::string& name, const std:
 /// HTML-escapes text.
 [[nodiscard]] std::string html_escape(const std::string& text);
 
+/// Standard base64 (RFC 4648, with `=` padding) of `bytes`.
+[[nodiscard]] std::string base64_encode(const std::string& bytes);
+/// `data:image/png;base64,...` of the PNG file at `path` (an `<img src>` that needs no file beside
+/// the page). @throws std::runtime_error naming the file if it cannot be read.
+[[nodiscard]] std::string png_data_uri(const std::string& path);
+
+/// The rows over which the report's squeeze error is measured (docs/reports.md):
+///  - a whole-scenario log (`sup_state` reaches lift): rows in lift, home, ready, teleop or pause
+///    with `grasp_phase` grasp ("while carried", as `dualarm sim`'s mission summary);
+///  - otherwise, from the lift start to the end of the grasp: the first row after contact
+///    (`grasp_phase` becomes grasp) at which both |f - f_d| < 1 N have held for 0.3 s, or 4 s
+///    after contact (the rule `dualarm sim` uses to start the lift), then every grasp row.
+struct SqueezeWindow {
+  std::string name;                 ///< "while_carried" or "after_squeeze_settled"
+  std::string rule;                 ///< one line, for the page and summary.json
+  double t_start_s = std::numeric_limits<double>::quiet_NaN();  ///< first row in the window [s]; NaN if none
+  std::vector<std::uint8_t> in;     ///< per row: 1 = in the window
+};
+[[nodiscard]] SqueezeWindow squeeze_window(const TelemetryTable& table);
+
 // ---- the per-run report ----
 
 struct ReportOptions {
@@ -153,6 +201,12 @@ struct ReportResult {
   std::vector<ReportFigureInfo> figures;
   std::vector<std::string> warnings;
   std::vector<TimeMarker> markers;
+  std::vector<InjectedMarker> injections;  ///< from the metadata sidecar's faults
+  /// The squeeze error over squeeze_window() (NaN if the log has no grasp): rms and peak |f - f_d|
+  /// of both pads [N].
+  std::string squeeze_window;
+  double squeeze_error_rms_n = std::numeric_limits<double>::quiet_NaN();
+  double squeeze_error_peak_n = std::numeric_limits<double>::quiet_NaN();
   bool has_metadata = false;
   std::string html_path, summary_path;
 };
