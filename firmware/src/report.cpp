@@ -1092,7 +1092,8 @@ ReportResult write_report(const ReportOptions& o) {
               "padding:2px 8px;text-align:left}.skip{color:#a40}.warn{color:#b00}</style></head><body>\n");
   h.append("<h1>").append(html_escape(title)).append("</h1>\n<p>Log <code>").append(html_escape(o.log_path))
       .append("</code>: ").append(std::to_string(res.rows)).append(" rows, ").append(num(res.duration_s))
-      .append(" s. Made by dualarm ").append(kDualarmVersion).append(" (<code>dualarm report</code>); numbers in <a href=\"summary.json\">summary.json</a>.</p>\n");
+      .append(" s. Made by dualarm ").append(kDualarmVersion).append(" (<code>dualarm report</code>); numbers in <a href=\"summary.json\">summary.json</a>. "
+              "The figures are embedded in this page; their SVG, gnuplot scripts and data are files beside it.</p>\n");
   if (meta) {
     h.append("<table><tr><th>scenario</th><td>").append(html_escape(meta->scenario)).append("</td></tr><tr><th>object</th><td>")
         .append(html_escape(meta->object.empty() ? "-" : meta->object)).append("</td></tr><tr><th>mode</th><td>")
