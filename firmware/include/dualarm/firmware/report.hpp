@@ -136,7 +136,7 @@ struct Figure {
 };
 
 /// The gnuplot script of a figure (PNG via pngcairo, then SVG), reading data relative to its folder.
-/// Keys are opaque (curves do not run through their text).
+/// Keys go below each panel (outside the plot); all panels get the same left and right margins.
 [[nodiscard]] std::string gnuplot_script(const Figure& figure);
 /// The gnuplot executable: $DUALARM_GNUPLOT if set, else `gnuplot` on PATH; empty if not found.
 [[nodiscard]] std::string find_gnuplot();
