@@ -194,7 +194,8 @@ std::vector<std::string> cpu_dma_latency_holders(const DoctorInputs& in) {
 namespace {
 
 // rtprio / memlock lines of limits.conf and limits.d, and the service unit's Limit* lines.
-std::string limit_sources(const DoctorInputs& in, const std::string& item, const std::string& unit_key) {
+std::string limit_sources(const DoctorInputs& in, const std::string& item, const std::string& unit_key,
+                          const UnitSetting& unit) {
   std::vector<std::string> files{"/etc/security/limits.conf"};
   for (const std::string& name : list_dir(in, "/etc/security/limits.d")) {
     if (name.size() > 5 && name.substr(name.size() - 5) == ".conf") files.push_back("/etc/security/limits.d/" + name);
@@ -214,15 +215,13 @@ std::string limit_sources(const DoctorInputs& in, const std::string& item, const
       }
     }
   }
-  const UnitSetting unit = unit_setting(in, unit_key);
   if (unit.value) out.append("; ").append(unit.source).append(": ").append(unit_key).append("=").append(*unit.value);
   if (out.empty()) return "; no " + item + " line in limits.conf / limits.d, no " + unit_key + "= in an installed dualarm.service";
   return out;
 }
 
-// The value the installed unit gives `unit_key`, if any ("infinity" -> kUnlimited).
-std::optional<std::uint64_t> unit_limit(const DoctorInputs& in, const std::string& unit_key) {
-  const UnitSetting u = unit_setting(in, unit_key);
+// The limit an installed unit's setting gives, if any ("infinity" -> kUnlimited).
+std::optional<std::uint64_t> unit_limit(const UnitSetting& u) {
   if (!u.value) return std::nullopt;
   if (*u.value == "infinity") return Rlimit::kUnlimited;
   if (all_digits(*u.value)) return std::stoull(*u.value);
@@ -665,9 +664,10 @@ std::vector<CheckResult> check_privileges(const DoctorInputs& in, const DoctorOp
   // RLIMIT_RTPRIO.
   {
     const Rlimit r = in.calls.get_rlimit(RLIMIT_RTPRIO);
+    const UnitSetting setting = unit_setting(in, "LimitRTPRIO");
     const std::string found = "RLIMIT_RTPRIO soft " + rlimit_text(r.soft) + ", hard " + rlimit_text(r.hard) +
-                              limit_sources(in, "rtprio", "LimitRTPRIO");
-    const auto unit = unit_limit(in, "LimitRTPRIO");
+                              limit_sources(in, "rtprio", "LimitRTPRIO", setting);
+    const auto unit = unit_limit(setting);
     const auto need = static_cast<std::uint64_t>(std::max(opt.priority, 0));
     if (r.soft >= need) {
       out.push_back(make("privileges.rlimit_rtprio", CheckStatus::kPass, found));
@@ -689,9 +689,10 @@ std::vector<CheckResult> check_privileges(const DoctorInputs& in, const DoctorOp
   const int mlock_error = in.calls.try_mlockall();
   {
     const Rlimit r = in.calls.get_rlimit(RLIMIT_MEMLOCK);
+    const UnitSetting setting = unit_setting(in, "LimitMEMLOCK");
     const std::string found = "RLIMIT_MEMLOCK soft " + rlimit_text(r.soft) + ", hard " + rlimit_text(r.hard) +
-                              limit_sources(in, "memlock", "LimitMEMLOCK");
-    const auto unit = unit_limit(in, "LimitMEMLOCK");
+                              limit_sources(in, "memlock", "LimitMEMLOCK", setting);
+    const auto unit = unit_limit(setting);
     if (r.soft == Rlimit::kUnlimited) {
       out.push_back(make("privileges.rlimit_memlock", CheckStatus::kPass, found));
     } else if (unit && *unit == Rlimit::kUnlimited) {

@@ -6,6 +6,7 @@
 #include <dualarm/control/status.hpp>
 #include <dualarm/control/supervisor.hpp>
 #include <dualarm/control/types.hpp>
+#include <dualarm/firmware/grasp_cycle.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -33,6 +34,9 @@ namespace dualarm::firmware {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The log's grasp_phase value while grasping (GraspPhase::kGrasp, written as its number).
+constexpr double kGraspPhase = static_cast<double>(static_cast<int>(GraspPhase::kGrasp));
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRad2Deg = 180.0 / std::numbers::pi;
 
@@ -573,7 +577,6 @@ SqueezeWindow squeeze_window(const TelemetryTable& t) {
     if (!t.has(c)) return w;
   const auto& time = t.col("t_s");
   const auto& ph = t.col("grasp_phase");
-  constexpr double kGrasp = 2.0;  // GraspPhase::kGrasp (firmware/grasp_cycle.hpp)
   // Whole scenario: the supervisor's states while the object is carried (mission.cpp's statistics).
   bool mission = false;
   if (t.has("sup_state")) {
@@ -587,7 +590,7 @@ SqueezeWindow squeeze_window(const TelemetryTable& t) {
                "whole-scenario summary)";
       for (std::size_t r = 0; r < n; ++r) {
         const double v = st[r];
-        const bool carried = ph[r] == kGrasp && v >= static_cast<double>(static_cast<int>(control::MissionState::kLift)) &&
+        const bool carried = ph[r] == kGraspPhase && v >= static_cast<double>(static_cast<int>(control::MissionState::kLift)) &&
                              v <= static_cast<double>(static_cast<int>(control::MissionState::kPause));
         w.in[r] = carried ? 1 : 0;
       }
@@ -604,7 +607,7 @@ SqueezeWindow squeeze_window(const TelemetryTable& t) {
     double t_contact = kNaN, settle_since = kNaN;
     bool started = false;
     for (std::size_t r = 0; r < n; ++r) {
-      if (ph[r] != kGrasp) {
+      if (ph[r] != kGraspPhase) {
         if (started) break;  // the grasp ended (release, fault): the window ends with it
         t_contact = settle_since = kNaN;
         continue;
@@ -836,7 +839,7 @@ ReportResult write_report(const ReportOptions& o) {
     } else {
       const auto& ph = t.col("grasp_phase");
       bool grasping = false;
-      for (double v : ph) grasping = grasping || v == 2.0;
+      for (double v : ph) grasping = grasping || v == kGraspPhase;
       if (!grasping) {
         b.info.note = "not plotted: no grasp in this log (grasp_phase never reaches grasp): a free-motion run";
       } else {
@@ -850,7 +853,7 @@ ReportResult write_report(const ReportOptions& o) {
         // panel); if the window is empty, over the whole grasp.
         const bool windowed = std::isfinite(sq_window.t_start_s);
         for (std::size_t r = 0; r < n; ++r) {
-          const bool g = ph[r] == 2.0;
+          const bool g = ph[r] == kGraspPhase;
           const bool e = windowed ? sq_window.in[r] : g;
           eL[r] = e ? fL[r] - sL[r] : kNaN;
           eR[r] = e ? fR[r] - sR[r] : kNaN;
