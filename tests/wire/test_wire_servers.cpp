@@ -228,6 +228,10 @@ TEST(WireHsc, CorruptCommandsNeverMoveTheRobot) {
   ServerRig r;
   r.connect();
   control::JointMeasurement m;
+  // connect() sends a keep-alive every 2 ms until a state answers; on a loaded host a later one can
+  // still be in the bridge's socket. One clean tick takes it before the corruption starts, so the
+  // corrupted datagrams below are exactly the 50 commands (CI once counted 51 under ASan).
+  (void)r.cycle(nullptr, m);
   hostsim::WireFaultConfig f;
   f.corrupt = 1.0;  // every command has a flipped bit
   r.bridge.inbound().set_config(f);
