@@ -18,6 +18,8 @@ PACKAGES=(
   libopencv-dev libapriltag-dev        # vision/
   rt-tests stress-ng                   # cyclictest and load generation for jitter comparisons
   gnuplot-nox                          # dualarm report / paper: PNG (pngcairo) and SVG plots
+  ccache                               # compiler cache (CMake uses it when present; cache outside the clone)
+  clang-format                         # .clang-format: scripts/format.sh
 )
 
 NO_UPDATE=0
