@@ -3,8 +3,9 @@ project(dualarm VERSION 0.1.0 LANGUAGES CXX)
 
 # dualarm: a hard-real-time controller for human-directed dual-arm manipulation.
 # One library per top-level folder; dependencies point down only:
-#   firmware -> drivers, vision, hostsim, config -> control -> Eigen
-#   (hostsim's wire servers use the drivers' codecs: hostsim -> drivers, never the reverse)
+#   tools -> sim -> firmware -> drivers, vision, config -> control -> Eigen
+#           sim -> hostsim -> drivers, config -> control
+#   (firmware, the program on the robot host, never reaches hostsim; docs/architecture.md)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -55,6 +56,8 @@ add_subdirectory(drivers)
 add_subdirectory(hostsim)
 add_subdirectory(vision)
 add_subdirectory(firmware)
+add_subdirectory(sim)
+add_subdirectory(tools)
 
 if(DUALARM_BUILD_TESTS)
   enable_testing()

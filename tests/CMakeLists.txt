@@ -43,11 +43,13 @@ endfunction()
 dualarm_test_folder(control dualarm::control)
 dualarm_test_folder(config dualarm::config)
 dualarm_test_folder(hostsim dualarm::hostsim)
-dualarm_test_folder(firmware dualarm::firmware)
+dualarm_test_folder(firmware dualarm::firmware dualarm::hostsim)
+dualarm_test_folder(sim dualarm::sim dualarm::tools)
+dualarm_test_folder(tools dualarm::tools)
 dualarm_test_folder(drivers dualarm::drivers)
 dualarm_test_folder(vision dualarm::vision dualarm::hostsim)
 # End-to-end over the wire protocols: drivers against the hostsim servers, and the executive.
-dualarm_test_folder(wire dualarm::firmware)
+dualarm_test_folder(wire dualarm::tools)
 
 # Every fuzz seed and kept crash, replayed through the fuzz targets' bodies (tests/fuzz/).
 add_subdirectory(fuzz)
@@ -57,10 +59,43 @@ add_subdirectory(fuzz)
 file(GLOB rt_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/rt/*.cpp)
 if(rt_sources)
   add_executable(dualarm_rt_tests ${rt_sources})
-  target_link_libraries(dualarm_rt_tests PRIVATE dualarm::firmware GTest::gtest GTest::gtest_main
+  target_link_libraries(dualarm_rt_tests PRIVATE dualarm::sim GTest::gtest GTest::gtest_main
                         dualarm_warnings ${CMAKE_DL_LIBS})
   # The interposer stays a translation unit of its own (it replaces malloc and friends).
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/rt/alloc_interposer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   dualarm_test_unity(dualarm_rt_tests)
   gtest_discover_tests(dualarm_rt_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rt)
 endif()
+
+# The layering test (docs/architecture.md): every include points one way (control/ reaches only
+# control/; firmware/ never hostsim/, sim/ or tools/; ...), and the firmware library's link
+# closure holds no hostsim, sim or tools target. Each check is run once on a fixture that breaks
+# it, to show that it fails when it must.
+include(${CMAKE_CURRENT_SOURCE_DIR}/layering/link_closure.cmake)
+dualarm_link_closure(dualarm_firmware DUALARM_FIRMWARE_LINK_CLOSURE)
+list(JOIN DUALARM_FIRMWARE_LINK_CLOSURE "\n" _closure_text)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/layering/firmware_links.txt "${_closure_text}\n")
+add_test(NAME layering.IncludesPointOneWay
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
+add_test(NAME layering.FirmwareLinksNoHostsimTarget
+         COMMAND ${CMAKE_COMMAND} -DLINKS=${CMAKE_CURRENT_BINARY_DIR}/layering/firmware_links.txt
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_links.cmake)
+add_test(NAME layering.CatchesAWrongInclude
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.cmake)
+set_tests_properties(layering.CatchesAWrongInclude PROPERTIES PASS_REGULAR_EXPRESSION
+  "includes that point the wrong way:.*control/src/bad.cpp.*must not include firmware/.*firmware/src/bad.cpp.*must not include hostsim/")
+add_test(NAME layering.CatchesAHostsimLink
+         COMMAND ${CMAKE_COMMAND} -DLINKS=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture/bad_links.txt
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_links.cmake)
+set_tests_properties(layering.CatchesAHostsimLink PROPERTIES PASS_REGULAR_EXPRESSION "the firmware library links dualarm_hostsim")
+set_tests_properties(layering.IncludesPointOneWay layering.FirmwareLinksNoHostsimTarget layering.CatchesAWrongInclude
+                     layering.CatchesAHostsimLink PROPERTIES LABELS layering)
+
+# Behaviour pinned: the lockstep logs of a few scenarios (free motion, a grasp with a slip, locate,
+# pick, the whole scenario) with a fixed seed must hash as tests/data/scenario_hashes.txt says
+# (scripts/scenario_hashes.sh; a change that alters them must say why in its commit and re-pin).
+add_test(NAME determinism.PinnedScenarioHashes
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/scenario_hashes.sh --check ${PROJECT_SOURCE_DIR}/tests/data/scenario_hashes.txt
+                 $<TARGET_FILE:dualarm> reach grasp-slip locate pick mission)
+set_tests_properties(determinism.PinnedScenarioHashes PROPERTIES LABELS determinism TIMEOUT 900)

@@ -46,6 +46,7 @@ const char* to_string(BreakCause c) noexcept {
     case BreakCause::kRobotLinkLost: return "robot_link_lost";
     case BreakCause::kTargetNotReached: return "target_not_reached";
     case BreakCause::kControlFault: return "control_fault";
+    case BreakCause::kRobotMeasurementInvalid: return "robot_measurement_invalid";
     case BreakCause::kCount: break;
   }
   return "unknown";
@@ -101,6 +102,7 @@ Reaction Supervisor::reaction_of(BreakCause c) noexcept {
     case BreakCause::kRobotLinkLost: return Reaction::kStop;          // nothing can be commanded
     case BreakCause::kTargetNotReached: return Reaction::kHoldKeepSqueeze;
     case BreakCause::kControlFault: return Reaction::kStop;
+    case BreakCause::kRobotMeasurementInvalid: return Reaction::kStop;  // the robot's state is unknown
     case BreakCause::kCount: break;
   }
   return Reaction::kStop;
@@ -133,6 +135,7 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
     const bool holding = state_ != S::kLocate && state_ != S::kReleased;
     BreakCause c = BreakCause::kNone;
     if (in.robot_link_lost) c = BreakCause::kRobotLinkLost;
+    else if (in.robot_measurement_invalid) c = BreakCause::kRobotMeasurementInvalid;
     else if (in.control_fault) c = BreakCause::kControlFault;
     else if (in.sensor_fault) c = BreakCause::kSensorFault;
     else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.crush) c = BreakCause::kCrush;

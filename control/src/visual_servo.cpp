@@ -98,7 +98,7 @@ Vector3d fov_angular_velocity(const Transform& X_BC, const Vector3d& p_BG, const
 }
 
 void servo_rhs(const KinematicsData& kin, const Transform& X_BO_estimate, const ServoObject& object,
-               const VisualServoParams& params, const Eigen::Vector2d& half_fov, const Vector12d& gains,
+               const VisualServoParams& params, const std::array<Eigen::Vector2d, kNumArms>& half_fov, const Vector12d& gains,
                const Vector12d& error_limits, Matrix12x15d& Ja, Vector12d& rhs, ServoTerms& terms) noexcept {
   terms.desired = desired_tool_poses(X_BO_estimate, object, params.standoff_m);
   terms.object_active = terms.body_active = terms.fov_active = false;
@@ -124,7 +124,7 @@ void servo_rhs(const KinematicsData& kin, const Transform& X_BO_estimate, const 
     const Vector3d v_obj = object_wall_velocity(X.p, X_BO_estimate * c.p_O, n_B, params);
     const Vector3d v_body = body_wall_velocity(X.p, params);
     const Vector3d p_BG = X_BO_estimate * object.X_OG_target[a].p;
-    const Vector3d w_fov = fov_angular_velocity(kin.X_BC[a], p_BG, half_fov, params);
+    const Vector3d w_fov = fov_angular_velocity(kin.X_BC[a], p_BG, half_fov[a], params);
     terms.object_active = terms.object_active || !v_obj.isZero(0.0);
     terms.body_active = terms.body_active || !v_body.isZero(0.0);
     terms.fov_active = terms.fov_active || !w_fov.isZero(0.0);

@@ -33,37 +33,32 @@ void put_pose(std::array<double, 7>& out, const Transform& X) noexcept {
 
 }  // namespace
 
-GraspCycle::GraspCycle(const control::DualArmModel& model, control::RobotLink& link, control::FtSource& ft,
-                       const GraspCycleOptions& options, TelemetryRing* ring)
-    : model_(model),
-      link_(link),
+GraspCycle::GraspCycle(CycleCore& core, control::FtSource& ft, const GraspCycleOptions& options)
+    : core_(core),
       ft_(ft),
       options_(options),
-      ring_(ring),
-      controller_(model, options.cycle.control),
+      controller_(core.model(), options.cycle.control),
       load_(options.load),
-      monitor_(options.monitor),
-      timing_(std::make_unique<TimingStats>()) {
+      monitor_(options.monitor) {
   if (auto e = control::validate(options.squeeze)) throw std::invalid_argument(e->field + ": " + e->message);
 }
 
-bool GraspCycle::initialize() {
-  if (link_.read(meas_) != LinkStatus::kOk || !meas_.q_rad.allFinite()) return false;
-  q_cmd_ = meas_.q_rad;
-  control::forward_kinematics(model_, meas_.q_rad, kin_);
-  X_hold_ = kin_.X_BT;
+void GraspCycle::start() noexcept {
+  core_.update_commanded_kinematics();
+  X_hold_ = core_.commanded_kinematics().X_BT;
   for (Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(control::arm_index(arm));
     (void)ft_.read(arm, ft_meas_[a]);
     ft_last_fresh_ns_[a] = ft_meas_[a].t_ns;
   }
-  prev_separation_m_ = (kin_.X_BT[1].p - kin_.X_BT[0].p).norm();
-  last_robot_sequence_ = meas_.sequence;
-  robot_ticks_ = 0;
-  return true;
+  const control::KinematicsData& kin = core_.kinematics();
+  prev_separation_m_ = (kin.X_BT[1].p - kin.X_BT[0].p).norm();
+  last_robot_sequence_ = core_.measurement().sequence;
+  phase_ = GraspPhase::kHold;
 }
 
 void GraspCycle::start_approach(const Transform& X_BO_at_grasp) noexcept {
+  const control::KinematicsData& kin_ = core_.kinematics();
   X_BO_grasp_ = X_BO_at_grasp;
   X_hold_ = kin_.X_BT;
   in_contact_ = {false, false};
@@ -72,29 +67,13 @@ void GraspCycle::start_approach(const Transform& X_BO_at_grasp) noexcept {
   phase_ = GraspPhase::kApproach;
 }
 
-void GraspCycle::take_over(const control::JointMeasurement& meas, const control::Vector15d& q_cmd) noexcept {
-  meas_ = meas;
-  q_cmd_ = q_cmd;
-  control::forward_kinematics(model_, meas_.q_rad, kin_);
-  control::forward_kinematics(model_, q_cmd_, kin_cmd_);
-  X_hold_ = kin_cmd_.X_BT;
-  for (Arm arm : kArms) {
-    const auto a = static_cast<std::size_t>(control::arm_index(arm));
-    (void)ft_.read(arm, ft_meas_[a]);
-    ft_last_fresh_ns_[a] = ft_meas_[a].t_ns;
-  }
-  prev_separation_m_ = (kin_.X_BT[1].p - kin_.X_BT[0].p).norm();
-  last_robot_sequence_ = meas_.sequence;
-  stale_cycles_ = 0;
-  phase_ = GraspPhase::kHold;
-}
-
 void GraspCycle::hold_here() noexcept {
-  X_hold_ = kin_.X_BT;
+  X_hold_ = core_.kinematics().X_BT;
   phase_ = GraspPhase::kHold;
 }
 
 void GraspCycle::start_release(double distance_m) noexcept {
+  const control::KinematicsData& kin_ = core_.kinematics();
   for (Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(control::arm_index(arm));
     X_release_[a] = kin_.X_BT[a];
@@ -111,17 +90,18 @@ void GraspCycle::set_lifted(bool lifted) noexcept {
 }
 
 GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time) noexcept {
-  const std::int64_t t0 = monotonic_now_ns();
   GraspCycleResult res;
-  std::uint32_t flags = 0;
   const double dt = options_.cycle.control.period_s;
 
-  // 1. Joint angles (as ControlCycle).
-  latch(read_joint_angles(link_, meas_, options_.cycle.stale_cycles_max, stale_cycles_, res.base.read_status, flags));
+  // 1. Joint angles (the core's link rules).
+  res.base.read_status = core_.begin();
 
   // 2. Kinematics at the measured and the commanded configuration.
-  control::forward_kinematics(model_, meas_.q_rad, kin_);
-  control::forward_kinematics(model_, q_cmd_, kin_cmd_);
+  core_.update_kinematics();
+  const control::JointMeasurement& meas_ = core_.measurement();
+  const control::KinematicsData& kin_ = core_.kinematics();
+  const control::KinematicsData& kin_cmd_ = core_.commanded_kinematics();
+  const control::Vector15d& q_cmd_ = core_.q_cmd();
 
   // 3. Both F/T sensors -> forces of the pads on the object, in B.
   std::array<Vector3d, control::kNumArms> F_B;
@@ -144,7 +124,7 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
 
   // 4. The law of the phase.
   control::Vector15d dq = control::Vector15d::Zero();
-  if (fault_ == CycleFault::kNone) {
+  if (core_.ok()) {
     const Vector12d& K = controller_.gains();
     const Vector12d& e_max = controller_.error_limits();
     Vector12d rhs = Vector12d::Zero();
@@ -229,12 +209,8 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
       dq = out_.dq_rad;
     } else {
       res.base.control_status = st;
-      latch(CycleFault::kControl);
+      core_.latch(CycleFault::kControl);
     }
-  }
-  if (!dq.allFinite()) {
-    dq.setZero();
-    latch(CycleFault::kControl);
   }
 
   // 5. Monitors (every cycle; they only latch).
@@ -266,14 +242,9 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
   prev_separation_m_ = separation;
   res.grasp_fault = monitor_.faults().any();
 
-  // 6. Command.
-  res.base.write_status = link_.write(dq);
-  if (res.base.write_status == LinkStatus::kOk) {
-    q_cmd_ += dq;
-  } else {
-    latch(CycleFault::kLinkWrite);
-  }
-  res.base.fault = fault_;
+  // 6. Command (NaN never reaches the robot: the core's guard).
+  res.base.write_status = core_.command(dq);
+  res.base.fault = core_.fault();
   res.phase = phase_;
   res.in_contact = in_contact_;
   res.approach_exhausted = phase_ == GraspPhase::kApproach && (exhausted_[0] || exhausted_[1]);
@@ -285,12 +256,13 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
   ++cycles_;
 
   // 7. Telemetry.
-  const std::int64_t t1 = monotonic_now_ns();
-  timing_->compute.add(t1 - t0);
-  if (ring_ != nullptr) {
-    if (fault_ != CycleFault::kNone) flags |= kFlagFault;
-    fill_motion_row(row_, cycles_ - 1, clock, res.base, meas_, q_cmd_, dq, out_, flags,
-                    log_compute_time ? static_cast<double>(t1 - t0) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
+  const std::int64_t compute_ns = core_.end_compute();
+  if (core_.logging()) {
+    TelemetryRow& row_ = core_.row();
+    std::uint32_t flags = core_.flags();
+    if (!core_.ok()) flags |= kFlagFault;
+    fill_motion_row(row_, cycles_ - 1, clock, res.base, meas_, core_.q_cmd(), dq, out_, flags,
+                    log_compute_time ? static_cast<double>(compute_ns) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
     row_.grasp_phase = static_cast<std::uint8_t>(phase_);
     std::uint32_t bits = 0;
     for (std::size_t i = 0; i < control::kNumGraspFaults; ++i)
@@ -310,7 +282,7 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
       row_.sup_state = ann_state_;
       put_pose(row_.X_BO_cmd, ann_X_cmd_);
     }
-    if (!ring_->try_push(row_)) ++telemetry_dropped_;
+    core_.push_row();
   }
   return res;
 }

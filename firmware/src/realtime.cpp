@@ -9,8 +9,10 @@
 
 #include <cerrno>
 #include <cstdint>
+#include <exception>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <utility>
 
 namespace dualarm::firmware {
@@ -208,6 +210,20 @@ RealtimeReport apply_realtime(const RealtimeRequest& request) {
   run(RealtimeStep::kCpuAffinity, request.cpu != -1, "no CPU given (affinity unchanged)",
       [&] { return set_thread_affinity(request.cpu); });
   return report;
+}
+
+void run_on_cycle_thread(const RealtimeRequest& request, const std::function<void(const RealtimeReport&)>& body) {
+  std::exception_ptr error;
+  std::thread t([&] {
+    try {
+      const RealtimeReport report = apply_realtime(request);
+      body(report);
+    } catch (...) {
+      error = std::current_exception();
+    }
+  });
+  t.join();
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace dualarm::firmware

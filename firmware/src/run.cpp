@@ -1,7 +1,6 @@
 #include <dualarm/firmware/run.hpp>
 
-#include "options.hpp"
-
+#include <dualarm/config/robot_config.hpp>
 #include <dualarm/drivers/ati_can_port.hpp>
 #include <dualarm/drivers/can_bus.hpp>
 #include <dualarm/drivers/ft_port.hpp>
@@ -10,9 +9,10 @@
 #include <dualarm/drivers/skeleton_link.hpp>
 #include <dualarm/drivers/socketcan_bus.hpp>
 #include <dualarm/drivers/udp.hpp>
-#include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/firmware/locate_cycle.hpp>
 #include <dualarm/firmware/mission.hpp>
 #include <dualarm/firmware/realtime.hpp>
+#include <dualarm/firmware/runner.hpp>
 #include <dualarm/firmware/telemetry.hpp>
 #include <dualarm/firmware/timing.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
@@ -129,7 +129,8 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   std::unique_ptr<control::DualArmModel> model;
   const std::string model_name = "robot model (" + (cfg.robot_model.empty() ? std::string("built-in SDA10") : cfg.robot_model) + ")";
   try {
-    model = std::make_unique<control::DualArmModel>(load_robot(cfg.robot_model));
+    model = std::make_unique<control::DualArmModel>(cfg.robot_model.empty() ? control::sda10_params()
+                                                                                : config::load_robot_file(cfg.robot_model));
   } catch (const std::exception& e) {
     step.refuse(model_name, e.what());
     return r;
@@ -360,15 +361,14 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
 
   std::array<Transition, 256> transitions{};
   std::size_t n_transitions = 0;
-  // The cycle's own wake latency (wake - deadline), judged against the configured budget at the end.
-  auto wake = std::make_unique<LatencyHistogram>();
-  wake->reset();
+  // The cycle's own timing (wake latency against the configured budget at the end, misses).
+  auto timing = std::make_unique<TimingStats>();
+  timing->reset();
   // The pipelines start before the robot: from the HSC connect on, every period counts.
   for (auto& p : pipelines)
     if (p) p->start();
   if (!o.check_only) op_pipeline->start(*skeleton);
-  std::thread worker([&] {
-    RealtimeReport rt = apply_realtime(rq);
+  run_on_cycle_thread(rq, [&](const RealtimeReport& rt) {
     try {
       link->connect(static_cast<double>(cfg.hsc.link_timeout_ms) * 1e-3);
     } catch (const std::exception&) {
@@ -395,24 +395,15 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     step.ok("cycle (500 Hz)");
     r.cycled = true;
 
-    PeriodicTimer timer(kPeriodNs);
-    timer.start();
-    CycleClock clock;
-    clock.period_us = static_cast<double>(kPeriodNs) * 1e-3;
     double end_at = -1.0;
     bool flushed = false;
     r.stopped_by = "signal";
-    for (;;) {
-      const CycleTiming ct = timer.wait_next();
-      if (o.stop != nullptr && o.stop->load(std::memory_order_acquire)) break;
-      const std::int64_t t_ns = ct.deadline_ns - timer.start_ns();
-      clock.t_s = static_cast<double>(t_ns) * 1e-9;
-      clock.wake_latency_us = static_cast<double>(ct.wake_latency_ns) * 1e-3;
-      clock.missed = ct.missed;
-      wake->add(ct.wake_latency_ns);
-      const MissionStep ms = cycle->step(clock, t_ns, pipelines[0]->results(), pipelines[1]->results(),
-                                         op_pipeline->commands(), true);
-      ++r.cycles;
+    RealtimeRunOptions ro;
+    ro.period_s = static_cast<double>(kPeriodNs) * 1e-9;
+    ro.stop = o.stop;
+    r.cycles = run_realtime(ro, *timing, [&](const CycleClock& clock) noexcept {
+      const MissionStep ms =
+          cycle->step(clock, pipelines[0]->results(), pipelines[1]->results(), op_pipeline->commands(), true);
       if (ms.sup.changed && n_transitions < transitions.size())
         transitions[n_transitions++] = Transition{clock.t_s, ms.sup.previous, ms.sup.state, ms.sup.accepted, ms.sup.cause};
       const MissionState s = ms.sup.state;
@@ -425,17 +416,18 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
       if ((s == MissionState::kExit || s == MissionState::kStopped) && end_at < 0.0) end_at = clock.t_s + o.linger_s;
       if (end_at >= 0.0 && clock.t_s >= end_at) {
         r.stopped_by = s == MissionState::kExit ? "mission" : "fault";
-        break;
+        return false;
       }
       if (o.max_time_s > 0.0 && clock.t_s >= o.max_time_s) {
         r.stopped_by = "max_time";
-        break;
+        return false;
       }
-    }
+      return true;
+    });
     (void)link->send_stop();
-    r.missed_deadlines = timer.missed_total();
+    r.missed_deadlines = timing->misses;
+    r.late_cycles = timing->late;
   });
-  worker.join();
 
   for (auto& p : pipelines)
     if (p) p->stop();
@@ -456,9 +448,9 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     r.link_lost_states = link->counters().lost;
     r.compute_p50_us = cycle->grasp().timing().compute.percentile_us(50.0);
     r.compute_p99_us = cycle->grasp().timing().compute.percentile_us(99.0);
-    r.wake_p50_us = wake->percentile_us(50.0);
-    r.wake_p99_us = wake->percentile_us(99.0);
-    r.wake_max_us = static_cast<double>(wake->max_ns()) * 1e-3;
+    r.wake_p50_us = timing->wake.percentile_us(50.0);
+    r.wake_p99_us = timing->wake.percentile_us(99.0);
+    r.wake_max_us = static_cast<double>(timing->wake.max_ns()) * 1e-3;
     r.wake_budget_p99_us = cfg.realtime.wake_budget_p99_us;
     r.wake_budget_max_us = cfg.realtime.wake_budget_max_us;
     r.wake_within_budget = r.missed_deadlines == 0 && r.wake_p99_us <= r.wake_budget_p99_us && r.wake_max_us <= r.wake_budget_max_us;
@@ -489,6 +481,7 @@ std::string run_report_json(const RunReport& r) {
     j["stopped_by"] = r.stopped_by;
     j["cycles"] = r.cycles;
     j["missed_deadlines"] = r.missed_deadlines;
+    j["late_cycles"] = r.late_cycles;
     j["telemetry_written"] = r.telemetry_written;
     j["telemetry_dropped"] = r.telemetry_dropped;
     j["compute_p50_us"] = r.compute_p50_us;
@@ -515,9 +508,10 @@ std::string run_report_text(const RunReport& r) {
   s.append(buf);
   for (const auto& t : r.transitions) s.append("  ").append(t).append("\n");
   std::snprintf(buf, sizeof buf,
-                "  cycles %llu, missed deadlines %llu, compute p50 %.1f us p99 %.1f us; telemetry rows %llu (dropped %llu); "
+                "  cycles %llu, missed deadlines %llu (late %llu), compute p50 %.1f us p99 %.1f us; telemetry rows %llu (dropped %llu); "
                 "robot link: %llu periods without a new state, %llu states lost; wall time %.1f s\n",
-                static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed_deadlines), r.compute_p50_us,
+                static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed_deadlines),
+                static_cast<unsigned long long>(r.late_cycles), r.compute_p50_us,
                 r.compute_p99_us, static_cast<unsigned long long>(r.telemetry_written),
                 static_cast<unsigned long long>(r.telemetry_dropped), static_cast<unsigned long long>(r.link_stale_periods),
                 static_cast<unsigned long long>(r.link_lost_states), r.wall_time_s);

@@ -1,4 +1,4 @@
-#include <dualarm/firmware/faults.hpp>
+#include <dualarm/sim/faults.hpp>
 
 #include <array>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string_view>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 namespace {
 constexpr std::array<std::string_view, 7> kWorldKinds{"slip", "crush", "ft-stale", "ft-bias", "robot-silent", "object-gone", "ft-nan"};
@@ -40,4 +40,4 @@ InjectedFault parse_fault(const std::string& text) {
   return f;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

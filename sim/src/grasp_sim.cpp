@@ -1,4 +1,6 @@
-#include <dualarm/firmware/grasp_sim.hpp>
+#include <dualarm/sim/grasp_sim.hpp>
+
+#include <dualarm/firmware/runner.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -10,7 +12,8 @@
 #include <stdexcept>
 #include <thread>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
+using namespace dualarm::firmware;
 
 using control::Arm;
 using control::kArms;
@@ -191,8 +194,13 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   if (!o.log_path.empty()) logger = std::make_unique<TelemetryLogger>(*ring, o.log_path);
   control::RobotLink& link = rig ? rig->link() : static_cast<control::RobotLink&>(world);
   control::FtSource& ft = rig ? rig->ft() : static_cast<control::FtSource&>(world);
-  GraspCycle cycle(model, link, ft, copt, logger ? ring.get() : nullptr);
-  if (!rig && !cycle.initialize()) throw std::runtime_error("the simulated robot gave no measurement");
+  CycleCore core(model, link, copt.cycle.stale_cycles_max, logger ? ring.get() : nullptr);
+  GraspCycle cycle(core, ft, copt);
+  const auto start = [&] {
+    if (!core.initialize()) throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
+    cycle.start();
+  };
+  if (!rig) start();
 
   const double dt = o.world.plant.period_s;
   const double t_max = 90.0;
@@ -208,27 +216,20 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   const double first_fault_t = o.faults.empty() ? -1.0 : o.faults.front().t_s;
 
   const auto wall0 = std::chrono::steady_clock::now();
-  CycleClock clock;
-  clock.period_us = dt * 1e6;
-  std::uint64_t n = 0;
-  PeriodicTimer timer(static_cast<std::int64_t>(std::llround(dt * 1e9)));
   Transform X_BO_truth = world.physics().X_BO();
-  std::uint64_t misses = 0;
   std::uint64_t n0 = 0;  // with --wire: the simulator's tick when the loop starts
   double cycle_fault_t = -1.0;
-  std::exception_ptr startup_error;
-  const auto loop = [&] {
-  for (; n < static_cast<std::uint64_t>(t_max / dt) && stage != Stage::kDone; ++n) {
-    double t = static_cast<double>(n) * dt;
+  // One cycle of the scenario: the world's faults (lockstep), the script, the grasp cycle, the
+  // statistics. @return false when the scenario is over.
+  const auto scenario_cycle = [&](const CycleClock& runner_clock) {
+    CycleClock clock = runner_clock;
+    clock.period_us = dt * 1e6;
+    double t = clock.t_s;
     if (rig) {
       // The wall clock paces the cycle. The script's time is the simulator's (the world's), so
       // fault onsets and detections share one time base whatever deadlines the cycle missed.
-      const CycleTiming tm = timer.wait_next();
-      if (n == 0) n0 = rig->simulator_ticks();
+      if (runner_clock.n == 0) n0 = rig->simulator_ticks();
       t = static_cast<double>(std::max(n0, rig->simulator_ticks())) * dt;
-      misses += tm.missed;
-      clock.wake_latency_us = static_cast<double>(tm.wake_latency_ns) * 1e-3;
-      clock.missed = tm.missed;
       (void)truth.read(X_BO_truth);
     } else {
       apply_world_faults(pending, t);  // the world, not the controller, is changed
@@ -255,9 +256,6 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
         break;
     }
     clock.t_s = t;
-    // Back-pressure in lockstep (as run_lockstep): simulated time waits for the logger, so the log
-    // is complete and deterministic.
-    while (!rig && logger && ring->size() >= TelemetryRing::capacity()) std::this_thread::yield();
     cycle.set_truth(X_BO_truth);
     const GraspCycleResult r = cycle.step(clock, rig != nullptr);
 
@@ -328,40 +326,39 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     // Stop on a cycle fault at once, on a grasp fault 0.2 s later (so the log shows the aftermath).
     if (r.grasp_fault && stop_at < 0.0) stop_at = t + 0.2;
     if (r.base.fault != CycleFault::kNone && cycle_fault_t < 0.0) cycle_fault_t = t;
-    if (r.base.fault != CycleFault::kNone || (stop_at >= 0.0 && t >= stop_at))
-      break;
-  }
+    if (r.base.fault != CycleFault::kNone || (stop_at >= 0.0 && t >= stop_at)) return false;
+    return stage != Stage::kDone;
   };
+  const auto max_cycles = static_cast<std::uint64_t>(t_max / dt);
+  std::uint64_t n = 0;
   if (rig) {
     // As `sim --realtime`: the cycle gets its own thread, set up for real time (warn if refused).
-    std::thread rt([&] {
-      const RealtimeReport report = apply_realtime(o.realtime_request);
+    run_on_cycle_thread(o.realtime_request, [&](const RealtimeReport& report) {
       if (report.any_failed() && o.progress != nullptr)
         std::fprintf(o.progress, "dualarm sim: warning: real-time set-up incomplete (%s); continuing without it\n",
                      report.first_failure().c_str());
-      try {
-        // Connect only now, after the real-time set-up, and start cycling at once: a long pause
-        // between the two would trip the robot's watchdog.
-        rig->start();
-        if (!cycle.initialize()) throw std::runtime_error("the robot link gave no measurement");
-      } catch (...) {
-        startup_error = std::current_exception();
-        return;
-      }
-      timer.start();
-      loop();
+      // Connect only now, after the real-time set-up, and start cycling at once: a long pause
+      // between the two would trip the robot's watchdog.
+      rig->start();
+      start();
+      RealtimeRunOptions ro;
+      ro.period_s = dt;
+      ro.max_cycles = max_cycles;
+      n = run_realtime(ro, core.timing(), [&](const CycleClock& c) { return scenario_cycle(c); });
     });
-    rt.join();
-    if (startup_error) std::rethrow_exception(startup_error);
   } else {
-    loop();
+    LockstepRunOptions lo;
+    lo.period_s = dt;
+    lo.max_cycles = max_cycles;
+    lo.ring = logger ? ring.get() : nullptr;
+    n = run_lockstep(lo, [&](const CycleClock& c) { return scenario_cycle(c); });
   }
   s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (rig) {
     rig->stop();  // the world is ours again
     s.wire = true;
     s.wire_summary = rig->summary();
-    s.deadline_misses = misses;
+    s.deadline_misses = core.timing().misses;
   }
   if (logger) {
     logger->stop();
@@ -405,4 +402,4 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   return s;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

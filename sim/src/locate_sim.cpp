@@ -1,11 +1,11 @@
 // `dualarm sim --scenario locate`: visual servoing to the pre-grasp alignment (locate_sim.hpp).
-#include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/sim/locate_sim.hpp>
 
-#include <dualarm/firmware/delay_line.hpp>
 #include <dualarm/firmware/executive.hpp>
+#include <dualarm/firmware/runner.hpp>
+#include <dualarm/sim/delay_line.hpp>
 
 #include <dualarm/hostsim/simulated_robot.hpp>
-#include <dualarm/vision/plane_pose.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -15,8 +15,9 @@
 #include <stdexcept>
 #include <thread>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
+using namespace dualarm::firmware;
 using control::Arm;
 using control::kArms;
 using control::Transform;
@@ -41,152 +42,6 @@ struct SplitMix {
 };
 
 }  // namespace
-
-LocateCycle::LocateCycle(const control::DualArmModel& model, control::RobotLink& link, const control::TagLayout& layout,
-                         const control::ServoObject& object, const control::VisualServoParams& servo,
-                         const control::TaskControlParams& control_params,
-                         const std::array<control::CameraIntrinsics, control::kNumArms>& intrinsics, LocateGate gate,
-                         std::int64_t max_result_age_ns)
-    : model_(model),
-      link_(link),
-      object_(object),
-      servo_(servo),
-      gate_(gate),
-      controller_(model, control_params),
-      readers_{vision::ResultReader(max_result_age_ns), vision::ResultReader(max_result_age_ns)} {
-  if (auto e = control::validate(servo)) throw std::invalid_argument(e->field + ": " + e->message);
-  num_planes_ = std::min(layout.planes.size(), kLocateMaxPlanes);
-  for (std::size_t i = 0; i < num_planes_; ++i) X_OP_[i] = layout.planes[i].X_OP;
-  for (Arm arm : kArms) half_fov_[idx(arm)] = control::half_field_of_view(intrinsics[idx(arm)]);
-}
-
-bool LocateCycle::initialize() {
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    if (link_.read(meas_) == control::LinkStatus::kOk && meas_.q_rad.allFinite()) {
-      q_cmd_ = meas_.q_rad;
-      control::forward_kinematics(model_, meas_.q_rad, kin_);
-      X_BT_start_ = kin_.X_BT;  // where a search starts from
-      return true;
-    }
-  }
-  return false;
-}
-
-void LocateCycle::use(const vision::VisionResult& r) noexcept {
-  const Arm arm = r.arm;
-  Transform X_BF;
-  if (!history_.at(r.t_capture_ns, arm, X_BF)) return;
-  const std::size_t n = std::min(r.num_planes, num_planes_);
-  for (std::size_t i = 0; i < n; ++i) {
-    const vision::PlaneResult& p = r.planes[i];
-    if (!p.valid || p.num_votes < gate_.min_votes || p.confidence < gate_.min_confidence) continue;
-    if (!p.X_CP.R.allFinite() || !p.X_CP.p.allFinite()) continue;  // never into the estimate (nor the targets)
-    const Transform X_BP = X_BF * model_.X_FC(arm) * p.X_CP;
-    p_BP_latest_[i] = X_BP.p;
-    plane_seen_[i] = true;
-    const Transform X_BO_plane = X_BP * X_OP_[i].inverse();  // vision::object_in_base()
-    // Both contact planes seen: their centres fix the rotation across the squeeze axis.
-    const bool both = num_planes_ >= 2 && plane_seen_[0] && plane_seen_[1];
-    filter_.update(both ? control::two_plane_object_pose(X_BO_plane, p_BP_latest_[0], p_BP_latest_[1], X_OP_[0].p,
-                                                         X_OP_[1].p)
-                        : X_BO_plane);
-    ++measurements_;
-  }
-}
-
-LocateCycleResult LocateCycle::step(std::int64_t t_ns, vision::ResultQueue& left, vision::ResultQueue& right) noexcept {
-  LocateCycleResult res;
-  std::uint32_t flags = 0;
-  if (read_joint_angles(link_, meas_, stale_cycles_max_, stale_cycles_, res.read_status, flags) != CycleFault::kNone)
-    faulted_ = true;
-  control::Vector15d dq = control::Vector15d::Zero();
-  if (!faulted_) {
-    control::forward_kinematics(model_, meas_.q_rad, kin_);
-    control::forward_kinematics(model_, q_cmd_, kin_cmd_);
-    history_.push(t_ns, kin_.X_BF);
-    const std::uint64_t before = measurements_;
-    std::array<vision::ResultQueue*, control::kNumArms> queues{&left, &right};
-    for (Arm arm : kArms) {
-      vision::ResultReader& reader = readers_[idx(arm)];
-      if (reader.update(*queues[idx(arm)], t_ns) == vision::ReadStatus::kFresh) {
-        ++res.fresh_results;
-        ++fresh_;
-        use(reader.latest());
-      }
-    }
-    res.measurements = static_cast<int>(measurements_ - before);
-    res.have_estimate = filter_.valid();
-    if (t_first_ns_ < 0) t_first_ns_ = t_ns;
-    if (!filter_.valid() && search_.enabled &&
-        static_cast<double>(t_ns - t_first_ns_) * 1e-9 >= search_.delay_s) {
-      // 3a. Search: the next offset's poses, reached and held for dwell_s, then the one after.
-      res.searching = true;
-      bool there = true;
-      for (Arm arm : kArms) {
-        search_target_.X_BT[idx(arm)] = X_BT_start_[idx(arm)];
-        search_target_.X_BT[idx(arm)].p += search_.offsets_B_m[search_leg_];
-        there = there && (kin_.X_BT[idx(arm)].p - search_target_.X_BT[idx(arm)].p).norm() <= search_.arrive_m;
-      }
-      if (there && arrived_ns_ < 0) {
-        arrived_ns_ = t_ns;
-        ++search_legs_;
-      }
-      if (arrived_ns_ >= 0 && static_cast<double>(t_ns - arrived_ns_) * 1e-9 >= search_.dwell_s) {
-        search_leg_ = (search_leg_ + 1) % search_.offsets_B_m.size();
-        arrived_ns_ = -1;
-      }
-      res.control_status = controller_.step(kin_, q_cmd_, kin_cmd_, search_target_, out_);
-      if (res.control_status == control::Status::kOk && out_.dq_rad.allFinite()) {
-        dq = out_.dq_rad;
-      } else {
-        faulted_ = true;
-      }
-    } else if (filter_.valid()) {
-      control::servo_rhs(kin_, filter_.estimate(), object_, servo_, half_fov_[0], controller_.gains(),
-                         controller_.error_limits(), Ja_, rhs_, terms_);
-      if (terms_.fov_active) ++fov_cycles_;
-      if (terms_.object_active) ++object_cycles_;
-      if (terms_.body_active) ++body_cycles_;
-      res.control_status = controller_.solve(kin_, q_cmd_, kin_cmd_, Ja_, rhs_, out_);
-      if (res.control_status == control::Status::kOk && out_.dq_rad.allFinite()) {
-        dq = out_.dq_rad;
-      } else {
-        faulted_ = true;
-      }
-    }
-  }
-  res.write_status = link_.write(dq);
-  if (res.write_status == control::LinkStatus::kOk) {
-    q_cmd_ += dq;
-  } else {
-    faulted_ = true;
-  }
-  res.faulted = faulted_;
-  return res;
-}
-
-control::ServoObject servo_object(const control::DualArmModel& model, const hostsim::ObjectParams& object,
-                                  const control::TagLayout& layout) {
-  control::ServoObject s;
-  control::KinematicsData kin;
-  control::forward_kinematics(model, model.q_home(), kin);
-  for (Arm arm : kArms) {
-    const std::size_t a = idx(arm);
-    s.contacts[a] = {object.contacts[a].p_O, object.contacts[a].n_O};
-    s.x_hint_O[a] = kin.X_BT[a].R.col(0);
-    bool found = false;
-    for (const control::TagPlane& plane : layout.planes) {
-      if (plane.contact == static_cast<int>(a)) {
-        s.X_OG_target[a] = plane.X_OP * plane.target.X_PG();
-        found = true;
-        break;
-      }
-    }
-    if (!found)
-      throw std::invalid_argument("tag layout of " + object.name + ": no plane for contact " + std::to_string(a));
-  }
-  return s;
-}
 
 control::Vector15d observation_pose(const control::DualArmModel& model, double back_m) {
   control::KinematicsData kin;
@@ -216,14 +71,6 @@ control::Vector15d observation_pose(const control::DualArmModel& model, double b
       throw std::runtime_error("observation pose: the arms cannot back out by " + std::to_string(back_m) + " m");
   }
   return q;
-}
-
-Transform default_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object) {
-  control::KinematicsData kin;
-  control::forward_kinematics(model, model.q_home(), kin);
-  const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
-  const Vector3d c_mid_O = 0.5 * (object.contacts[0].p_O + object.contacts[1].p_O);
-  return Transform{control::Matrix3d::Identity(), mid - c_mid_O};
 }
 
 Transform random_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object,
@@ -273,24 +120,29 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
   }
   control::TaskControlParams cp;
   cp.period_s = plant.period_s;
-  LocateCycle cycle(model, robot, o.layout, object, o.servo, cp, K, o.gate);
-  if (!cycle.initialize()) throw std::runtime_error("locate: no valid measurement from the simulated robot");
+  CycleCore core(model, robot, CycleOptions{}.stale_cycles_max, nullptr);
+  LocateCycle cycle(core, o.layout, object, o.servo, cp, K, o.gate);
+  if (!core.initialize()) throw std::runtime_error("locate: no valid measurement from the simulated robot");
+  cycle.start();
   std::array<vision::ResultQueue, control::kNumArms> to_cycle;
   std::array<DelayLine<vision::VisionResult, 16, &vision::VisionResult::t_capture_ns>, control::kNumArms> delay;
-  const auto period_ns = static_cast<std::int64_t>(std::llround(plant.period_s * 1e9));
   const auto latency_ns = static_cast<std::int64_t>(std::llround(o.latency_s * 1e9));
   for (auto& p : pipelines) p->start();
 
   const auto max_cycles = static_cast<std::uint64_t>(std::ceil(o.max_time_s / plant.period_s));
   const auto settle_cycles = static_cast<std::uint64_t>(std::ceil(o.settle_s / plant.period_s));
-  std::uint64_t streak = 0, n = 0;
+  std::uint64_t streak = 0;
   std::uint64_t published = 0;
   double wait_s_sum = 0.0;
   bool aligned = false;
   control::KinematicsData kin_true;
-  for (; n < max_cycles; ++n) {
-    const std::int64_t t_ns = static_cast<std::int64_t>(n) * period_ns;
-    if (n % static_cast<std::uint64_t>(o.frame_cycles) == 0) {
+  LockstepRunOptions lo;
+  lo.period_s = plant.period_s;
+  lo.max_cycles = max_cycles;
+  const std::uint64_t n = run_lockstep(lo, [&](const CycleClock& clock) {
+    const std::uint64_t k = clock.n;
+    const std::int64_t t_ns = clock.t_ns;
+    if (k % static_cast<std::uint64_t>(o.frame_cycles) == 0) {
       // Publish this frame's scene from the true configuration, then wait for both results.
       control::forward_kinematics(model, robot.q_true(), kin_true);
       for (Arm arm : kArms) cameras[idx(arm)]->set_scene(kin_true.X_BC[idx(arm)].inverse() * X_BO, t_ns);
@@ -312,12 +164,11 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
       wait_s_sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     }
     for (Arm arm : kArms) delay[idx(arm)].deliver(t_ns, latency_ns, to_cycle[idx(arm)]);
-    const LocateCycleResult res = cycle.step(t_ns, to_cycle[0], to_cycle[1]);
-    if (res.faulted) {
+    const LocateCycleResult res = cycle.step(clock, to_cycle[0], to_cycle[1], false);
+    if (res.fault != CycleFault::kNone) {
       s.status = "fault";
-      s.fault = res.control_status != control::Status::kOk ? "control" : "link";
-      ++n;
-      break;
+      s.fault = res.fault == CycleFault::kControl ? "control" : to_string(res.fault);
+      return false;
     }
     // Alignment against the TRUE object's desired poses, at the true configuration.
     control::forward_kinematics(model, robot.q_true(), kin_true);
@@ -329,7 +180,7 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
       s.arms[a] = {pe, re, kin_true.X_BT[a].p};
       within = within && pe <= o.tol_pos_m && re <= o.tol_rot_rad;
     }
-    if (o.trace != nullptr && o.trace_every > 0 && n % static_cast<std::uint64_t>(o.trace_every) == 0) {
+    if (o.trace != nullptr && o.trace_every > 0 && k % static_cast<std::uint64_t>(o.trace_every) == 0) {
       LocateTraceSample ts;
       ts.t_s = static_cast<double>(t_ns) * 1e-9;
       for (Arm arm : kArms) {
@@ -341,18 +192,18 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
       o.trace->push_back(ts);
     }
     streak = within ? streak + 1 : 0;
-    if (o.progress != nullptr && n % 500 == 0)
+    if (o.progress != nullptr && k % 500 == 0)
       std::fprintf(o.progress, "t=%.1f s  err L %.1f mm %.3f rad  R %.1f mm %.3f rad  measurements %llu\n",
                    static_cast<double>(t_ns) * 1e-9, s.arms[0].pos_err_m * 1e3, s.arms[0].rot_err_rad,
                    s.arms[1].pos_err_m * 1e3, s.arms[1].rot_err_rad,
                    static_cast<unsigned long long>(cycle.measurements()));
     if (streak >= settle_cycles) {
       aligned = true;
-      s.aligned_after_s = static_cast<double>(n + 1 - streak) * plant.period_s;
-      ++n;
-      break;
+      s.aligned_after_s = static_cast<double>(k + 1 - streak) * plant.period_s;
+      return false;
     }
-  }
+    return true;
+  });
   for (auto& p : pipelines) p->stop();
 
   s.cycles = n;
@@ -378,4 +229,4 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
   return s;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

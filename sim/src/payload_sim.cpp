@@ -1,13 +1,14 @@
 // `dualarm jitter --payload cycle`: the real control cycle against the built-in simulated SDA10.
 #include <dualarm/firmware/executive.hpp>
-#include <dualarm/firmware/payload.hpp>
-#include <dualarm/firmware/sim.hpp>
+#include <dualarm/sim/payload.hpp>
+#include <dualarm/sim/reach_sim.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 
 #include <memory>
 #include <stdexcept>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
+using namespace dualarm::firmware;
 namespace {
 
 /// One run_once() is one ControlCycle::step() on the lockstep clock (t = n * period, nominal
@@ -30,12 +31,14 @@ class SimulatedCyclePayload final : public CyclePayload {
       : model_(control::sda10_params()),
         robot_(model_, plant_params(), model_.q_home()),
         ring_(std::make_unique<TelemetryRing>()),
-        cycle_(model_, robot_, cycle_options(), ring_.get()),
+        core_(model_, robot_, CycleOptions{}.stale_cycles_max, ring_.get()),
+        cycle_(core_, cycle_options().control),
         target_away_(default_target(model_)) {
     control::KinematicsData kin;
     control::forward_kinematics(model_, model_.q_home(), kin);
     target_home_.X_BT = kin.X_BT;
-    if (!cycle_.initialize()) throw std::runtime_error("payload cycle: the simulated robot gave no measurement");
+    if (!core_.initialize()) throw std::runtime_error("payload cycle: the simulated robot gave no measurement");
+    cycle_.start();
     cycle_.set_target(target_away_);
     clock_.period_us = robot_.params().period_s * 1e6;
   }
@@ -62,6 +65,7 @@ class SimulatedCyclePayload final : public CyclePayload {
   control::DualArmModel model_;
   hostsim::SimulatedRobot robot_;
   std::unique_ptr<TelemetryRing> ring_;  // about 5 MB: on the heap, allocated here
+  CycleCore core_;
   ControlCycle cycle_;
   control::TaskTarget target_away_;
   control::TaskTarget target_home_{};
@@ -75,4 +79,4 @@ class SimulatedCyclePayload final : public CyclePayload {
 
 std::unique_ptr<CyclePayload> make_simulated_cycle_payload() { return std::make_unique<SimulatedCyclePayload>(); }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

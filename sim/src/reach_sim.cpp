@@ -1,4 +1,6 @@
-#include <dualarm/firmware/sim.hpp>
+#include <dualarm/sim/reach_sim.hpp>
+
+#include <dualarm/firmware/runner.hpp>
 
 #include <chrono>
 #include <exception>
@@ -7,7 +9,8 @@
 #include <stdexcept>
 #include <thread>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
+using namespace dualarm::firmware;
 
 using control::Arm;
 using control::kArms;
@@ -41,7 +44,7 @@ struct ConvergenceTracker {
   std::uint64_t velocity_limited = 0, position_limited = 0;
   double next_progress_s = 1.0;
 
-  bool operator()(const ControlCycle& cycle, const CycleResult& r) {
+  bool operator()(const ControlCycle& cycle, const CycleResult& r) noexcept {
     const double t = static_cast<double>(cycle.cycles()) * period_s;
     const bool ok = r.pos_err_m[0] <= tol_p && r.pos_err_m[1] <= tol_p && r.rot_err_rad[0] <= tol_r &&
                     r.rot_err_rad[1] <= tol_r;
@@ -90,19 +93,22 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
   CycleOptions cycle_options = options.cycle;
   cycle_options.control.period_s = options.plant.period_s;
   if (options.wire) cycle_options.stale_cycles_max = static_cast<int>(options.wire_options.loss_cycles);
-  ControlCycle cycle(model, rig ? rig->link() : static_cast<control::RobotLink&>(robot), cycle_options,
-                     logger ? ring.get() : nullptr);
+  CycleCore core(model, rig ? rig->link() : static_cast<control::RobotLink&>(robot), cycle_options.stale_cycles_max,
+                 logger ? ring.get() : nullptr);
+  ControlCycle cycle(core, cycle_options.control);
+  const auto start = [&] {
+    if (!core.initialize()) throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
+    cycle.start();
+    cycle.set_target(options.target);
+  };
   // With --wire the link is connected on the cycle thread, after its real-time set-up (mlockall
   // and friends take long enough to trip the robot's watchdog if the session were already open).
-  if (!rig) {
-    if (!cycle.initialize()) throw std::runtime_error("the simulated robot gave no measurement");
-    cycle.set_target(options.target);
-  }
-  std::exception_ptr startup_error;
+  if (!rig) start();
 
   ConvergenceTracker tracker{options.plant.period_s, options.tolerance_position_m, options.tolerance_rotation_rad,
                              options.settle_s, options.max_duration_s, options.progress};
-  const ContinueFn keep_going = [&tracker](const ControlCycle& c, const CycleResult& r) { return tracker(c, r); };
+  const bool log_compute = realtime;
+  const auto step = [&](const CycleClock& clock) noexcept { return tracker(cycle, cycle.step(clock, log_compute)); };
   const auto max_cycles =
       static_cast<std::uint64_t>(std::ceil(options.max_duration_s / options.plant.period_s)) + 1;
 
@@ -111,11 +117,10 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
   const auto wall0 = std::chrono::steady_clock::now();
   if (realtime) {
     // The cycle gets its own thread, set up for real time (policy decides warn or refuse).
-    std::thread rt([&] {
-      RealtimeReport report = apply_realtime(options.realtime_request);
-      for (const auto& step : report.steps) {
-        s.realtime_setup += std::string(to_string(step.step)) + ": " + to_string(step.status) +
-                            (step.detail.empty() ? "" : " (" + step.detail + ")") + "\n";
+    run_on_cycle_thread(options.realtime_request, [&](const RealtimeReport& report) {
+      for (const auto& st : report.steps) {
+        s.realtime_setup += std::string(to_string(st.step)) + ": " + to_string(st.status) +
+                            (st.detail.empty() ? "" : " (" + st.detail + ")") + "\n";
       }
       if (report.any_failed() && !report.refused()) {
         std::fprintf(stderr, "dualarm sim: warning: real-time set-up incomplete (%s); continuing without it\n",
@@ -127,21 +132,20 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
         return;
       }
       if (rig) {
-        try {
-          rig->start();  // connects the HSC link (throws on timeout)
-          if (!cycle.initialize()) throw std::runtime_error("the robot link gave no measurement");
-          cycle.set_target(options.target);
-        } catch (...) {
-          startup_error = std::current_exception();
-          return;
-        }
+        rig->start();  // connects the HSC link (throws on timeout)
+        start();
       }
-      s.cycles = run_realtime(cycle, options.plant.period_s, max_cycles, keep_going);
+      RealtimeRunOptions ro;
+      ro.period_s = options.plant.period_s;
+      ro.max_cycles = max_cycles;
+      s.cycles = run_realtime(ro, core.timing(), step);
     });
-    rt.join();
-    if (startup_error) std::rethrow_exception(startup_error);
   } else {
-    s.cycles = run_lockstep(cycle, logger ? ring.get() : nullptr, options.plant.period_s, max_cycles, keep_going);
+    LockstepRunOptions lo;
+    lo.period_s = options.plant.period_s;
+    lo.max_cycles = max_cycles;
+    lo.ring = logger ? ring.get() : nullptr;
+    s.cycles = run_lockstep(lo, step);
   }
   s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (rig) {
@@ -186,4 +190,4 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
   return s;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

@@ -1,9 +1,9 @@
-#include <dualarm/firmware/wire_rig.hpp>
+#include <dualarm/sim/wire_rig.hpp>
 
 #include <cstdio>
 #include <stdexcept>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 using control::Arm;
 using control::kArms;
@@ -183,4 +183,4 @@ std::string describe(const WireSummary& w) {
   return s;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

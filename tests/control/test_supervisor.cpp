@@ -185,6 +185,10 @@ TEST(Supervisor, EveryLoopBreakHasItsReaction) {
        BreakCause::kControlFault, MS::kStopped, Reaction::kStop},
       {"link lost in locate", MS::kLocate, [](SupervisorInput& i) { i.robot_link_lost = true; },
        BreakCause::kRobotLinkLost, MS::kStopped, Reaction::kStop},
+      {"non-finite joint angles in locate", MS::kLocate, [](SupervisorInput& i) { i.robot_measurement_invalid = true; },
+       BreakCause::kRobotMeasurementInvalid, MS::kStopped, Reaction::kStop},
+      {"non-finite joint angles in teleop", MS::kTeleop, [](SupervisorInput& i) { i.robot_measurement_invalid = true; },
+       BreakCause::kRobotMeasurementInvalid, MS::kStopped, Reaction::kStop},
   };
   for (const Case& c : cases) {
     Driver d;

@@ -173,7 +173,8 @@ TEST(VisualServo, ServoConvergesKinematicallyToTheDesiredPoses) {
   TaskControlParams cp;
   TaskSpaceController ctl(model, cp);
   VisualServoParams p;
-  const Eigen::Vector2d half(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
+  const Eigen::Vector2d half1(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
+  const std::array<Eigen::Vector2d, 2> half{half1, half1};
   Vector15d q = model.q_home();
   Matrix12x15d Ja;
   Vector12d rhs;
@@ -194,6 +195,49 @@ TEST(VisualServo, ServoConvergesKinematicallyToTheDesiredPoses) {
   EXPECT_FALSE(terms.object_active);
   EXPECT_FALSE(terms.body_active);
   EXPECT_FALSE(terms.fov_active);
+}
+
+// Each wrist camera's field of view bounds its own arm's potential: a narrow right camera changes
+// the right arm's correction only (the cycle once passed the left camera's to both).
+TEST(VisualServo, EachArmsFieldOfViewPotentialUsesItsOwnCamera) {
+  const DualArmModel& model = servo_sda10();
+  KinematicsData kin;
+  forward_kinematics(model, model.q_home(), kin);
+  ServoObject o = box_like();
+  for (std::size_t a = 0; a < 2; ++a) o.x_hint_O[a] = kin.X_BT[a].R.col(0);
+  const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
+  const Transform X_BO{Eigen::AngleAxisd(0.2, Vector3d::UnitZ()).toRotationMatrix(),
+                       mid + Vector3d(0.04, 0.01, -0.03) - Vector3d(0.0, 0.0, 0.02)};
+  TaskSpaceController ctl(model, TaskControlParams{});
+  VisualServoParams p;
+  const Eigen::Vector2d wide(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
+  const Eigen::Vector2d narrow(0.02, 0.02);
+  Matrix12x15d Ja;
+  Vector12d rhs;
+  // At the pre-grasp alignment (where the servo converges with both targets in view).
+  Vector15d q = model.q_home();
+  ServoTerms terms;
+  TaskControlOutput out;
+  for (int i = 0; i < 5000; ++i) {
+    forward_kinematics(model, q, kin);
+    servo_rhs(kin, X_BO, o, p, {wide, wide}, ctl.gains(), ctl.error_limits(), Ja, rhs, terms);
+    ASSERT_EQ(ctl.solve(kin, q, kin, Ja, rhs, out), Status::kOk);
+    q += out.dq_rad;
+  }
+  forward_kinematics(model, q, kin);
+  std::array<ServoTerms, 3> t;
+  servo_rhs(kin, X_BO, o, p, {wide, wide}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[0]);
+  servo_rhs(kin, X_BO, o, p, {wide, narrow}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[1]);
+  servo_rhs(kin, X_BO, o, p, {narrow, wide}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[2]);
+  ASSERT_FALSE(t[0].fov_active);
+  EXPECT_TRUE(t[1].fov_active);
+  EXPECT_TRUE(t[2].fov_active);
+  const int L = task_row(Arm::kLeft), R = task_row(Arm::kRight);
+  // Narrow right: the right arm's rows change, the left's do not (and the other way round).
+  EXPECT_EQ(t[1].correction.segment<6>(L), t[0].correction.segment<6>(L));
+  EXPECT_GT((t[1].correction.segment<6>(R) - t[0].correction.segment<6>(R)).norm(), 1e-6);
+  EXPECT_EQ(t[2].correction.segment<6>(R), t[0].correction.segment<6>(R));
+  EXPECT_GT((t[2].correction.segment<6>(L) - t[0].correction.segment<6>(L)).norm(), 1e-6);
 }
 
 TEST(VisualServo, PoseFilterTakesTheFirstAndBlendsTheRest) {

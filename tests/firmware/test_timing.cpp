@@ -3,7 +3,6 @@
 // No assertion here depends on how fast this (shared, loaded) machine is: counts and ordering
 // only, and the one scenario that needs a time window checks that it got it and retries if not.
 
-#include <dualarm/firmware/jitter.hpp>
 #include <dualarm/firmware/realtime.hpp>
 #include <dualarm/firmware/timing.hpp>
 #include <gtest/gtest.h>
@@ -480,74 +479,6 @@ TEST(ApplyRealtime, FullRequestUnderWarnAlwaysReturnsAReport) {
   }
 }
 
-// ---- jitter loop ------------------------------------------------------------------------------
-
-class CountingPayload final : public CyclePayload {
- public:
-  void run_once() noexcept override { ++calls; }
-  std::uint64_t calls = 0;
-};
-
-TEST(RunJitter, CallsThePayloadOncePerCycleAndFillsEveryHistogram) {
-  JitterOptions options;
-  options.period_ns = 1 * kMs;
-  options.duration_s = 0.05;
-  options.realtime.lock_memory = false;
-  options.realtime.cpu_dma_latency_us = -1;
-  ASSERT_TRUE(validate_jitter_options(options).empty());
-  CountingPayload payload;
-  const JitterReport r = run_jitter(options, payload);
-  ASSERT_NE(r.stats, nullptr);
-  EXPECT_FALSE(r.refused);
-  EXPECT_GT(r.cycles, 0u);
-  EXPECT_EQ(payload.calls, r.cycles);
-  EXPECT_EQ(r.stats->wake.count(), r.cycles);
-  EXPECT_EQ(r.stats->compute.count(), r.cycles);
-  EXPECT_EQ(r.stats->period.count(), r.cycles - 1);  // the first wake has no previous wake
-  // Deadlines 1..50 ms after start: each is either a cycle or a miss (a skip may jump past the
-  // end, so only >= in general).
-  EXPECT_LE(r.cycles, 50u);
-  EXPECT_GE(r.cycles + r.skipped, 50u);
-  if (r.skipped == 0) {
-    EXPECT_EQ(r.cycles, 50u);
-  }
-  EXPECT_EQ(r.stats->misses, r.skipped + r.stats->late);
-  EXPECT_LE(r.stats->late, r.cycles);
-  EXPECT_GE(r.stats->wake.min_ns(), 0);
-}
-
-TEST(RunJitter, EnforceWithAnImpossibleCpuRefusesWithoutRunning) {
-  JitterOptions options;
-  options.period_ns = 1 * kMs;
-  options.duration_s = 1.0;
-  options.realtime.policy = RealtimePolicy::kEnforce;
-  options.realtime.lock_memory = false;
-  options.realtime.cpu_dma_latency_us = -1;
-  options.realtime.cpu = 999;
-  CountingPayload payload;
-  const JitterReport r = run_jitter(options, payload);
-  EXPECT_TRUE(r.refused);
-  EXPECT_EQ(payload.calls, 0u);
-  EXPECT_EQ(r.cycles, 0u);
-  EXPECT_NE(r.realtime.first_failure().find("cpu_affinity"), std::string::npos);
-}
-
-TEST(RunJitter, ValidationNamesTheField) {
-  JitterOptions options;
-  options.period_ns = 0;
-  EXPECT_NE(validate_jitter_options(options).find("--period-us"), std::string::npos);
-  options.period_ns = 1 * kMs;
-  options.duration_s = -1.0;
-  EXPECT_NE(validate_jitter_options(options).find("--duration-s"), std::string::npos);
-  options.duration_s = 1.0;
-  options.realtime.priority = 100;
-  EXPECT_NE(validate_jitter_options(options).find("--priority"), std::string::npos);
-  options.realtime.priority = 80;
-  options.realtime.cpu = -2;
-  EXPECT_NE(validate_jitter_options(options).find("--cpu"), std::string::npos);
-  options.realtime.cpu = 1;
-  EXPECT_TRUE(validate_jitter_options(options).empty());
-}
 
 }  // namespace
 }  // namespace dualarm::firmware

@@ -8,8 +8,9 @@
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/task_control.hpp>
 #include <dualarm/firmware/executive.hpp>
-#include <dualarm/firmware/payload.hpp>
-#include <dualarm/firmware/sim.hpp>
+#include <dualarm/firmware/runner.hpp>
+#include <dualarm/sim/payload.hpp>
+#include <dualarm/sim/reach_sim.hpp>
 #include <dualarm/firmware/telemetry.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 
@@ -243,10 +244,12 @@ struct Stack {
         log_path(temp_csv(name)),
         logger(std::make_unique<firmware::TelemetryLogger>(*ring, log_path.string())),
         home(poses_at(model, model.q_home())),
-        away(firmware::default_target(model)),
+        away(sim::default_target(model)),
         options(make_options(model, home)),
-        cycle(std::make_unique<ControlCycle>(model, robot, options, ring.get())) {
-    if (!cycle->initialize()) throw std::runtime_error("no measurement");
+        core(std::make_unique<firmware::CycleCore>(model, robot, options.stale_cycles_max, ring.get())),
+        cycle(std::make_unique<ControlCycle>(*core, options.control)) {
+    if (!core->initialize()) throw std::runtime_error("no measurement");
+    cycle->start();
     cycle->set_target(away);
   }
   ~Stack() {
@@ -306,6 +309,7 @@ struct Stack {
   control::TaskTarget home;
   control::TaskTarget away;
   firmware::CycleOptions options;
+  std::unique_ptr<firmware::CycleCore> core;
   std::unique_ptr<ControlCycle> cycle;
 };
 
@@ -428,19 +432,29 @@ constexpr std::uint64_t kSwitchCycles = 500;
 constexpr std::uint64_t kSettleCycles = 1500;       // then 3 s on home
 constexpr std::uint64_t kTrackedCycles = kSwitchingCycles + kSettleCycles;
 
+firmware::LockstepRunOptions lockstep(const Stack& s, std::uint64_t cycles) {
+  firmware::LockstepRunOptions o;
+  o.period_s = s.plant.period_s;
+  o.max_cycles = cycles;
+  o.ring = s.ring.get();
+  return o;
+}
+
 // Warm-up through run_lockstep outside tracking (first touches of every buffer and code path).
 void warm_up(Stack& s) {
-  const firmware::ContinueFn always = [](const ControlCycle&, const CycleResult&) { return true; };
-  ASSERT_EQ(firmware::run_lockstep(*s.cycle, s.ring.get(), s.plant.period_s, kWarmupCycles, always), kWarmupCycles);
+  const auto always = [&s](const CycleClock& clock) noexcept {
+    (void)s.cycle->step(clock, false);
+    return true;
+  };
+  ASSERT_EQ(firmware::run_lockstep(lockstep(s, kWarmupCycles), always), kWarmupCycles);
 }
 
 TEST(ZeroAlloc, LockstepRunnerCycle) {
   Stack s("lockstep");
   warm_up(s);
   Monitor m(s, kSwitchCycles, kSwitchingCycles);
-  // Constructed before tracking: building a std::function may allocate, calling it must not.
-  const firmware::ContinueFn keep_going = [&m](const ControlCycle& c, const CycleResult& r) {
-    m.after_cycle(c, r);
+  const auto keep_going = [&m, &s](const CycleClock& clock) noexcept {
+    m.after_cycle(*s.cycle, s.cycle->step(clock, false));
     return true;
   };
   reset_first_event();
@@ -448,7 +462,7 @@ TEST(ZeroAlloc, LockstepRunnerCycle) {
   AllocationCounts c;
   {
     ScopedAllocationTracking t;
-    n = firmware::run_lockstep(*s.cycle, s.ring.get(), s.plant.period_s, kTrackedCycles, keep_going);
+    n = firmware::run_lockstep(lockstep(s, kTrackedCycles), keep_going);
     c = t.stop();
   }
   expect_clean(c, "run_lockstep");
@@ -461,14 +475,15 @@ TEST(ZeroAlloc, LockstepRunnerCycle) {
   EXPECT_EQ(count_lines(s.log_path), 1 + kWarmupCycles + kTrackedCycles);
 }
 
-// The harness catches an allocation or a lock on the cycle thread inside a runner: a ContinueFn
-// that builds a string and takes a mutex every 100 cycles is counted, with a backtrace.
-TEST(ZeroAlloc, HarnessCatchesAnAllocatingContinueFn) {
+// The harness catches an allocation or a lock on the cycle thread inside a runner: a step that
+// builds a string and takes a mutex every 100 cycles is counted, with a backtrace.
+TEST(ZeroAlloc, HarnessCatchesAnAllocatingStep) {
   Stack s("harness");
   warm_up(s);
   std::mutex m;
   std::uint64_t k = 0;
-  const firmware::ContinueFn keep_going = [&](const ControlCycle&, const CycleResult&) {
+  const auto keep_going = [&](const CycleClock& clock) {
+    (void)s.cycle->step(clock, false);
     if (++k % 100 == 0) {
       const std::lock_guard<std::mutex> guard(m);
       std::string text(100, 'x');
@@ -480,7 +495,7 @@ TEST(ZeroAlloc, HarnessCatchesAnAllocatingContinueFn) {
   AllocationCounts c;
   {
     ScopedAllocationTracking t;
-    static_cast<void>(firmware::run_lockstep(*s.cycle, s.ring.get(), s.plant.period_s, 1000, keep_going));
+    static_cast<void>(firmware::run_lockstep(lockstep(s, 1000), keep_going));
     c = t.stop();
   }
   EXPECT_EQ(c.new_calls, 10u) << c;
@@ -520,36 +535,39 @@ TEST(ZeroAlloc, RealtimeRunnerCycle) {
   Stack s("realtime");
   warm_up(s);
   Monitor m(s, 0, 0);  // one target for the whole 2 s
-  const firmware::ContinueFn keep_going = [&m](const ControlCycle& c, const CycleResult& r) {
-    m.after_cycle(c, r);
+  const auto keep_going = [&m, &s](const CycleClock& clock) noexcept {
+    m.after_cycle(*s.cycle, s.cycle->step(clock, true));
     return true;
   };
-  s.cycle->timing().reset();
+  s.core->timing().reset();
+  firmware::RealtimeRunOptions ro;
+  ro.period_s = s.plant.period_s;
+  ro.max_cycles = kRealtimeCycles;
   reset_first_event();
   std::uint64_t n = 0;
   AllocationCounts c;
   {
     ScopedAllocationTracking t;
-    n = firmware::run_realtime(*s.cycle, s.plant.period_s, kRealtimeCycles, keep_going);
+    n = firmware::run_realtime(ro, s.core->timing(), keep_going);
     c = t.stop();
   }
   expect_clean(c, "run_realtime");
   ASSERT_EQ(n, kRealtimeCycles);
   EXPECT_EQ(m.fault_cycles, 0u);
   EXPECT_GT(m.max_dq, 0.1) << "the robot did not move";
-  EXPECT_EQ(s.cycle->timing().wake.count(), kRealtimeCycles);
-  EXPECT_EQ(s.cycle->timing().compute.count(), kRealtimeCycles);
+  EXPECT_EQ(s.core->timing().wake.count(), kRealtimeCycles);
+  EXPECT_EQ(s.core->timing().compute.count(), kRealtimeCycles);
   const std::uint64_t rows = s.stop_logger();
   EXPECT_GT(rows, kWarmupCycles);
   EXPECT_EQ(rows + s.cycle->telemetry_dropped(), kWarmupCycles + kRealtimeCycles);
   std::printf("[ info     ] realtime: max |q - q0| %.3f rad, deadline misses %llu, rows %llu, dropped %llu\n",
-              m.max_dq, static_cast<unsigned long long>(s.cycle->timing().misses),
+              m.max_dq, static_cast<unsigned long long>(s.core->timing().misses),
               static_cast<unsigned long long>(rows), static_cast<unsigned long long>(s.cycle->telemetry_dropped()));
 }
 
 // `dualarm jitter --payload cycle`.
 TEST(ZeroAlloc, SimulatedCyclePayload) {
-  std::unique_ptr<firmware::CyclePayload> payload = firmware::make_simulated_cycle_payload();
+  std::unique_ptr<sim::CyclePayload> payload = sim::make_simulated_cycle_payload();
   for (int k = 0; k < 100; ++k) payload->run_once();
   constexpr int kCalls = 5000;
   reset_first_event();

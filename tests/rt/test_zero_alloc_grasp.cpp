@@ -74,8 +74,10 @@ struct GraspStack {
         ring(std::make_unique<TelemetryRing>()),
         log_path(temp_csv(name)),
         logger(std::make_unique<firmware::TelemetryLogger>(*ring, log_path.string())),
-        cycle(std::make_unique<GraspCycle>(model, *world, *world, options, ring.get())) {
-    if (!cycle->initialize()) throw std::runtime_error("the simulated robot gave no measurement");
+        core(std::make_unique<firmware::CycleCore>(model, *world, options.cycle.stale_cycles_max, ring.get())),
+        cycle(std::make_unique<GraspCycle>(*core, *world, options)) {
+    if (!core->initialize()) throw std::runtime_error("the simulated robot gave no measurement");
+    cycle->start();
   }
   ~GraspStack() {
     logger->stop();
@@ -135,6 +137,7 @@ struct GraspStack {
   std::unique_ptr<TelemetryRing> ring;
   std::filesystem::path log_path;
   std::unique_ptr<firmware::TelemetryLogger> logger;
+  std::unique_ptr<firmware::CycleCore> core;
   std::unique_ptr<GraspCycle> cycle;
 };
 

@@ -8,7 +8,8 @@
 
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
-#include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/firmware/executive.hpp>
+#include <dualarm/sim/locate_sim.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
@@ -33,10 +34,10 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   const control::DualArmModel model(control::sda10_params());
   const hostsim::ObjectParams object = hostsim::built_in_object("cardboard_box");
   const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
-  const Transform X_BO = firmware::random_placement(model, object, 3);
+  const Transform X_BO = sim::random_placement(model, object, 3);
   hostsim::PlantParams plant;
   plant.noise_std_rad = 1e-5;
-  hostsim::SimulatedRobot robot(model, plant, firmware::observation_pose(model, 0.12));
+  hostsim::SimulatedRobot robot(model, plant, sim::observation_pose(model, 0.12));
   const control::CameraIntrinsics K = control::default_wrist_camera();
   hostsim::CameraEffects fx;
   fx.supersample = 1;  // the property is the cycle's, not the image's: the cheapest frames
@@ -52,9 +53,11 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   control::TaskControlParams cp;
   cp.period_s = plant.period_s;
   // Lockstep runs faster than the wall clock here: a generous age bound keeps results usable.
-  firmware::LocateCycle cycle(model, robot, layout, firmware::servo_object(model, object, layout),
+  firmware::CycleCore core(model, robot, firmware::CycleOptions{}.stale_cycles_max, nullptr);
+  firmware::LocateCycle cycle(core, layout, firmware::servo_object(model, object, layout),
                               control::VisualServoParams{}, cp, {K, K}, firmware::LocateGate{}, 2'000'000'000);
-  ASSERT_TRUE(cycle.initialize());
+  ASSERT_TRUE(core.initialize());
+  cycle.start();
 
   std::uint64_t n = 0, published = 0;
   int faults = 0;
@@ -82,8 +85,12 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
         for (std::size_t a = 0; a < 2; ++a) cameras[a]->set_scene(kin.X_BC[a].inverse() * X_BO, t_ns);
         ++published;
       }
-      const firmware::LocateCycleResult r = cycle.step(t_ns, pipelines[0]->results(), pipelines[1]->results());
-      if (r.faulted) ++faults;
+      firmware::CycleClock clock;
+      clock.n = n;
+      clock.t_ns = t_ns;
+      clock.t_s = static_cast<double>(t_ns) * 1e-9;
+      const firmware::LocateCycleResult r = cycle.step(clock, pipelines[0]->results(), pipelines[1]->results(), false);
+      if (r.fault != firmware::CycleFault::kNone) ++faults;
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
   };
@@ -127,20 +134,26 @@ TEST(ZeroAllocLocate, SearchWhileNoPlaneIsInView) {
   const hostsim::ObjectParams object = hostsim::built_in_object("cardboard_box");
   const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
   hostsim::PlantParams plant;
-  hostsim::SimulatedRobot robot(model, plant, firmware::observation_pose(model, 0.12));
+  hostsim::SimulatedRobot robot(model, plant, sim::observation_pose(model, 0.12));
   const control::CameraIntrinsics K = control::default_wrist_camera();
   control::TaskControlParams cp;
   cp.period_s = plant.period_s;
-  firmware::LocateCycle cycle(model, robot, layout, firmware::servo_object(model, object, layout),
+  firmware::CycleCore core(model, robot, firmware::CycleOptions{}.stale_cycles_max, nullptr);
+  firmware::LocateCycle cycle(core, layout, firmware::servo_object(model, object, layout),
                               control::VisualServoParams{}, cp, {K, K});
-  ASSERT_TRUE(cycle.initialize());
+  ASSERT_TRUE(core.initialize());
+  cycle.start();
   std::array<vision::ResultQueue, 2> empty;
   const control::Vector3d p0 = cycle.kinematics().X_BT[0].p;
   int faults = 0, searching = 0;
   const auto run = [&](std::uint64_t from, std::uint64_t to) {
     for (std::uint64_t n = from; n < to; ++n) {
-      const firmware::LocateCycleResult r = cycle.step(static_cast<std::int64_t>(n) * 2'000'000, empty[0], empty[1]);
-      if (r.faulted) ++faults;
+      firmware::CycleClock clock;
+      clock.n = n;
+      clock.t_ns = static_cast<std::int64_t>(n) * 2'000'000;
+      clock.t_s = static_cast<double>(clock.t_ns) * 1e-9;
+      const firmware::LocateCycleResult r = cycle.step(clock, empty[0], empty[1], false);
+      if (r.fault != firmware::CycleFault::kNone) ++faults;
       if (r.searching) ++searching;
     }
   };

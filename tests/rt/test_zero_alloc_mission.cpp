@@ -7,8 +7,8 @@
 #include "rt_helpers.hpp"
 
 #include <dualarm/control/robot_model.hpp>
-#include <dualarm/firmware/builtin_operator.hpp>
-#include <dualarm/firmware/mission.hpp>
+#include <dualarm/sim/builtin_operator.hpp>
+#include <dualarm/sim/mission_sim.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
@@ -33,7 +33,7 @@ TEST(ZeroAllocMission, EveryStateAndTransitionWithAllThreadsRunning) {
   const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
   const control::Transform X_BO = firmware::default_placement(model, object);
   hostsim::GraspWorldParams wp;
-  hostsim::GraspWorld world(model, object, wp, firmware::observation_pose(model, 0.12), X_BO);
+  hostsim::GraspWorld world(model, object, wp, sim::observation_pose(model, 0.12), X_BO);
 
   firmware::GraspCycleOptions copt;
   for (Arm arm : control::kArms) {
@@ -62,7 +62,7 @@ TEST(ZeroAllocMission, EveryStateAndTransitionWithAllThreadsRunning) {
     pp.idle_sleep_ns = 200'000;
     pipelines[a] = std::make_unique<vision::CameraPipeline>(*cameras[a], layout, pp);
   }
-  hostsim::SimulatedOperator op(hostsim::parse_operator_script(firmware::kBuiltInMissionOperatorYaml, "built-in"));
+  hostsim::SimulatedOperator op(hostsim::parse_operator_script(sim::kBuiltInMissionOperatorYaml, "built-in"));
   vision::OperatorPipeline operator_thread;
   auto ring = std::make_unique<firmware::TelemetryRing>();
   firmware::MissionCycle cycle(model, world, world, layout, firmware::servo_object(model, object, layout),
@@ -110,9 +110,11 @@ TEST(ZeroAllocMission, EveryStateAndTransitionWithAllThreadsRunning) {
         vision::OperatorCommand c;
         while (operator_thread.commands().try_pop(c)) (void)op_to_cycle.try_push(c);
       }
+      clock.n = n;
       clock.t_s = static_cast<double>(n) * 0.002;
+      clock.t_ns = t_ns;
       cycle.set_truth(world.physics().X_BO());
-      (void)cycle.step(clock, t_ns, to_cycle[0], to_cycle[1], op_to_cycle, true);
+      (void)cycle.step(clock, to_cycle[0], to_cycle[1], op_to_cycle, true);
       while (ring->try_pop(row)) ++rows;  // the logger's side, inline: no file I/O here
     }
     counts = t.stop();

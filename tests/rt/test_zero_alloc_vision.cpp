@@ -8,6 +8,7 @@
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/executive.hpp>
+#include <dualarm/firmware/runner.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
@@ -32,8 +33,10 @@ TEST(ZeroAllocVision, CycleWithTheVisionPipelineRunning) {
   hostsim::SimulatedRobot robot(model, plant, model.q_home());
   firmware::CycleOptions options;
   options.control.period_s = plant.period_s;
-  firmware::ControlCycle cycle(model, robot, options, nullptr);
-  ASSERT_TRUE(cycle.initialize());
+  firmware::CycleCore core(model, robot, options.stale_cycles_max, nullptr);
+  firmware::ControlCycle cycle(core, options.control);
+  ASSERT_TRUE(core.initialize());
+  cycle.start();
   control::KinematicsData kin0;
   control::forward_kinematics(model, model.q_home(), kin0);
   control::TaskTarget hold;
@@ -57,7 +60,9 @@ TEST(ZeroAllocVision, CycleWithTheVisionPipelineRunning) {
   std::uint64_t fresh = 0;
   std::uint64_t placed = 0;
   double worst_error_m = 0.0;
-  const firmware::ContinueFn per_cycle = [&](const firmware::ControlCycle& c, const firmware::CycleResult&) {
+  const auto per_cycle = [&](const firmware::CycleClock& clock) {
+    (void)cycle.step(clock, false);
+    const firmware::ControlCycle& c = cycle;
     const auto t_ns = static_cast<std::int64_t>(c.cycles()) * 2'000'000;
     const control::KinematicsData& kin = c.kinematics();
     history.push(t_ns, kin.X_BF);
@@ -78,13 +83,17 @@ TEST(ZeroAllocVision, CycleWithTheVisionPipelineRunning) {
 
   // Warm-up (first touches) outside tracking, with the pipeline already running.
   pipeline.start();
-  ASSERT_EQ(firmware::run_lockstep(cycle, nullptr, plant.period_s, 200, per_cycle), 200U);
+  firmware::LockstepRunOptions lo;
+  lo.period_s = plant.period_s;
+  lo.max_cycles = 200;
+  ASSERT_EQ(firmware::run_lockstep(lo, per_cycle), 200U);
+  lo.max_cycles = 4000;
   reset_first_event();
   AllocationCounts counts;
   std::uint64_t n = 0;
   {
     ScopedAllocationTracking t;
-    n = firmware::run_lockstep(cycle, nullptr, plant.period_s, 4000, per_cycle);
+    n = firmware::run_lockstep(lo, per_cycle);
     counts = t.stop();
   }
   pipeline.stop();

@@ -11,7 +11,7 @@
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/grasp_cycle.hpp>
 #include <dualarm/firmware/timing.hpp>
-#include <dualarm/firmware/wire_rig.hpp>
+#include <dualarm/sim/wire_rig.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
 #include <dualarm/hostsim/objects.hpp>
 
@@ -40,11 +40,11 @@ TEST(ZeroAllocWire, GraspCycleThroughTheUdpDriversWithWireFaults) {
   hostsim::GraspWorldParams wp;
   hostsim::GraspWorld world(model, object, wp, model.q_home(), X_BO0);
 
-  firmware::WireRigOptions wo;
+  sim::WireRigOptions wo;
   wo.loss_cycles = 250;  // this host is not real-time (see tests/wire/test_wire_sim.cpp)
   for (const char* f : {"wire-corrupt@1", "wire-duplicate@1", "wire-reorder@1", "wire-spoof@1"})
-    wo.faults.push_back(firmware::parse_fault(f));
-  firmware::WireRig rig(world, &world, wo);
+    wo.faults.push_back(sim::parse_fault(f));
+  sim::WireRig rig(world, &world, wo);
 
   firmware::GraspCycleOptions o;
   o.squeeze.gain_m_s_n = 8e-4;
@@ -57,10 +57,12 @@ TEST(ZeroAllocWire, GraspCycleThroughTheUdpDriversWithWireFaults) {
   o.cycle.control.period_s = wp.plant.period_s;
   o.monitor.period_s = wp.plant.period_s;
   o.cycle.stale_cycles_max = 250;
-  auto cycle = std::make_unique<firmware::GraspCycle>(model, rig.link(), rig.ft(), o, nullptr);
+  auto core = std::make_unique<firmware::CycleCore>(model, rig.link(), o.cycle.stale_cycles_max, nullptr);
+  auto cycle = std::make_unique<firmware::GraspCycle>(*core, rig.ft(), o);
 
   rig.start();
-  ASSERT_TRUE(cycle->initialize());
+  ASSERT_TRUE(core->initialize());
+  cycle->start();
   firmware::PeriodicTimer timer(2'000'000);
   timer.start();
   firmware::CycleClock clock;
@@ -92,7 +94,7 @@ TEST(ZeroAllocWire, GraspCycleThroughTheUdpDriversWithWireFaults) {
   EXPECT_TRUE(total.clean()) << "malloc " << total.malloc_calls << ", free " << total.free_calls << ", new "
                              << total.new_calls << ", delete " << total.delete_calls << ", mutex " << total.mutex_locks;
   if (!total.clean()) print_first_event(stderr);
-  const firmware::WireSummary w = rig.summary();
+  const sim::WireSummary w = rig.summary();
   // The faults really happened on the cycle's reads (so the drop paths ran inside the region).
   EXPECT_GT(w.link.malformed, 5u);
   EXPECT_GT(w.link.duplicates, 20u);

@@ -1,7 +1,7 @@
 // Closed-loop grasp scenarios through the real cycle against the simulated robot, object and F/T
 // sensors (lockstep): every Table I object is grasped and lifted; the Fig. 19 set-point sequence
 // keeps the squeeze regulated; injected faults are detected within their bounds; runs repeat.
-#include <dualarm/firmware/grasp_sim.hpp>
+#include <dualarm/sim/grasp_sim.hpp>
 
 #include <gtest/gtest.h>
 
@@ -11,6 +11,7 @@
 #include <string>
 
 namespace dualarm::firmware {
+using namespace dualarm::sim;
 namespace {
 
 GraspSimSummary run(const std::string& scenario, const std::string& object,

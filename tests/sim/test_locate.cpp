@@ -8,7 +8,7 @@
 // min for the 20 placements x 5 objects, and ASan is slower still. So the suite runs one
 // random placement per object, and the full sweep runs behind DUALARM_LOCATE_SWEEP=20 or
 // scripts/locate_sweep.sh (docs/vision.md, "Visual servoing", has the command and its result).
-#include <dualarm/firmware/locate_sim.hpp>
+#include <dualarm/sim/locate_sim.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
 
 #include <gtest/gtest.h>
@@ -21,6 +21,7 @@
 #include <string>
 
 namespace dualarm::firmware {
+using namespace dualarm::sim;
 namespace {
 
 constexpr int kPlacements = 1;

@@ -2,9 +2,9 @@
 // operator, a replayed recording of the operator gives the identical log, and every loop break
 // leads to its reaction in simulation (slip, crush, stale sensor, object not found, tracking lost).
 #include <dualarm/control/robot_model.hpp>
-#include <dualarm/firmware/builtin_operator.hpp>
-#include <dualarm/firmware/cli.hpp>
-#include <dualarm/firmware/mission.hpp>
+#include <dualarm/sim/builtin_operator.hpp>
+#include <dualarm/tools/cli.hpp>
+#include <dualarm/sim/mission_sim.hpp>
 #include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
@@ -22,11 +22,13 @@
 #include <vector>
 
 namespace dualarm::firmware {
+using namespace dualarm::sim;
+using namespace dualarm::tools;
 namespace {
 
 using control::MissionState;
 
-const control::DualArmModel& sda10() {
+const control::DualArmModel& mission_sda10() {
   static const control::DualArmModel m(control::sda10_params());
   return m;
 }
@@ -51,7 +53,7 @@ struct MissionRun {
     o.operator_feed = {op.get(), [p = op.get()](std::int64_t t) { p->advance_to(t); }, op->duration_s(), "test"};
     o.effects.supersample = 1;  // faster rendering; the locate tests cover supersampled frames
   }
-  MissionSummary go() const { return run_mission_sim(sda10(), o); }
+  MissionSummary go() const { return run_mission_sim(mission_sda10(), o); }
 };
 
 std::vector<std::string> states_visited(const MissionSummary& s) {
@@ -349,7 +351,7 @@ TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
 #if defined(DUALARM_SANITIZE)
   o.ground_truth_vision = true;  // CI time: MissionEveryObject runs the cameras under the sanitizers
 #endif
-  const MissionSummary s = run_mission_sim(sda10(), o);
+  const MissionSummary s = run_mission_sim(mission_sda10(), o);
   EXPECT_EQ(s.status, "completed") << s.final_state << " " << s.cause;
   const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift", "home", "ready"};
   EXPECT_EQ(states_visited(s), expected);
@@ -374,7 +376,7 @@ TEST(MissionPick, TheWidestObjectsHoldTheLastWaypointNearAJointLimit) {
     o.layout = hostsim::built_in_tag_layout(name);
     o.pick = true;
     o.ground_truth_vision = true;
-    const MissionSummary s = run_mission_sim(sda10(), o);
+    const MissionSummary s = run_mission_sim(mission_sda10(), o);
     EXPECT_EQ(s.status, "completed") << name << ": " << s.final_state << " " << s.cause;
     EXPECT_TRUE(s.faults.empty()) << name;
     EXPECT_LT(s.squeeze_error_rms_n, 1.0) << name;

@@ -10,10 +10,12 @@
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/task_control.hpp>
 #include <dualarm/firmware/executive.hpp>
-#include <dualarm/firmware/sim.hpp>
+#include <dualarm/sim/reach_sim.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 
 #include <Eigen/SVD>
+
+#include "../support/cycles.hpp"
 
 #include <gtest/gtest.h>
 
@@ -27,6 +29,8 @@
 #include <vector>
 
 namespace dualarm::firmware {
+using namespace dualarm::sim;
+using namespace dualarm::tools;
 namespace {
 
 using control::Arm;
@@ -399,8 +403,9 @@ TEST(Sim, NaNNeverReachesTheRobot) {
   for (int which = 0; which < 3; ++which) {
     hostsim::SimulatedRobot robot(model, hostsim::PlantParams{}, q0);
     SpyLink spy(robot);
-    ControlCycle cycle(model, spy, CycleOptions{}, nullptr);
-    ASSERT_TRUE(cycle.initialize());
+    test_support::FreeMotion cycle_fm(model, spy, CycleOptions{});
+    ASSERT_TRUE(cycle_fm.initialize());
+    ControlCycle& cycle = cycle_fm.cycle;
     control::TaskTarget t = default_target(model);
     if (which == 0) t.X_BT[0].p.x() = kNaN;
     if (which == 1) t.X_BT[1].R(2, 1) = kNaN;
@@ -423,8 +428,9 @@ TEST(Sim, NaNNeverReachesTheRobot) {
   // NaN target in the middle of a motion: the command freezes where it was.
   hostsim::SimulatedRobot robot(model, hostsim::PlantParams{}, q0);
   SpyLink spy(robot);
-  ControlCycle cycle(model, spy, CycleOptions{}, nullptr);
-  ASSERT_TRUE(cycle.initialize());
+  test_support::FreeMotion cycle_fm(model, spy, CycleOptions{});
+  ASSERT_TRUE(cycle_fm.initialize());
+  ControlCycle& cycle = cycle_fm.cycle;
   cycle.set_target(default_target(model));
   for (int k = 0; k < 200; ++k) ASSERT_EQ(cycle.step(CycleClock{}, false).fault, CycleFault::kNone);
   ASSERT_GT(spy.nonzero_writes, 0);
@@ -477,8 +483,9 @@ TEST(Sim, StaleLinkFaultsAfterExactlyStaleCyclesMaxPlusOne) {
       FakeLink link(model.q_home(), ok_reads, control::LinkStatus::kNoData);
       CycleOptions opts;
       opts.stale_cycles_max = stale_max;
-      ControlCycle cycle(model, link, opts, nullptr);
-      ASSERT_TRUE(cycle.initialize());
+      test_support::FreeMotion cycle_fm(model, link, opts);
+      ASSERT_TRUE(cycle_fm.initialize());
+      ControlCycle& cycle = cycle_fm.cycle;
       cycle.set_target(default_target(model));  // keep it moving, so the hold after the fault shows
       const int fresh_cycles = ok_reads - 1;   // initialize() took the first fresh read
       for (int k = 1; k <= fresh_cycles; ++k) {
@@ -525,12 +532,14 @@ TEST(Sim, StaleCounterResetsOnFreshData) {
   const auto& model = sda10();
   CycleOptions opts;  // stale_cycles_max = 20
   GappyLink ok_link(model.q_home(), opts.stale_cycles_max);
-  ControlCycle ok_cycle(model, ok_link, opts, nullptr);
-  ASSERT_TRUE(ok_cycle.initialize());
+  test_support::FreeMotion ok_cycle_fm(model, ok_link, opts);
+  ASSERT_TRUE(ok_cycle_fm.initialize());
+  ControlCycle& ok_cycle = ok_cycle_fm.cycle;
   for (int k = 0; k < 500; ++k) ASSERT_EQ(ok_cycle.step(CycleClock{}, false).fault, CycleFault::kNone) << k;
   GappyLink bad_link(model.q_home(), opts.stale_cycles_max + 1);
-  ControlCycle bad_cycle(model, bad_link, opts, nullptr);
-  ASSERT_TRUE(bad_cycle.initialize());
+  test_support::FreeMotion bad_cycle_fm(model, bad_link, opts);
+  ASSERT_TRUE(bad_cycle_fm.initialize());
+  ControlCycle& bad_cycle = bad_cycle_fm.cycle;
   CycleFault f = CycleFault::kNone;
   for (int k = 0; k < 500 && f == CycleFault::kNone; ++k) f = bad_cycle.step(CycleClock{}, false).fault;
   EXPECT_EQ(f, CycleFault::kLinkStale);
@@ -541,8 +550,9 @@ TEST(Sim, LostLinkAndNaNMeasurementFaultAndHold) {
   const auto& model = sda10();
   {
     FakeLink link(model.q_home(), 5, control::LinkStatus::kLost);
-    ControlCycle cycle(model, link, CycleOptions{}, nullptr);
-    ASSERT_TRUE(cycle.initialize());
+    test_support::FreeMotion cycle_fm(model, link, CycleOptions{});
+    ASSERT_TRUE(cycle_fm.initialize());
+    ControlCycle& cycle = cycle_fm.cycle;
     cycle.set_target(default_target(model));
     for (int k = 1; k <= 4; ++k) ASSERT_EQ(cycle.step(CycleClock{}, false).fault, CycleFault::kNone);
     EXPECT_EQ(cycle.step(CycleClock{}, false).fault, CycleFault::kLinkLost);
@@ -553,8 +563,9 @@ TEST(Sim, LostLinkAndNaNMeasurementFaultAndHold) {
   {
     FakeLink link(model.q_home(), 1000, control::LinkStatus::kOk);
     link.nan_from = 4;
-    ControlCycle cycle(model, link, CycleOptions{}, nullptr);
-    ASSERT_TRUE(cycle.initialize());
+    test_support::FreeMotion cycle_fm(model, link, CycleOptions{});
+    ASSERT_TRUE(cycle_fm.initialize());
+    ControlCycle& cycle = cycle_fm.cycle;
     cycle.set_target(default_target(model));
     for (int k = 1; k <= 2; ++k) ASSERT_EQ(cycle.step(CycleClock{}, false).fault, CycleFault::kNone);
     ASSERT_GT(link.nonzero_writes, 0);

@@ -2,9 +2,9 @@
 // `dualarm jitter --load` orchestration through a fake load, the UDP flood, and the installed
 // systemd unit. No stress-ng, no jitter run longer than 0.1 s.
 
-#include <dualarm/firmware/cli.hpp>
-#include <dualarm/firmware/doctor.hpp>
-#include <dualarm/firmware/load.hpp>
+#include <dualarm/tools/cli.hpp>
+#include <dualarm/tools/doctor.hpp>
+#include <dualarm/tools/load.hpp>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -26,6 +26,8 @@
 #include <vector>
 
 namespace dualarm::firmware {
+using namespace dualarm::sim;
+using namespace dualarm::tools;
 namespace {
 
 namespace fs = std::filesystem;
@@ -920,8 +922,8 @@ fs::path fake_stress_ng(const std::string& body) {
 
 // `dualarm ARGS...` through the real command line; stdout captured into *out.
 int jitter_cli(std::vector<std::string> args, std::string* out = nullptr) {
-  args.insert(args.begin(), "dualarm");
-  std::vector<char*> argv;
+  std::string program = "dualarm";
+  std::vector<char*> argv{program.data()};
   for (std::string& a : args) argv.push_back(a.data());
   testing::internal::CaptureStdout();
   const int status = run_cli(static_cast<int>(argv.size()), argv.data());

@@ -3,9 +3,9 @@
 // a missing required column, a truncated last row or unparsable cells is reported clearly, not
 // crashed on; the squeeze error is measured over dualarm sim's window; injected faults are drawn.
 // Skipped (visibly) when gnuplot is not installed.
-#include <dualarm/firmware/cli.hpp>
-#include <dualarm/firmware/grasp_sim.hpp>
-#include <dualarm/firmware/report.hpp>
+#include <dualarm/tools/cli.hpp>
+#include <dualarm/sim/grasp_sim.hpp>
+#include <dualarm/tools/report.hpp>
 #include <dualarm/firmware/telemetry.hpp>
 
 #include <gtest/gtest.h>
@@ -22,6 +22,8 @@
 #include <vector>
 
 namespace dualarm::firmware {
+using namespace dualarm::sim;
+using namespace dualarm::tools;
 namespace {
 
 namespace fs = std::filesystem;
@@ -33,7 +35,7 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-fs::path fresh_dir(const std::string& name) {
+fs::path fresh_report_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("dualarm_test_report_" + name);
   fs::remove_all(d);
   fs::create_directories(d);
@@ -153,7 +155,7 @@ int expect_references_exist(const fs::path& dir) {
 
 TEST(Report, FromAShortLogEveryFigureAndReferenceExists) {
   REQUIRE_GNUPLOT();
-  const fs::path d = fresh_dir("short");
+  const fs::path d = fresh_report_dir("short");
   write_log(d / "run.csv");
   RunMetadata m;
   m.scenario = "grasp";
@@ -199,7 +201,7 @@ TEST(Report, FromAShortLogEveryFigureAndReferenceExists) {
 
 TEST(Report, AFreeMotionRunFromTheSimulatorIsReportedWithoutGraspFigures) {
   REQUIRE_GNUPLOT();
-  const fs::path d = fresh_dir("cli");
+  const fs::path d = fresh_report_dir("cli");
   const std::string dir = (d / "rep").string();
   std::vector<std::string> args{"dualarm", "sim", "--scenario", "reach", "--duration-s", "0.6", "--quiet", "--report", dir};
   std::vector<char*> argv;
@@ -220,7 +222,7 @@ TEST(Report, AFreeMotionRunFromTheSimulatorIsReportedWithoutGraspFigures) {
 // The operator's columns (sup_state, obj_cmd_*) holding a command: the Fig. 23 figure is made.
 TEST(Report, OperatorColumnsGiveTheCommandFigure) {
   REQUIRE_GNUPLOT();
-  const fs::path d = fresh_dir("operator");
+  const fs::path d = fresh_report_dir("operator");
   write_log(d / "run.csv", 300, true);
   ReportOptions o;
   o.log_path = (d / "run.csv").string();
@@ -236,7 +238,7 @@ TEST(Report, OperatorColumnsGiveTheCommandFigure) {
 // Only the required columns: the optional figures are skipped, each naming what is missing.
 TEST(Report, MissingOptionalGroupsSkipTheirFiguresAndSayWhy) {
   REQUIRE_GNUPLOT();
-  const fs::path d = fresh_dir("optional");
+  const fs::path d = fresh_report_dir("optional");
   write_log(d / "base.csv", 50);
   const TelemetryTable full = read_telemetry_csv((d / "base.csv").string());
   const std::vector<std::string> keep = required_report_columns();
@@ -265,7 +267,7 @@ TEST(Report, MissingOptionalGroupsSkipTheirFiguresAndSayWhy) {
 }
 
 TEST(Report, AMissingRequiredColumnIsNamed) {
-  const fs::path d = fresh_dir("missing");
+  const fs::path d = fresh_report_dir("missing");
   write_log(d / "run.csv", 20);
   // Rename one required column in the header.
   std::string text = slurp(d / "run.csv");
@@ -292,7 +294,7 @@ TEST(Report, AMissingRequiredColumnIsNamed) {
 }
 
 TEST(Report, ATruncatedLastRowIsDroppedWithAWarningAndTheRestReported) {
-  const fs::path d = fresh_dir("truncated");
+  const fs::path d = fresh_report_dir("truncated");
   write_log(d / "run.csv", 200);
   std::string text = slurp(d / "run.csv");
   text.resize(text.size() - 300);  // cut the last row in the middle, no newline
@@ -320,7 +322,7 @@ TEST(Report, ATruncatedLastRowIsDroppedWithAWarningAndTheRestReported) {
 // A last row with the header's cell count but no newline: its last number may be cut short
 // ("0.0012" of "0.00123"), so it is dropped with a warning naming the line, as a short last row.
 TEST(Report, ACutOffLastNumberIsDroppedWithAWarningNamingTheLine) {
-  const fs::path d = fresh_dir("cutnumber");
+  const fs::path d = fresh_report_dir("cutnumber");
   write_log(d / "run.csv", 100, false, [](TelemetryRow& r) { r.X_BO_cmd[6] = 0.123; });  // the last column
   std::string text = slurp(d / "run.csv");
   ASSERT_EQ(text.back(), '\n');
@@ -341,7 +343,7 @@ TEST(Report, ACutOffLastNumberIsDroppedWithAWarningNamingTheLine) {
 // Cells that are not numbers become NaN, counted per column: one warning per column naming it,
 // the count and the first line, on the table, in the page and in summary.json.
 TEST(Report, UnparsableCellsAreCountedPerColumnWithOneWarningEach) {
-  const fs::path d = fresh_dir("badcells");
+  const fs::path d = fresh_report_dir("badcells");
   write_log(d / "run.csv", 100);
   // Lines 11, 12 and 30: squeeze_l_n is text; line 20: link_status is empty. "nan" (compute_us)
   // is a number, not counted.
@@ -396,7 +398,7 @@ TEST(Report, UnparsableCellsAreCountedPerColumnWithOneWarningEach) {
 // |f - f_d| < 1 N held 0.3 s after contact), not over the contact cycles at 0 N: a log with a
 // 0 N contact transient (error -20 N) then a small error reports the small error's peak.
 TEST(Report, TheSqueezeErrorSkipsTheContactTransient) {
-  const fs::path d = fresh_dir("squeezewindow");
+  const fs::path d = fresh_report_dir("squeezewindow");
   // Contact at 0.2 s; 0 N until 0.3 s; then 19.8 / 20.2 N (error 0.2 N), with one 0.6 N blip at 1.0 s.
   write_log(d / "run.csv", 600, false, [](TelemetryRow& r) {
     r.grasp_faults = 0;
@@ -428,7 +430,7 @@ TEST(Report, TheSqueezeErrorSkipsTheContactTransient) {
 // The report's window starts where dualarm sim started the lift: the rule is the same, read from
 // the log's columns (a real grasp run of the Large Ball, lockstep).
 TEST(Report, TheSqueezeWindowStartsAtTheSimulatorsLiftStart) {
-  const fs::path d = fresh_dir("simwindow");
+  const fs::path d = fresh_report_dir("simwindow");
   const control::DualArmModel model(control::sda10_params());
   GraspSimOptions g;
   g.scenario = "grasp";
@@ -446,7 +448,7 @@ TEST(Report, TheSqueezeWindowStartsAtTheSimulatorsLiftStart) {
 // left of its line.
 TEST(Report, InjectedFaultsFromTheSidecarAreDrawn) {
   REQUIRE_GNUPLOT();
-  const fs::path d = fresh_dir("injected");
+  const fs::path d = fresh_report_dir("injected");
   write_log(d / "run.csv", 600, false, [](TelemetryRow& r) { r.grasp_faults = 0; });  // nothing detected
   RunMetadata m;
   m.scenario = "grasp";
@@ -477,7 +479,7 @@ TEST(Report, InjectedFaultsFromTheSidecarAreDrawn) {
 }
 
 TEST(Report, WithoutGnuplotTheErrorNamesThePackage) {
-  const fs::path d = fresh_dir("nognuplot");
+  const fs::path d = fresh_report_dir("nognuplot");
   write_log(d / "run.csv", 20);
   ::setenv("DUALARM_GNUPLOT", "/nonexistent/gnuplot", 1);
   ReportOptions o;
@@ -493,7 +495,7 @@ TEST(Report, WithoutGnuplotTheErrorNamesThePackage) {
 }
 
 TEST(Report, AnEmptyOrForeignFileIsAnInputError) {
-  const fs::path d = fresh_dir("foreign");
+  const fs::path d = fresh_report_dir("foreign");
   std::ofstream(d / "a.csv") << "";
   std::ofstream(d / "b.csv") << "time,x\n1,2\n";
   EXPECT_THROW((void)read_telemetry_csv((d / "a.csv").string()), ReportInputError);
@@ -505,7 +507,7 @@ TEST(Report, AnEmptyOrForeignFileIsAnInputError) {
 // (docs/paper.md).
 TEST(Paper, Fig8IsWrittenWithItsTable) {
   REQUIRE_GNUPLOT();
-  const fs::path d = fresh_dir("paper");
+  const fs::path d = fresh_report_dir("paper");
   std::vector<std::string> args{"dualarm", "paper", "--only", "fig8", "--out", (d / "p").string(), "--quiet"};
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());

@@ -1,8 +1,8 @@
 // `dualarm probe`: the RDT and robot probes against hostsim's servers on loopback (ticking on
 // their own thread, as a sensor or a robot would), and the command's error paths.
 #include <dualarm/control/robot_model.hpp>
-#include <dualarm/firmware/cli.hpp>
-#include <dualarm/firmware/probe.hpp>
+#include <dualarm/tools/cli.hpp>
+#include <dualarm/tools/probe.hpp>
 #include <dualarm/hostsim/hsc_bridge.hpp>
 #include <dualarm/hostsim/periodic_thread.hpp>
 #include <dualarm/hostsim/rdt_server.hpp>
@@ -15,6 +15,7 @@
 #include <vector>
 
 namespace dualarm::firmware {
+using namespace dualarm::tools;
 namespace {
 
 int cli(std::vector<std::string> args, std::string* out = nullptr) {

@@ -2,7 +2,7 @@
 // (as a real sensor answers on its own), over the in-process seqpacket CAN pair.
 #include <dualarm/drivers/can_bus.hpp>
 #include <dualarm/drivers/seqpacket_can_bus.hpp>
-#include <dualarm/firmware/probe_can.hpp>
+#include <dualarm/tools/probe_can.hpp>
 #include <dualarm/hostsim/ati_can_server.hpp>
 
 #include <gtest/gtest.h>
@@ -50,14 +50,14 @@ TEST(ProbeFtCan, ReportsIdentityRateLossAndWrench) {
   params.status = drivers::kAtiCanWatchdogReset;  // reported, not an error
   Vector6d w;
   w << 0.2, -0.1, 0.05, 5.0, -12.0, 40.0;
-  firmware::ProbeFtCanResult r;
+  tools::ProbeFtCanResult r;
   {
     NodeThread node(*pair.device, params, w);
-    firmware::ProbeFtCanOptions o;
+    tools::ProbeFtCanOptions o;
     o.duration_s = 0.4;
     o.period_us = 2000;
     o.bias = false;
-    r = firmware::probe_ft_can(*pair.host, o);
+    r = tools::probe_ft_can(*pair.host, o);
   }
   EXPECT_EQ(r.serial, "FT24042");
   EXPECT_EQ(r.firmware.build, 300);
@@ -82,7 +82,7 @@ TEST(ProbeFtCan, ReportsIdentityRateLossAndWrench) {
   // Without bias the node's gauge offsets show as a bias of several newtons.
   EXPECT_GT((r.mean_wrench_S - w).tail<3>().norm(), 1.0);
 
-  const nlohmann::json j = nlohmann::json::parse(firmware::probe_ft_can_json(r));
+  const nlohmann::json j = nlohmann::json::parse(tools::probe_ft_can_json(r));
   EXPECT_EQ(j.at("serial"), "FT24042");
   EXPECT_EQ(j.at("firmware"), "2.5.300");
   EXPECT_EQ(j.at("polls"), 200);
@@ -90,7 +90,7 @@ TEST(ProbeFtCan, ReportsIdentityRateLossAndWrench) {
   EXPECT_EQ(j.at("status").at("watchdog_reset"), true);
   EXPECT_DOUBLE_EQ(j.at("mean_wrench").at("force_n").at(2).get<double>(), r.mean_wrench_S[5]);
   EXPECT_DOUBLE_EQ(j.at("last_wrench").at("torque_nm").at(0).get<double>(), r.last_wrench_S[0]);
-  const std::string text = firmware::probe_ft_can_text(r);
+  const std::string text = tools::probe_ft_can_text(r);
   EXPECT_NE(text.find("serial FT24042"), std::string::npos) << text;
   EXPECT_NE(text.find("watchdog reset"), std::string::npos) << text;
   EXPECT_NE(text.find("of 200 polls"), std::string::npos) << text;
@@ -100,38 +100,38 @@ TEST(ProbeFtCan, WithBiasTheMeanWrenchIsTheLoad) {
   auto pair = drivers::make_seqpacket_can_pair();
   pair.host->set_receive_filter(drivers::ati_can_answer_ids(0x20));
   const hostsim::AtiCanServerParams params = hostsim::make_ati_can_server_params(11);
-  firmware::ProbeFtCanResult r;
+  tools::ProbeFtCanResult r;
   {
     NodeThread node(*pair.device, params, Vector6d::Zero());
-    firmware::ProbeFtCanOptions o;
+    tools::ProbeFtCanOptions o;
     o.duration_s = 0.1;
     o.bias = true;
     o.bias_samples = 20;
-    r = firmware::probe_ft_can(*pair.host, o);
+    r = tools::probe_ft_can(*pair.host, o);
   }
   ASSERT_TRUE(r.biased);
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(r.bias_gauges[i], params.gauge_offsets[i]) << i;
   EXPECT_LT(r.mean_wrench_S.norm(), 1e-9) << "unloaded and noiseless: exactly zero after the bias";
-  EXPECT_TRUE(nlohmann::json::parse(firmware::probe_ft_can_json(r)).contains("bias_gauges"));
+  EXPECT_TRUE(nlohmann::json::parse(tools::probe_ft_can_json(r)).contains("bias_gauges"));
 }
 
 TEST(ProbeFtCan, ASilentSensorFailsWithWhatWasNotAnswered) {
   auto pair = drivers::make_seqpacket_can_pair();
   NodeThread node(*pair.device, hostsim::make_ati_can_server_params(11), Vector6d::Zero(), /*silent=*/true);
-  firmware::ProbeFtCanOptions o;
+  tools::ProbeFtCanOptions o;
   o.startup_timeout = std::chrono::milliseconds(10);
   o.startup_retries = 1;
   try {
-    (void)firmware::probe_ft_can(*pair.host, o);
+    (void)tools::probe_ft_can(*pair.host, o);
     FAIL() << "must throw";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("no answer to 'read serial number'"), std::string::npos) << e.what();
   }
   o.base_id = 0x80;
-  EXPECT_THROW((void)firmware::probe_ft_can(*pair.host, o), std::invalid_argument);
+  EXPECT_THROW((void)tools::probe_ft_can(*pair.host, o), std::invalid_argument);
   o.base_id = 0x20;
   o.duration_s = 0.0;
-  EXPECT_THROW((void)firmware::probe_ft_can(*pair.host, o), std::invalid_argument);
+  EXPECT_THROW((void)tools::probe_ft_can(*pair.host, o), std::invalid_argument);
 }
 
 }  // namespace

@@ -5,7 +5,7 @@
 #include <dualarm/config/robot_config.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/drivers/udp.hpp>
-#include <dualarm/firmware/cli.hpp>
+#include <dualarm/tools/cli.hpp>
 #include <dualarm/firmware/run.hpp>
 #include <dualarm/firmware/run_config.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
@@ -28,6 +28,7 @@
 #include <vector>
 
 namespace dualarm::firmware {
+using namespace dualarm::tools;
 namespace {
 
 namespace fs = std::filesystem;

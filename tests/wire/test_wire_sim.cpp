@@ -6,8 +6,8 @@
 // load (CI runs two test processes on two cores), wakes either thread up to ~100 ms late
 // (docs/protocols.md, "Wire-level simulation"). The 40 ms rule itself is tested deterministically
 // in test_wire_servers.cpp and tests/drivers/test_udp_links.cpp.
-#include <dualarm/firmware/grasp_sim.hpp>
-#include <dualarm/firmware/sim.hpp>
+#include <dualarm/sim/grasp_sim.hpp>
+#include <dualarm/sim/reach_sim.hpp>
 
 #include <gtest/gtest.h>
 
@@ -16,6 +16,7 @@
 #include <vector>
 
 namespace dualarm::firmware {
+using namespace dualarm::sim;
 namespace {
 
 const control::DualArmModel& model() {

@@ -1,4 +1,4 @@
-#include <dualarm/firmware/cli.hpp>
+#include <dualarm/tools/cli.hpp>
 
 #include "commands.hpp"
 
@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <exception>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 int run_cli(int argc, char** argv) {
   CLI::App app{"dualarm: a hard-real-time controller for human-directed dual-arm manipulation "
@@ -37,4 +37,4 @@ int run_cli(int argc, char** argv) {
   return ctx.exit_code;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

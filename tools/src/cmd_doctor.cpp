@@ -1,6 +1,6 @@
 // `dualarm doctor`: checks this host for running the 500 Hz cycle (docs/realtime.md).
 #include <CLI/CLI.hpp>
-#include <dualarm/firmware/doctor.hpp>
+#include <dualarm/tools/doctor.hpp>
 #include <dualarm/firmware/run_config.hpp>
 
 #include <algorithm>
@@ -10,7 +10,9 @@
 
 #include "commands.hpp"
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
+using namespace dualarm::sim;
 namespace {
 
 struct DoctorArgs {
@@ -112,4 +114,4 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
   cmd->callback([args, &ctx] { ctx.exit_code = run(*args); });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -1,7 +1,7 @@
 // `dualarm jitter`: measures the executive's periodic loop against the wall clock.
 #include <CLI/CLI.hpp>
-#include <dualarm/firmware/jitter.hpp>
-#include <dualarm/firmware/load.hpp>
+#include <dualarm/tools/jitter.hpp>
+#include <dualarm/tools/load.hpp>
 
 #include <chrono>
 #include <csignal>
@@ -14,7 +14,9 @@
 
 #include "commands.hpp"
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
+using namespace dualarm::sim;
 namespace {
 
 constexpr int kExitBadInput = 2;
@@ -239,4 +241,4 @@ void add_jitter_command(CLI::App& app, CommandContext& ctx) {
   cmd->callback([args, &ctx] { ctx.exit_code = run(*args); });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <memory>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 namespace {
 
 struct KinematicsArgs {
@@ -84,4 +84,4 @@ void add_kinematics_command(CLI::App& app, CommandContext& ctx) {
   cmd->callback([args, &ctx] { ctx.exit_code = run_kinematics(*args); });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -7,11 +7,11 @@
 #include "commands.hpp"
 
 #include <dualarm/control/force_control.hpp>
-#include <dualarm/firmware/builtin_operator.hpp>
-#include <dualarm/firmware/grasp_sim.hpp>
-#include <dualarm/firmware/locate_sim.hpp>
-#include <dualarm/firmware/mission.hpp>
-#include <dualarm/firmware/report.hpp>
+#include <dualarm/sim/builtin_operator.hpp>
+#include <dualarm/sim/grasp_sim.hpp>
+#include <dualarm/sim/locate_sim.hpp>
+#include <dualarm/sim/mission_sim.hpp>
+#include <dualarm/tools/report.hpp>
 #include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
@@ -33,7 +33,9 @@
 #include <string>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
+using namespace dualarm::sim;
 namespace {
 
 namespace fs = std::filesystem;
@@ -729,4 +731,4 @@ void add_paper_command(CLI::App& app, CommandContext& ctx) {
   cmd->callback([a, &ctx] { ctx.exit_code = run(*a); });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

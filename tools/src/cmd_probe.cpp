@@ -5,8 +5,8 @@
 #include <dualarm/drivers/can_bus.hpp>
 #include <dualarm/drivers/socketcan_bus.hpp>
 #include <dualarm/drivers/udp.hpp>
-#include <dualarm/firmware/probe.hpp>
-#include <dualarm/firmware/probe_can.hpp>
+#include <dualarm/tools/probe.hpp>
+#include <dualarm/tools/probe_can.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -16,7 +16,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 namespace {
 
 struct ProbeFtArgs {
@@ -120,4 +120,4 @@ void add_probe_command(CLI::App& app, CommandContext& ctx) {
   robot->callback([r, &ctx] { ctx.exit_code = run_probe_robot(*r); });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

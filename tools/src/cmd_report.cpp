@@ -1,7 +1,7 @@
 // `dualarm report LOG.csv [--out DIR]`: plots of one run (docs/reports.md).
 #include "commands.hpp"
 
-#include <dualarm/firmware/report.hpp>
+#include <dualarm/tools/report.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <memory>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 namespace {
 
 struct ReportArgs {
@@ -53,4 +53,4 @@ void add_report_command(CLI::App& app, CommandContext& ctx) {
   });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -13,7 +13,8 @@
 #include <memory>
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
 namespace {
 
 std::atomic<bool> g_stop{false};
@@ -73,4 +74,4 @@ void add_run_command(CLI::App& app, CommandContext& ctx) {
   cmd->callback([a, &ctx] { ctx.exit_code = run_command(*a); });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

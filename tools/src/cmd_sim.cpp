@@ -3,12 +3,12 @@
 #include "options.hpp"
 
 #include <dualarm/config/robot_config.hpp>
-#include <dualarm/firmware/grasp_sim.hpp>
-#include <dualarm/firmware/builtin_operator.hpp>
-#include <dualarm/firmware/locate_sim.hpp>
-#include <dualarm/firmware/mission.hpp>
-#include <dualarm/firmware/report.hpp>
-#include <dualarm/firmware/sim.hpp>
+#include <dualarm/sim/grasp_sim.hpp>
+#include <dualarm/sim/builtin_operator.hpp>
+#include <dualarm/sim/locate_sim.hpp>
+#include <dualarm/sim/mission_sim.hpp>
+#include <dualarm/tools/report.hpp>
+#include <dualarm/sim/reach_sim.hpp>
 #include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
 #include <dualarm/hostsim/tag_layout.hpp>
@@ -24,7 +24,9 @@
 #include <numbers>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
+using namespace dualarm::sim;
 namespace {
 
 struct SimArgs {
@@ -648,4 +650,4 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
   cmd->callback([a, &ctx] { ctx.exit_code = run_with_report(*a); });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 namespace {
 
 struct VisionArgs {
@@ -191,4 +191,4 @@ void add_vision_command(CLI::App& app, CommandContext& ctx) {
   });
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

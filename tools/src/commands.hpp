@@ -5,7 +5,7 @@ namespace CLI {
 class App;
 }
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 /// Shared by every subcommand: the callback stores the process exit status here.
 struct CommandContext {
@@ -22,4 +22,4 @@ void add_report_command(CLI::App& app, CommandContext& ctx);
 void add_paper_command(CLI::App& app, CommandContext& ctx);
 void add_run_command(CLI::App& app, CommandContext& ctx);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

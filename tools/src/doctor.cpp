@@ -1,4 +1,4 @@
-#include <dualarm/firmware/doctor.hpp>
+#include <dualarm/tools/doctor.hpp>
 
 #include <linux/can.h>
 #include <net/if.h>
@@ -30,7 +30,9 @@
 #include <system_error>
 #include <thread>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
+using namespace dualarm::sim;
 namespace {
 
 namespace fs = std::filesystem;
@@ -1128,4 +1130,4 @@ std::string format_doctor_json(const DoctorReport& report, const DoctorInputs& i
   return j.dump(2);
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

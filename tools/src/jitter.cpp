@@ -1,4 +1,4 @@
-#include <dualarm/firmware/jitter.hpp>
+#include <dualarm/tools/jitter.hpp>
 
 #include <sys/utsname.h>
 
@@ -10,7 +10,9 @@
 #include <sstream>
 #include <thread>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
+using namespace dualarm::sim;
 namespace {
 
 constexpr double kNsPerUs = 1e3;
@@ -280,4 +282,4 @@ std::string format_jitter_json(const JitterReport& report, const JitterOptions& 
   return j.dump(2);
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -1,4 +1,4 @@
-#include <dualarm/firmware/load.hpp>
+#include <dualarm/tools/load.hpp>
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -28,7 +28,9 @@
 
 extern char** environ;
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
+using namespace dualarm::sim;
 namespace {
 
 std::string errno_text(int error) { return std::system_category().message(error); }
@@ -381,4 +383,4 @@ std::string format_load_json(const LoadedJitterReport& report, const JitterOptio
   return j.dump(2);
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -1,3 +1,3 @@
-#include <dualarm/firmware/cli.hpp>
+#include <dualarm/tools/cli.hpp>
 
-int main(int argc, char** argv) { return dualarm::firmware::run_cli(argc, argv); }
+int main(int argc, char** argv) { return dualarm::tools::run_cli(argc, argv); }

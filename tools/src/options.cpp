@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 control::RobotModelParams load_robot(const std::string& path) {
   if (path.empty()) return control::sda10_params();
@@ -31,4 +31,4 @@ std::vector<double> parse_csv_numbers(const std::string& text, std::size_t expec
   return out;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -1,4 +1,4 @@
-#include <dualarm/firmware/probe.hpp>
+#include <dualarm/tools/probe.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -8,7 +8,7 @@
 #include <ctime>
 #include <stdexcept>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 namespace {
 
@@ -239,4 +239,4 @@ std::string probe_robot_text(const ProbeRobotResult& r) {
   return s;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -1,4 +1,4 @@
-#include <dualarm/firmware/probe_can.hpp>
+#include <dualarm/tools/probe_can.hpp>
 
 #include <dualarm/drivers/ati_can_port.hpp>
 
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 namespace {
 
@@ -239,4 +239,4 @@ std::string probe_ft_can_text(const ProbeFtCanResult& r) {
   return out;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

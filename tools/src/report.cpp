@@ -1,5 +1,5 @@
 // Run reports: CSV by column name -> data files + gnuplot scripts -> PNG/SVG, index.html, summary.json.
-#include <dualarm/firmware/report.hpp>
+#include <dualarm/tools/report.hpp>
 
 #include <dualarm/control/grasp_monitor.hpp>
 #include <dualarm/control/robot_link.hpp>
@@ -30,7 +30,8 @@
 
 extern char** environ;
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
+using namespace dualarm::firmware;
 namespace {
 
 namespace fs = std::filesystem;
@@ -1152,4 +1153,4 @@ ReportResult write_report(const ReportOptions& o) {
   return res;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

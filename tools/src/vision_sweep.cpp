@@ -15,7 +15,7 @@
 #include <random>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
@@ -155,4 +155,4 @@ int run_vision_sweep(const VisionSweepArgs& args) {
   return 0;
 }
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -2,7 +2,7 @@
 // `dualarm vision --sweep`: the synthetic accuracy sweep of docs/vision.md.
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 struct VisionSweepArgs {
   int trials = 8;            ///< random views per (distance, tilt, noise) cell
@@ -16,4 +16,4 @@ struct VisionSweepArgs {
 /// prints the table (markdown, or JSON). @return 0.
 int run_vision_sweep(const VisionSweepArgs& args);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

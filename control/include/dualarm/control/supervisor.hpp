@@ -62,6 +62,7 @@ enum class BreakCause : std::uint8_t {
   kRobotLinkLost,
   kTargetNotReached,///< lift, home or release did not finish within motion_timeout_s
   kControlFault,    ///< the controller failed (non-finite or singular solve): stop
+  kRobotMeasurementInvalid,  ///< the robot's joint angles came non-finite: stop
   kCount,
 };
 const char* to_string(BreakCause c) noexcept;
@@ -98,6 +99,7 @@ struct SupervisorInput {
   // Loop breaks (latched by the monitors and links; the first one wins).
   bool slip = false, crush = false, contact_lost = false, sensor_fault = false;
   bool force_regulation = false, robot_link_lost = false, control_fault = false;
+  bool robot_measurement_invalid = false;  ///< the cycle latched a non-finite joint measurement
 };
 
 struct SupervisorOutput {

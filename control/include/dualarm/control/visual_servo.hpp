@@ -102,10 +102,11 @@ struct ServoTerms {
 
 /// The pose servo with the three potentials as TaskSpaceController::solve() input: fills Ja (J with
 /// the vector-quaternion representation Jacobians) and rhs = K sat(e) - [J_sigma omega; v]_corr.
-/// `kin` is at the measured configuration (errors, camera and pad poses).
+/// `kin` is at the measured configuration (errors, camera and pad poses); `half_fov` per wrist
+/// camera (control::half_field_of_view of each arm's intrinsics).
 /// @note Real-time safe: no allocation, no locks, no throw.
 void servo_rhs(const KinematicsData& kin, const Transform& X_BO_estimate, const ServoObject& object,
-               const VisualServoParams& params, const Eigen::Vector2d& half_fov, const Vector12d& gains,
+               const VisualServoParams& params, const std::array<Eigen::Vector2d, kNumArms>& half_fov, const Vector12d& gains,
                const Vector12d& error_limits, Matrix12x15d& Ja, Vector12d& rhs, ServoTerms& terms) noexcept;
 
 /// The object pose from two contact planes seen at once (beyond the paper, which places the object

@@ -61,11 +61,14 @@ struct GraspCycleResult {
 
 class GraspCycle {
  public:
-  GraspCycle(const control::DualArmModel& model, control::RobotLink& link, control::FtSource& ft,
-             const GraspCycleOptions& options, TelemetryRing* ring);
+  /// The core (and through it the model and the robot link) and `ft` must outlive the cycle.
+  /// @throws std::invalid_argument for invalid squeeze parameters.
+  GraspCycle(CycleCore& core, control::FtSource& ft, const GraspCycleOptions& options);
 
-  /// Reads the first measurements; holds the current tool poses. Start-up only.
-  [[nodiscard]] bool initialize();
+  /// Takes the robot where the core has it (after the core's initialize(), or from the phase that
+  /// drove it so far): the tool poses are held where commanded (phase kHold, no force control),
+  /// each F/T sensor is read once. @note Real-time safe.
+  void start() noexcept;
 
   // Commands, between cycles on the cycle thread. @note Real-time safe.
   /// Approach: each pad moves along its normal at approach_speed until its contact force is
@@ -83,9 +86,6 @@ class GraspCycle {
   void set_truth(const control::Transform& X_BO_true) noexcept { X_BO_true_ = X_BO_true; }
 
   // For the supervisor (firmware/mission.hpp). @note Real-time safe.
-  /// Takes over a robot another cycle has been driving: its last measurement and command become
-  /// this cycle's; the tool poses are held where commanded. Reads each F/T sensor once.
-  void take_over(const control::JointMeasurement& meas, const control::Vector15d& q_cmd) noexcept;
   /// Holds the tool poses where they are measured now (phase kHold: no force control).
   void hold_here() noexcept;
   /// Release: phase kRelease, each pad backs off `distance_m` along its normal from where it is.
@@ -101,8 +101,8 @@ class GraspCycle {
     ann_state_ = sup_state;
     ann_X_cmd_ = X_BO_cmd;
   }
-  const control::Vector15d& q_command() const noexcept { return q_cmd_; }
-  const control::JointMeasurement& measurement() const noexcept { return meas_; }
+  const control::Vector15d& q_command() const noexcept { return core_.q_cmd(); }
+  const control::JointMeasurement& measurement() const noexcept { return core_.measurement(); }
 
   /// One cycle. @note Real-time safe: no allocation, no locks, no throw.
   [[nodiscard]] GraspCycleResult step(const CycleClock& clock, bool log_compute_time) noexcept;
@@ -112,33 +112,24 @@ class GraspCycle {
   const control::Transform& object_estimate() const noexcept { return X_BO_hat_; }
   const control::Transform& object_target() const noexcept { return X_BO_d_; }
   double weight_estimate_n() const noexcept { return load_.weight_n(); }
-  CycleFault fault() const noexcept { return fault_; }
+  CycleFault fault() const noexcept { return core_.fault(); }
   std::uint64_t cycles() const noexcept { return cycles_; }
-  std::uint64_t telemetry_dropped() const noexcept { return telemetry_dropped_; }
-  const control::Vector15d& q_measured() const noexcept { return meas_.q_rad; }
-  const control::KinematicsData& kinematics() const noexcept { return kin_; }
-  const TimingStats& timing() const noexcept { return *timing_; }
+  std::uint64_t telemetry_dropped() const noexcept { return core_.telemetry_dropped(); }
+  const control::Vector15d& q_measured() const noexcept { return core_.measurement().q_rad; }
+  const control::KinematicsData& kinematics() const noexcept { return core_.kinematics(); }
+  const TimingStats& timing() const noexcept { return core_.timing(); }
 
  private:
-  void latch(CycleFault f) noexcept {
-    if (fault_ == CycleFault::kNone) fault_ = f;
-  }
-  const control::DualArmModel& model_;
-  control::RobotLink& link_;
+  CycleCore& core_;
   control::FtSource& ft_;
   GraspCycleOptions options_;
-  TelemetryRing* ring_;
   control::TaskSpaceController controller_;
   control::LoadEstimator load_;
   control::GraspMonitor monitor_;
-  control::JointMeasurement meas_{};
   std::array<control::FtMeasurement, control::kNumArms> ft_meas_{};
   std::array<std::int64_t, control::kNumArms> ft_last_fresh_ns_{};
-  control::KinematicsData kin_{};
-  control::KinematicsData kin_cmd_{};
   control::TaskControlOutput out_{};
   control::Vector12d grasp_rhs_ = control::Vector12d::Zero();
-  control::Vector15d q_cmd_ = control::Vector15d::Zero();
   std::array<control::Transform, control::kNumArms> X_hold_{};
   control::GraspOffsets offsets_{};
   control::Transform X_BO_grasp_{};
@@ -159,12 +150,7 @@ class GraspCycle {
   // The robot's own clock: its state sequence, unwrapped (one count per robot period).
   std::uint32_t last_robot_sequence_ = 0;
   std::uint64_t robot_ticks_ = 0;
-  TelemetryRow row_{};
-  std::unique_ptr<TimingStats> timing_;
-  CycleFault fault_ = CycleFault::kNone;
-  int stale_cycles_ = 0;
   std::uint64_t cycles_ = 0;
-  std::uint64_t telemetry_dropped_ = 0;
 };
 
 }  // namespace dualarm::firmware

@@ -11,19 +11,12 @@
 /// a few assignments. Real-time safe after construction.
 
 #include <dualarm/control/supervisor.hpp>
-#include <dualarm/firmware/faults.hpp>
 #include <dualarm/firmware/grasp_cycle.hpp>
-#include <dualarm/firmware/grasp_sim.hpp>
-#include <dualarm/firmware/locate_sim.hpp>
-#include <dualarm/hostsim/grasp_world.hpp>
+#include <dualarm/firmware/locate_cycle.hpp>
 #include <dualarm/vision/operator_pipeline.hpp>
 #include <dualarm/vision/teleop.hpp>
 
-#include <cstdio>
-#include <functional>
-#include <optional>
-#include <string>
-#include <vector>
+#include <cstdint>
 
 namespace dualarm::firmware {
 
@@ -62,6 +55,9 @@ struct MissionStep {
 /// The whole scenario's cycle. Construct at start-up (may throw); step() is real-time safe.
 class MissionCycle {
  public:
+  /// One robot (`link`, with the core's staleness rule grasp_options.cycle.stale_cycles_max), two
+  /// F/T sensors (`ft`), the tag layout and servo view of the object, the grasp's options, the
+  /// cameras' intrinsics, the mission's parameters. `ring`: telemetry, or nullptr.
   MissionCycle(const control::DualArmModel& model, control::RobotLink& link, control::FtSource& ft,
                const control::TagLayout& layout, const control::ServoObject& object,
                const control::VisualServoParams& servo, const GraspCycleOptions& grasp_options,
@@ -71,11 +67,10 @@ class MissionCycle {
   /// Reads the first measurement. @return false if the link gave none.
   [[nodiscard]] bool initialize();
 
-  /// One cycle at time `clock.t_s` (t_ns the same in ns).
+  /// One cycle at time `clock.t_s` (`clock.t_ns` the same in ns).
   /// @note Real-time safe: no allocation, no locks, no throw.
-  [[nodiscard]] MissionStep step(const CycleClock& clock, std::int64_t t_ns, vision::ResultQueue& left,
-                                 vision::ResultQueue& right, vision::OperatorQueue& operator_commands,
-                                 bool log_compute_time) noexcept;
+  [[nodiscard]] MissionStep step(const CycleClock& clock, vision::ResultQueue& left, vision::ResultQueue& right,
+                                 vision::OperatorQueue& operator_commands, bool log_compute_time) noexcept;
 
   void set_truth(const control::Transform& X_BO_true) noexcept { grasp_.set_truth(X_BO_true); }
   /// In kReady: move the object to X_BO (rate-limited), for scripted motions without an operator
@@ -86,22 +81,22 @@ class MissionCycle {
   const control::Supervisor& supervisor() const noexcept { return sup_; }
   const GraspCycle& grasp() const noexcept { return grasp_; }
   const LocateCycle& locate() const noexcept { return locate_; }
+  const CycleCore& core() const noexcept { return core_; }
   const vision::TeleopMapper& teleop() const noexcept { return teleop_; }
   std::uint64_t cycles() const noexcept { return cycles_; }
-  std::uint64_t telemetry_dropped() const noexcept { return telemetry_dropped_ + grasp_.telemetry_dropped(); }
+  std::uint64_t telemetry_dropped() const noexcept { return core_.telemetry_dropped(); }
   std::uint64_t operator_commands() const noexcept { return operator_commands_; }
 
  private:
   void enter(control::MissionState s, const control::SupervisorOutput& out) noexcept;
   void react(control::Reaction r) noexcept;
-  void locate_row(const CycleClock& clock, const LocateCycleResult& r, double compute_us) noexcept;
 
   const control::DualArmModel& model_;
   control::ServoObject object_;
   control::VisualServoParams servo_;
   MissionParams p_;
   double dt_;
-  TelemetryRing* ring_;
+  CycleCore core_;
   LocateCycle locate_;
   GraspCycle grasp_;
   control::Supervisor sup_;
@@ -120,86 +115,8 @@ class MissionCycle {
   bool stopped_ = false;             ///< Reaction::kStop: nothing more is sent
   bool grasp_active_ = false;        ///< the grasp cycle drives the robot (after locate)
   bool at_goal_ = false;
-  TelemetryRow row_{};
   std::uint64_t cycles_ = 0;
-  std::uint64_t telemetry_dropped_ = 0;
   std::uint64_t operator_commands_ = 0;
 };
-
-/// The operator in a lockstep run: a skeleton source and the hook that moves its clock (the
-/// simulated operator, or a replayed recording). Its time starts when the supervisor first
-/// reaches kReady (the operator steps in once the object is held at home).
-struct OperatorFeed {
-  control::SkeletonSource* source = nullptr;
-  std::function<void(std::int64_t)> advance_to;  ///< the feed's own time [ns]
-  double duration_s = 0.0;                        ///< the script's length [s]
-  std::string name;                               ///< for the summary
-};
-
-struct MissionSimOptions {
-  hostsim::ObjectParams object{};
-  control::TagLayout layout{};
-  std::optional<control::Transform> X_BO;  ///< placement; default_placement() if unset
-  std::uint64_t seed = 1;
-  OperatorFeed operator_feed{};
-  /// `sim --scenario pick`: no operator; once the object is held at home it goes through the
-  /// setpoints sequence of Fig. 19 (setpoints_waypoints() from the home pose), and the run
-  /// completes when the last waypoint has been held.
-  bool pick = false;
-  std::vector<InjectedFault> faults;
-  bool compensation = true;
-  hostsim::GraspWorldParams world{};
-  GraspCycleOptions cycle{};
-  MissionParams mission{};
-  vision::OperatorPipelineParams operator_pipeline{};
-  double back_m = 0.12;
-  /// Fault times (InjectedFault::t_s) count from the first entry into this state.
-  control::MissionState faults_from = control::MissionState::kLocate;
-  control::VisualServoParams servo{};
-  LocateGate gate{};
-  hostsim::CameraEffects effects{};
-  /// Vision from the simulator's truth instead of rendered frames through the two pipelines: each
-  /// frame, every plane a camera would see (>= 3 of its tags facing it and inside the image) at its
-  /// true pose, with the same timing and latency. For what comes after locate (the loop-break
-  /// tests) and quick runs; the cameras' path is tested by the locate and whole-scenario tests.
-  bool ground_truth_vision = false;
-  int frame_cycles = 17;
-  double latency_s = 0.060;
-  double operator_latency_s = 0.040;  ///< capture to the cycle, on top of the stream's own
-  double max_time_s = 150.0;
-  double linger_s = 0.5;              ///< keep cycling this long after exit or a loop break [s]
-  std::string log_path;
-  std::FILE* progress = nullptr;
-  MissionSimOptions() { effects.supersample = 2; }
-};
-
-struct MissionTransition {
-  double t_s = 0.0;
-  std::string from, to, event, cause;
-};
-
-struct MissionSummary {
-  std::string status = "incomplete";  ///< completed | loop_break | incomplete
-  std::string object, operator_name;
-  std::string final_state, cause = "none", reaction = "none";
-  std::vector<MissionTransition> transitions;
-  std::array<double, control::kNumMissionStates> time_in_state_s{};
-  std::vector<DetectedFault> faults;
-  double squeeze_error_rms_n = 0.0, squeeze_error_max_n = 0.0;  ///< while carried (lift .. release)
-  double tracking_error_rms_m = 0.0, tracking_error_max_m = 0.0;     ///< teleop: true object vs command
-  double tracking_error_rms_rad = 0.0, tracking_error_max_rad = 0.0;
-  double operator_travel_m = 0.0;     ///< how far the command moved the object in teleoperation
-  std::array<std::uint32_t, static_cast<std::size_t>(control::OperatorEvent::kCount)> gestures{};
-  std::uint32_t gestures_ignored = 0;
-  double weight_estimate_n = 0.0, weight_true_n = 0.0;
-  double estimate_err_m = 0.0;        ///< vision's object estimate at the end of locate vs truth
-  double simulated_time_s = 0.0, wall_time_s = 0.0;
-  std::uint64_t cycles = 0, telemetry_written = 0, telemetry_dropped = 0;
-  double compute_p50_us = 0.0, compute_p99_us = 0.0;
-};
-
-/// Runs the whole scenario in lockstep. @throws std::invalid_argument / std::runtime_error at
-/// start-up, or if a vision or operator thread stops delivering.
-[[nodiscard]] MissionSummary run_mission_sim(const control::DualArmModel& model, const MissionSimOptions& options);
 
 }  // namespace dualarm::firmware

@@ -11,6 +11,7 @@
 /// RealtimeConfig::kEnforce / kIgnore.
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -120,5 +121,11 @@ struct RealtimeReport {
 /// are reported as kSkipped ("not attempted"). Start-up only (allocates).
 /// @return one entry per step, always RealtimeStep's five entries in order.
 [[nodiscard]] RealtimeReport apply_realtime(const RealtimeRequest& request);
+
+/// The cycle thread: starts a thread, applies `request` on it (apply_realtime), calls
+/// `body(report)` there and joins it. The report (and the /dev/cpu_dma_latency hold in it) lives
+/// until `body` returns. An exception thrown by `body` is rethrown on the calling thread.
+/// Start-up only (creates a thread); what `body` runs is the caller's.
+void run_on_cycle_thread(const RealtimeRequest& request, const std::function<void(const RealtimeReport&)>& body);
 
 }  // namespace dualarm::firmware

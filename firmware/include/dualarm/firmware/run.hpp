@@ -58,7 +58,9 @@ struct RunReport {
   bool cycled = false;
   std::string final_state, cause = "none", reaction = "none";
   std::vector<std::string> transitions;  ///< "t = 1.23 s locate -> approach"
-  std::uint64_t cycles = 0, missed_deadlines = 0, telemetry_written = 0, telemetry_dropped = 0;
+  /// missed_deadlines: skipped deadlines plus late cycles; late_cycles: cycles that finished
+  /// after the next deadline (counted in missed_deadlines too).
+  std::uint64_t cycles = 0, missed_deadlines = 0, late_cycles = 0, telemetry_written = 0, telemetry_dropped = 0;
   double compute_p50_us = 0.0, compute_p99_us = 0.0, wall_time_s = 0.0;
   /// The cycle's wake latency (wake - deadline) [us] and the configured budget (realtime.wake_budget_*);
   /// within budget: no missed deadline, p99 and max at or below theirs.

@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 /// `kTime` names the item's capture time [ns]; an item is due at capture + latency.
 template <typename T, std::size_t N, std::int64_t T::*kTime>
@@ -32,4 +32,4 @@ struct DelayLine {
   }
 };
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

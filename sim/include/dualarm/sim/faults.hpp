@@ -5,7 +5,7 @@
 
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 /// One injected fault.
 ///  World: `slip` friction drops to a tenth; `crush` the object stiffens 6x; `ft-stale` the left
@@ -28,4 +28,4 @@ struct InjectedFault {
 /// @return true for the kinds that act on the wire (they need --wire).
 [[nodiscard]] bool is_wire_fault(const std::string& kind) noexcept;
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

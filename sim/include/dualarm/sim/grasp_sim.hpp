@@ -3,10 +3,10 @@
 /// (Sec. VI.B, Figs. 19-22) in lockstep against the simulated robot, object and F/T sensors.
 /// Tools start aligned with the object's contacts (visual servoing comes with the Vision issue).
 
-#include <dualarm/firmware/faults.hpp>
+#include <dualarm/sim/faults.hpp>
 #include <dualarm/firmware/grasp_cycle.hpp>
 #include <dualarm/firmware/realtime.hpp>
-#include <dualarm/firmware/wire_rig.hpp>
+#include <dualarm/sim/wire_rig.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
 
 #include <cstdio>
@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 struct GraspSimOptions {
   std::string scenario = "grasp";  ///< grasp | setpoints | tilt | sinusoid
@@ -22,7 +22,7 @@ struct GraspSimOptions {
   bool compensation = true;        ///< load compensation (eq. 16) on or off
   std::vector<InjectedFault> faults;
   hostsim::GraspWorldParams world{};
-  GraspCycleOptions cycle{};
+  firmware::GraspCycleOptions cycle{};
   std::string log_path;
   bool auto_squeeze_gain = true;  ///< cap K_f by the object's stiffness at the set-point
   double gap_m = 0.015;            ///< pad-to-surface distance at the start of the approach [m]
@@ -32,7 +32,7 @@ struct GraspSimOptions {
   bool wire = false;
   WireRigOptions wire_options{};
   /// With wire: the cycle thread's real-time set-up (warn policy: runs without it if refused).
-  RealtimeRequest realtime_request{RealtimePolicy::kWarn, true, 256 * 1024, -1, 80, -1};
+  firmware::RealtimeRequest realtime_request{firmware::RealtimePolicy::kWarn, true, 256 * 1024, -1, 80, -1};
 };
 
 struct DetectedFault {
@@ -72,7 +72,7 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
 /// loads of the world, gravity and periods, load compensation on or off, the crush limit above
 /// what the grasp itself asks, the support and balance tolerances of a loose load, and (if
 /// `auto_squeeze_gain`) K_f capped by the object's stiffness at the set-point.
-[[nodiscard]] GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const hostsim::GraspWorld& world,
+[[nodiscard]] firmware::GraspCycleOptions grasp_cycle_options_for(const firmware::GraspCycleOptions& base, const hostsim::GraspWorld& world,
                                                         const hostsim::ObjectParams& object,
                                                         const hostsim::GraspWorldParams& params, bool compensation,
                                                         bool auto_squeeze_gain);
@@ -89,4 +89,4 @@ struct ObjectWaypoint {
 
 [[nodiscard]] GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSimOptions& options);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

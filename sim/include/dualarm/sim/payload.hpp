@@ -3,7 +3,7 @@
 
 #include <memory>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 /// One cycle's work, called from the periodic thread.
 class CyclePayload {
@@ -17,4 +17,4 @@ class CyclePayload {
 /// built-in simulated SDA10, driving toward the default target and back. Allocates at creation.
 [[nodiscard]] std::unique_ptr<CyclePayload> make_simulated_cycle_payload();
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

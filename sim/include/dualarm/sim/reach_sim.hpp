@@ -5,14 +5,14 @@
 #include <dualarm/control/task_control.hpp>
 #include <dualarm/firmware/executive.hpp>
 #include <dualarm/firmware/realtime.hpp>
-#include <dualarm/firmware/wire_rig.hpp>
+#include <dualarm/sim/wire_rig.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 
 #include <cstdio>
 #include <optional>
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 /// The built-in target pair: each tool moved 6 cm forward, 3 cm outward and 10 cm up from home,
 /// turned 0.15 rad about the vertical (outward) and 0.1 rad about the base y axis.
@@ -21,11 +21,11 @@ namespace dualarm::firmware {
 struct SimOptions {
   control::TaskTarget target{};            ///< desired tool poses
   hostsim::PlantParams plant{};            ///< the simulated robot
-  CycleOptions cycle{};                    ///< control gains and limits
+  firmware::CycleOptions cycle{};                    ///< control gains and limits
   std::optional<control::Vector15d> q0{};  ///< start configuration (default: the model's home)
   std::string log_path;                    ///< CSV telemetry; empty = none
   bool realtime = false;                   ///< wall clock at 1/period instead of lockstep
-  RealtimeRequest realtime_request{};      ///< applied to the cycle thread when realtime
+  firmware::RealtimeRequest realtime_request{};      ///< applied to the cycle thread when realtime
   double max_duration_s = 30.0;            ///< give up after this much (simulated) time [s]
   double settle_s = 1.0;                   ///< converged = within tolerance this long [s]
   double tolerance_position_m = 1e-3;
@@ -71,4 +71,4 @@ struct SimSummary {
 /// Runs the scenario. Start-up errors throw (std::invalid_argument / std::runtime_error).
 [[nodiscard]] SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

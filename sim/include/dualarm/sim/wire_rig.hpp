@@ -14,7 +14,7 @@
 #include <dualarm/drivers/seqpacket_can_bus.hpp>
 #include <dualarm/drivers/hsc_link.hpp>
 #include <dualarm/drivers/rdt_port.hpp>
-#include <dualarm/firmware/faults.hpp>
+#include <dualarm/sim/faults.hpp>
 #include <dualarm/hostsim/ati_can_server.hpp>
 #include <dualarm/hostsim/hsc_bridge.hpp>
 #include <dualarm/hostsim/periodic_thread.hpp>
@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::sim {
 
 struct WireRigOptions {
   double period_s = 0.002;                 ///< the simulator's tick (the robot's period)
@@ -104,4 +104,4 @@ class WireRig {
 /// JSON-ready text lines of a WireSummary, for the human-readable summaries.
 [[nodiscard]] std::string describe(const WireSummary& w);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::sim

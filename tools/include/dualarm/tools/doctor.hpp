@@ -9,7 +9,7 @@
 /// link details), each a std::function the tests replace. Start-up tool: allocates, never on the
 /// cycle.
 
-#include <dualarm/firmware/jitter.hpp>
+#include <dualarm/tools/jitter.hpp>
 
 #include <cstdint>
 #include <functional>
@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 /// Outcome of one check.
 enum class CheckStatus {
@@ -158,4 +158,4 @@ struct DoctorReport {
 [[nodiscard]] std::string format_doctor_json(const DoctorReport& report, const DoctorInputs& in,
                                              const DoctorOptions& opt);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -4,7 +4,7 @@
 /// stress-ng (Debian package stress-ng); the network load is a loopback UDP flood on threads of
 /// this process. Start-up and measurement orchestration only, never on the cycle.
 
-#include <dualarm/firmware/jitter.hpp>
+#include <dualarm/tools/jitter.hpp>
 
 #include <cstdint>
 #include <memory>
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 /// The kind of background load.
 enum class LoadKind { kCpu, kIo, kNet };
@@ -86,7 +86,7 @@ struct LoadedJitterReport {
 /// Runs the measurement idle, then starts `load`, waits `warmup_s`, runs it again and stops the
 /// load (also on an exception). The loaded run is not made if the idle run was refused or
 /// stopped early. @throws what run_jitter() or load.start() throw.
-[[nodiscard]] LoadedJitterReport run_jitter_under_load(const JitterOptions& options, CyclePayload& payload,
+[[nodiscard]] LoadedJitterReport run_jitter_under_load(const JitterOptions& options, sim::CyclePayload& payload,
                                                        LoadGenerator& load, double warmup_s);
 
 /// Text: the set-up of each run, then one row per figure with the idle and loaded columns.
@@ -96,4 +96,4 @@ struct LoadedJitterReport {
 [[nodiscard]] std::string format_load_json(const LoadedJitterReport& report, const JitterOptions& options,
                                            LoadKind kind, bool with_histogram);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 struct ProbeFtRdtOptions {
   drivers::UdpEndpoint sensor{0x7F000001U, drivers::kRdtPort};
@@ -71,4 +71,4 @@ struct ProbeRobotResult {
 /// Names of the HSC status bits set in `status` ("servo_on", "hsc_active", ...).
 [[nodiscard]] std::string hsc_status_names(std::uint32_t status);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

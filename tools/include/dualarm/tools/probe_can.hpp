@@ -13,7 +13,7 @@
 #include <cstdint>
 #include <string>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 struct ProbeFtCanOptions {
   std::uint8_t base_id = drivers::kAtiCanDefaultBase;  ///< NETCANOEM base, 0..0x7F
@@ -74,4 +74,4 @@ struct ProbeFtCanResult {
 /// The result for people: a few aligned lines.
 [[nodiscard]] std::string probe_ft_can_text(const ProbeFtCanResult& r);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

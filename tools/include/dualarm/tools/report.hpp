@@ -18,7 +18,7 @@
 #include <utility>
 #include <vector>
 
-namespace dualarm::firmware {
+namespace dualarm::tools {
 
 inline constexpr const char* kDualarmVersion = "0.1.0";
 
@@ -215,4 +215,4 @@ struct ReportResult {
 /// file and column), std::runtime_error if gnuplot is missing or fails.
 ReportResult write_report(const ReportOptions& options);
 
-}  // namespace dualarm::firmware
+}  // namespace dualarm::tools

@@ -1,0 +1,22 @@
+# The layering test, links: the firmware library's link closure (every target it links, through
+# the interfaces of those it links; written at configure time by tests/CMakeLists.txt) must hold
+# no hostsim, sim or tools target. Run as  cmake -DLINKS=<file> -P check_links.cmake
+cmake_minimum_required(VERSION 3.25)
+if(NOT LINKS OR NOT EXISTS "${LINKS}")
+  message(FATAL_ERROR "check_links.cmake: -DLINKS=<file> is required and must exist (${LINKS})")
+endif()
+file(STRINGS "${LINKS}" closure)
+list(LENGTH closure n)
+if(n EQUAL 0)
+  message(FATAL_ERROR "check_links.cmake: ${LINKS} is empty")
+endif()
+set(bad "")
+foreach(t IN LISTS closure)
+  if(t MATCHES "hostsim|dualarm_sim|dualarm::sim|dualarm_tools|dualarm::tools")
+    list(APPEND bad "${t}")
+  endif()
+endforeach()
+if(bad)
+  message(FATAL_ERROR "layering: the firmware library links ${bad} (closure: ${closure})")
+endif()
+message(STATUS "layering: the firmware library links ${n} targets, none of hostsim, sim or tools: ${closure}")
