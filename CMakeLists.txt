@@ -19,6 +19,20 @@ option(DUALARM_BUILD_TESTS "Build the tests" ON)
 option(DUALARM_BUILD_BENCH "Build the benchmarks" ON)
 option(DUALARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DUALARM_WERROR "Treat warnings as errors on project code" ON)
+option(DUALARM_CCACHE "Compile through ccache when it is installed" ON)
+
+# ccache as the compiler launcher (before any target: targets copy the launcher when created),
+# unless the user set CMAKE_CXX_COMPILER_LAUNCHER (cache or environment). The cache is ccache's
+# own, outside the clone (default ~/.cache/ccache, or CCACHE_DIR). CCACHE_BASEDIR makes the
+# paths under this source tree relative in the hash and CCACHE_NOHASHDIR leaves the working
+# directory out of it, so a later clone at another path on the same machine reuses the objects.
+if(DUALARM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(DUALARM_CCACHE_PROGRAM ccache)
+  if(DUALARM_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR}
+        CCACHE_NOHASHDIR=true ${DUALARM_CCACHE_PROGRAM})
+  endif()
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
