@@ -26,6 +26,92 @@ function(dualarm_test_unity target)
   endif()
 endfunction()
 
+# Two tiers: every test is labelled `fast` or `full` (besides its folder's label). `full` are the
+# tests that took 0.9 s or more each in a Release run (ctest -j2 on the 2-core CI machine, measured
+# with --output-junit); the rest, `ctest -L fast` (scripts/test.sh --fast), take about a minute in
+# Release. A plain `ctest` (scripts/test.sh, .ci/run) runs both. GoogleTest filter patterns
+# (Suite.Test, `*` for every parameter); a test that grows slow belongs here.
+set(DUALARM_FULL_TESTS
+  DeadTimes/RandomTargets.AllConvergeWithin20s/*
+  Detector.EveryKnownFamilyConstructs
+  Detector.UnknownFamilyAndBadParametersThrow
+  GraspFaults.BucketSlipIsDetectedWithin20msInEveryPhase
+  GraspFaults.SlipWhileHoldingIsDetectedWithin20ms
+  GraspFaults.SlipWhileTiltedIsDetectedWithin20ms
+  GraspScenarios.OnlineWeightEstimateConvergesToTheLoad
+  GraspScenarios.SinusoidWithALooseLoadCompletesAndCompensationHelps
+  GraspScenarios.TiltFailsWithoutLoadCompensationAndHoldsWithIt
+  GraspSim.LockstepRunsAreByteIdenticalAndLogTheObject
+  HscFixture.ConnectTimesOutWithAClearMessage
+  JitterLoad.IdleThenLoadedSideBySide
+  JitterLoad.StressNgIsStartedStoppedAndAnEarlyExitIsAnError
+  JitterLoad.TheCommandLineRefusesBadLoadsAndRunsBesideAFakeStressNg
+  Locate.RepeatsBitForBit
+  Locate.SearchFindsPlanesOutOfViewFromTheObservationPose
+  Locate.TheLargeBallsHardestPlacementsAlignWithTheTwoPlaneEstimate
+  Locate.UsesTheRobotConfigsCameraIntrinsics
+  Mission.NonFiniteForceSamplesHoldAndNeverReachTheRobot
+  Mission.ReplayingARecordedOperatorGivesTheIdenticalLog
+  Mission.TheCommandLineRunsTheWholeScenarioWithGroundTruthVision
+  MissionPick.LocatesGraspsAndRunsTheSetpointsSequence
+  ProbeFtRdt.MeasuresRateLossAndTheWrenchOfASimulatedSensor
+  RdtFixture.StartRequestsStreamingAndTheNewestRecordWins
+  RealImages.EdgeRefinementStaysNearTheUnrefinedCorners
+  Report.InjectedFaultsFromTheSidecarAreDrawn
+  Run.CyclesUntilStoppedAndWritesTheLog
+  RunCheck.AFailedRealtimeStepRefusesWhenEnforced
+  RunCheck.ARobotThatDoesNotAnswerRefusesNamingIt
+  Sim.NoSustainedOscillationAfterConvergence
+  Sim.OscillationDetectorFlagsAnOverGainedLoop
+  Sim.TelemetryHasOneCompleteRowPerCycleAndMatchesTheSummary
+  SkeletonLink.RejectsABadConfig
+  SkeletonLinkFixture.LossAfterTheTimeoutEvenWhenOnlyStaleFramesArrive
+  SkeletonStreamServer.EndToEndThroughTheDriverInEveryLayout
+  SpscRing.FifoBoundedAndSafeAcrossThreads
+  Synthetic.PlanePoseAtHalfAMetre
+  Synthetic.VoteNeverFlipsWhereSingleTagsDo
+  Synthetic.WholePixelShortcutGivesTheSameFrames
+  TableI/LocateEveryObject.AlignsAtRandomReachablePlacements/*
+  TableI/MissionEveryObject.TheWholeScenarioCompletes/*
+  TableI/SetpointObjects.FollowTheSequenceWithTheSqueezeRegulated/*
+  TaskControl.EveryJointDrivenBeyondEitherLimitNeverCrossesIt
+  TaskControl.KinematicIterationConvergesForWellConditionedRandomTargets
+  TaskControl.KinematicIterationNearSingularTargetsStillDescends
+  WireSim.ARobotThatStopsAnsweringIsDeclaredLostAfterTheTimeoutAndTheCycleHolds
+  WireSim.AStoppedSensorStreamIsDetectedByTheGraspMonitor
+  WireSim.CorruptDuplicatedReorderedAndSpoofedDatagramsAreDroppedAndTheGraspHolds
+  WireSim.GraspAgreesWithLockstep
+  WireSim.ReachConvergesLikeLockstep
+  WireSim.SensorsOnCanGraspLikeLockstepAndASilentSensorIsDetected
+  ZeroAlloc.RealtimeRunnerCycle
+  ZeroAllocGrasp.SetpointsScenarioThenInjectedFaults
+  ZeroAllocLocate.ServoCycleWithBothCameraPipelinesRunning
+  ZeroAllocMission.EveryStateAndTransitionWithAllThreadsRunning
+  ZeroAllocSkeleton.UdpSkeletonSourceRead
+  ZeroAllocVision.CycleWithTheVisionPipelineRunning
+  ZeroAllocWire.GraspCycleThroughTheUdpDriversWithWireFaults
+)
+list(JOIN DUALARM_FULL_TESTS ":" DUALARM_FULL_FILTER)
+
+# Registers the tests of an executable in two discovered sets (gtest_discover_tests TEST_FILTER):
+# the `fast` ones and the DUALARM_FULL_TESTS ones. The labels go on through a CTest include file,
+# since gtest_discover_tests's PROPERTIES cannot carry a list (LABELS "folder;fast").
+function(dualarm_discover_tests target label)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${DUALARM_FULL_FILTER}"
+                       TEST_LIST ${target}_FAST PROPERTIES LABELS fast)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${DUALARM_FULL_FILTER}"
+                       TEST_LIST ${target}_FULL PROPERTIES LABELS full)
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
+  file(WRITE "${script}" "foreach(tier fast full)
+  string(TOUPPER \${tier} tier_set)
+  foreach(t IN LISTS ${target}_\${tier_set})
+    set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${label};\${tier}\")
+  endforeach()
+endforeach()
+")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+endfunction()
+
 function(dualarm_test_folder folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT sources)
@@ -37,7 +123,7 @@ function(dualarm_test_folder folder)
   target_compile_definitions(${target} PRIVATE DUALARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              DUALARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
   dualarm_test_unity(${target})
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+  dualarm_discover_tests(${target} ${folder})
 endfunction()
 
 dualarm_test_folder(control dualarm::control)
@@ -62,5 +148,5 @@ if(rt_sources)
   # The interposer stays a translation unit of its own (it replaces malloc and friends).
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/rt/alloc_interposer.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   dualarm_test_unity(dualarm_rt_tests)
-  gtest_discover_tests(dualarm_rt_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rt)
+  dualarm_discover_tests(dualarm_rt_tests rt)
 endif()

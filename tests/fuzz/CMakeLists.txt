@@ -32,7 +32,7 @@ else()
   target_link_libraries(dualarm_fuzz_replay_tests PRIVATE ${DUALARM_FUZZ_LIBS} GTest::gtest GTest::gtest_main
                         dualarm_warnings)
   target_compile_definitions(dualarm_fuzz_replay_tests PRIVATE DUALARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(dualarm_fuzz_replay_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fuzz)
+  dualarm_discover_tests(dualarm_fuzz_replay_tests fuzz)  # tests/CMakeLists.txt
 
   add_executable(dualarm_fuzz_make_corpus EXCLUDE_FROM_ALL make_corpus.cpp)
   target_link_libraries(dualarm_fuzz_make_corpus PRIVATE ${DUALARM_FUZZ_LIBS} dualarm_warnings)
