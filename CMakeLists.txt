@@ -25,7 +25,9 @@ option(DUALARM_CCACHE "Compile through ccache when it is installed" ON)
 # unless the user set CMAKE_CXX_COMPILER_LAUNCHER (cache or environment). The cache is ccache's
 # own, outside the clone (default ~/.cache/ccache, or CCACHE_DIR). CCACHE_BASEDIR makes the
 # paths under this source tree relative in the hash and CCACHE_NOHASHDIR leaves the working
-# directory out of it, so a later clone at another path on the same machine reuses the objects.
+# directory out of it, so a later clone at another path on the same machine reuses the objects
+# (those of the libraries and tools; the tests' unity sources name their files by absolute path and
+# the tests get DUALARM_SOURCE_DIR, so their batches compile again in each clone).
 if(DUALARM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   find_program(DUALARM_CCACHE_PROGRAM ccache)
   if(DUALARM_CCACHE_PROGRAM)
