@@ -176,7 +176,7 @@ add_test(NAME layering.CatchesAHostsimLink
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_links.cmake)
 set_tests_properties(layering.CatchesAHostsimLink PROPERTIES PASS_REGULAR_EXPRESSION "the firmware library links dualarm_hostsim")
 set_tests_properties(layering.IncludesPointOneWay layering.FirmwareLinksNoHostsimTarget layering.CatchesAWrongInclude
-                     layering.CatchesAHostsimLink PROPERTIES LABELS layering)
+                     layering.CatchesAHostsimLink PROPERTIES LABELS "layering;fast")
 
 # Behaviour pinned: the lockstep logs of a few scenarios (free motion, a grasp with a slip, locate,
 # pick, the whole scenario) with a fixed seed must hash as tests/data/scenario_hashes.txt says
@@ -184,4 +184,4 @@ set_tests_properties(layering.IncludesPointOneWay layering.FirmwareLinksNoHostsi
 add_test(NAME determinism.PinnedScenarioHashes
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/scenario_hashes.sh --check ${PROJECT_SOURCE_DIR}/tests/data/scenario_hashes.txt
                  $<TARGET_FILE:dualarm> reach grasp-slip locate pick mission)
-set_tests_properties(determinism.PinnedScenarioHashes PROPERTIES LABELS determinism TIMEOUT 900)
+set_tests_properties(determinism.PinnedScenarioHashes PROPERTIES LABELS "determinism;full" TIMEOUT 900)
