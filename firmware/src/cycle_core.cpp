@@ -58,6 +58,7 @@ LinkStatus CycleCore::begin() noexcept {
   flags_ = 0;
   LinkStatus status = LinkStatus::kOk;
   latch(read_joint_angles(link_, meas_, stale_cycles_max_, stale_cycles_, status, flags_));
+  if (status == LinkStatus::kNoData) ++no_data_reads_;
   return status;
 }
 

@@ -1,6 +1,8 @@
 #include <dualarm/firmware/run.hpp>
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/config/robot_config.hpp>
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/drivers/ati_can_port.hpp>
 #include <dualarm/drivers/can_bus.hpp>
 #include <dualarm/drivers/ft_port.hpp>
@@ -11,13 +13,11 @@
 #include <dualarm/drivers/udp.hpp>
 #include <dualarm/firmware/locate_cycle.hpp>
 #include <dualarm/firmware/mission.hpp>
+#include <dualarm/firmware/mission_factory.hpp>
 #include <dualarm/firmware/realtime.hpp>
 #include <dualarm/firmware/runner.hpp>
 #include <dualarm/firmware/telemetry.hpp>
 #include <dualarm/firmware/timing.hpp>
-#include <dualarm/hostsim/grasp_world.hpp>
-#include <dualarm/hostsim/objects.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/calibration.hpp>
 #include <dualarm/vision/operator_pipeline.hpp>
 #include <dualarm/vision/pipeline.hpp>
@@ -75,41 +75,6 @@ class StepPrinter {
   std::FILE* out_;
 };
 
-// The robot link as the mission's cycle sees it. LocateCycle::step() (locate_sim.cpp) treats any
-// read other than kOk as a lost link, which is right in lockstep but not on the wire, where a
-// state may miss a period. As the executive does (read_joint_angles, stale_cycles_max), a period
-// without a new state repeats the last one, up to `max_stale` periods in a row; kLost and kError
-// (the driver's own loss detection, the robot's alarms) pass at once.
-class StaleTolerantLink final : public control::RobotLink {
- public:
-  StaleTolerantLink(control::RobotLink& link, std::uint32_t max_stale) noexcept : link_(link), max_stale_(max_stale) {}
-  control::LinkStatus read(control::JointMeasurement& out) noexcept override {
-    const control::LinkStatus st = link_.read(out);
-    if (st == control::LinkStatus::kOk) {
-      last_ = out;
-      have_ = true;
-      stale_ = 0;
-      return st;
-    }
-    if (st == control::LinkStatus::kNoData && have_ && ++stale_ <= max_stale_) {
-      out = last_;
-      ++stale_total_;
-      return control::LinkStatus::kOk;
-    }
-    return st;
-  }
-  control::LinkStatus write(const control::Vector15d& dq_rad) noexcept override { return link_.write(dq_rad); }
-  std::uint64_t stale_total() const noexcept { return stale_total_; }
-
- private:
-  control::RobotLink& link_;
-  std::uint32_t max_stale_;
-  control::JointMeasurement last_{};
-  bool have_ = false;
-  std::uint32_t stale_ = 0;
-  std::uint64_t stale_total_ = 0;
-};
-
 struct Transition {
   double t_s = 0.0;
   MissionState from = MissionState::kLocate, to = MissionState::kLocate;
@@ -136,12 +101,12 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     return r;
   }
   step.ok(model_name);
-  hostsim::ObjectParams object;
+  config::ObjectParams object;
   control::TagLayout layout;
   const std::string object_name = "object (" + (cfg.object.file.empty() ? cfg.object.name : cfg.object.file) + ")";
   try {
-    object = cfg.object.file.empty() ? hostsim::built_in_object(cfg.object.name) : hostsim::load_object_file(cfg.object.file);
-    layout = cfg.object.tags.empty() ? hostsim::built_in_tag_layout(cfg.object.name) : hostsim::load_tag_layout_file(cfg.object.tags);
+    object = cfg.object.file.empty() ? config::built_in_object(cfg.object.name) : config::load_object_file(cfg.object.file);
+    layout = cfg.object.tags.empty() ? config::built_in_tag_layout(cfg.object.name) : config::load_tag_layout_file(cfg.object.tags);
   } catch (const std::exception& e) {
     step.refuse(object_name, e.what());
     return r;
@@ -269,46 +234,24 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   }
 
   // The cycle's objects (before the robot: the watchdog wants a command every period once the
-  // session is open). As run_mission_sim sets them up.
-  const control::ServoObject servo_obj = servo_object(*model, object, layout);
-  const hostsim::GraspWorldParams wp{};
-  GraspCycleOptions copt{};
+  // session is open). The mission is built by the same factory as every simulated mission; only
+  // the devices differ: the HSC link, the F/T drivers as mounted, the calibrated cameras.
+  MissionOptions mo;
+  mo.mission.supervisor = cfg.supervisor;
+  mo.mission.teleop = cfg.teleop;
+  mo.period_s = static_cast<double>(kPeriodNs) * 1e-9;
+  mo.stale_cycles_max = static_cast<int>(cfg.hsc.loss_cycles);
+  MissionDevices devices;
+  devices.ft = &ft;
+  devices.cameras = K;
   for (Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(control::arm_index(arm));
     const RunFtSensorConfig& sc = cfg.ft.sensors[a];
-    copt.X_FS[a] = control::Transform{
+    devices.ft_mounts[a].X_FS = control::Transform{
         Eigen::AngleAxisd(sc.mount_yaw_deg * std::numbers::pi / 180.0, control::Vector3d::UnitZ()).toRotationMatrix(),
         control::Vector3d(0.0, 0.0, sc.mount_z_m)};
-    copt.tools[a] = control::ToolLoad{sc.tool_mass_kg, sc.p_SCm_S};
+    devices.ft_mounts[a].tool = control::ToolLoad{sc.tool_mass_kg, sc.p_SCm_S};
   }
-  copt.g_B = wp.physics.gravity_B;
-  const double g = wp.physics.gravity_B.norm();
-  const double weight_n = hostsim::composite_inertia(object).mass_kg * g +
-                          (object.sliding_mass ? object.sliding_mass->mass_kg * g : 0.0);
-  copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
-  if (object.sliding_mass) {
-    const double ball_n = object.sliding_mass->mass_kg * g;
-    copt.monitor.support_deficit_n = std::max(copt.monitor.support_deficit_n, ball_n);
-    copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);
-    copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
-  }
-  {
-    constexpr double kLoopGain_1_s = 12.0;
-    double x = 0.0;
-    while (x < 0.05 && object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
-    const double k = std::max(1.0, object.stiffness.stiffness_n_m(x));
-    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
-  }
-  copt.cycle.control.period_s = static_cast<double>(kPeriodNs) * 1e-9;
-  copt.monitor.period_s = copt.cycle.control.period_s;
-  copt.approach_speed_m_s = std::max(copt.approach_speed_m_s, 0.006);
-  MissionParams mp{};
-  mp.supervisor = cfg.supervisor;
-  mp.teleop = cfg.teleop;
-  const control::Transform X_default = default_placement(*model, object);
-  mp.X_BO_home = X_default;
-  mp.X_BO_home.p.z() += mp.lift_m;
-  mp.table_z_m = X_default.p.z();
 
   drivers::HscLinkConfig lc;
   lc.local = drivers::UdpEndpoint{0, cfg.hsc.local_port};
@@ -322,7 +265,7 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     step.refuse(robot_name, e.what());
     return r;
   }
-  StaleTolerantLink cycle_link(*link, cfg.hsc.loss_cycles);
+  devices.robot = link.get();
   const std::string log_path = o.log_override.empty() ? cfg.log.csv : o.log_override;
   auto ring = std::make_unique<TelemetryRing>();
   std::unique_ptr<TelemetryLogger> logger;
@@ -336,8 +279,13 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
       step.refuse("log (" + log_path + ")", e.what());
       return r;
     }
-    cycle = std::make_unique<MissionCycle>(*model, cycle_link, ft, layout, servo_obj, control::VisualServoParams{}, copt, K, mp,
-                                           logger ? ring.get() : nullptr);
+    try {
+      Mission mission = make_mission(*model, object, layout, mo, devices, logger ? ring.get() : nullptr);
+      cycle = std::move(mission.cycle);
+    } catch (const std::exception& e) {
+      step.refuse(object_name, e.what());
+      return r;
+    }
     for (Arm arm : kArms) {
       const auto a = static_cast<std::size_t>(control::arm_index(arm));
       vision::PipelineParams pp;
@@ -444,7 +392,7 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     r.cause = control::to_string(sup.cause());
     r.reaction = control::to_string(sup.reaction());
     r.telemetry_dropped = cycle->telemetry_dropped();
-    r.link_stale_periods = cycle_link.stale_total();
+    r.link_stale_periods = cycle->core().no_data_reads();
     r.link_lost_states = link->counters().lost;
     r.compute_p50_us = cycle->grasp().timing().compute.percentile_us(50.0);
     r.compute_p99_us = cycle->grasp().timing().compute.percentile_us(99.0);

@@ -1,6 +1,7 @@
 // The whole scenario in lockstep (mission_sim.hpp).
 #include <dualarm/sim/mission_sim.hpp>
 
+#include <dualarm/firmware/mission_factory.hpp>
 #include <dualarm/firmware/runner.hpp>
 #include <dualarm/firmware/timing.hpp>
 #include <dualarm/sim/delay_line.hpp>
@@ -77,7 +78,6 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   s.object = o.object.name;
   s.operator_name = o.operator_feed.name;
   const Transform X_BO0 = o.X_BO ? *o.X_BO : default_placement(model, o.object);
-  const control::ServoObject servo_obj = servo_object(model, o.object, o.layout);
   if (o.frame_cycles < 1) throw std::invalid_argument("frame_cycles must be >= 1");
 
   // The world: the robot at the observation pose, the object on its table.
@@ -93,19 +93,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   }
   const auto apply_world_faults = [&world, &pending](double t) { apply_due_world_faults(world, pending, t); };
 
-  // The grasp cycle's options, as the grasp scenarios make them.
-  GraspCycleOptions copt = grasp_cycle_options_for(o.cycle, world, o.object, wp, o.compensation, true);
   const double g = wp.physics.gravity_B.norm();
-  copt.approach_speed_m_s = std::max(copt.approach_speed_m_s, 0.006);
-
-  // Home: the object centred in front of the robot, upright, lifted; the table under where it stood.
-  MissionParams mp = o.mission;
-  const Transform X_default = default_placement(model, o.object);
-  mp.X_BO_home = X_default;
-  mp.X_BO_home.p.z() += mp.lift_m;
-  mp.table_z_m = X_BO0.p.z();
-  // The home must be reachable from any placement in the documented range.
-
   // Vision: one simulated camera and one pipeline per wrist (as the locate scenario); with
   // ground-truth vision the cameras only say what they would see, and there are no pipelines.
   const std::array<control::CameraIntrinsics, control::kNumArms> K{model.camera_intrinsics(Arm::kLeft),
@@ -126,9 +114,25 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   auto ring = std::make_unique<TelemetryRing>();
   std::unique_ptr<TelemetryLogger> logger;
   if (!o.log_path.empty()) logger = std::make_unique<TelemetryLogger>(*ring, o.log_path);
-  auto cycle = std::make_unique<MissionCycle>(model, world, world, o.layout, servo_obj, o.servo, copt,
-                                              K, mp,
-                                              logger ? ring.get() : nullptr, o.gate);
+  // The mission, from the one factory (as `dualarm run` builds it); the devices are the world's.
+  MissionOptions mo;
+  mo.grasp = o.cycle;
+  mo.mission = o.mission;
+  mo.settings.g_B = wp.physics.gravity_B;
+  mo.compensation = o.compensation;
+  mo.servo = o.servo;
+  mo.gate = o.gate;
+  mo.period_s = wp.plant.period_s;
+  mo.stale_cycles_max = o.cycle.cycle.stale_cycles_max;
+  mo.table_z_m = X_BO0.p.z();  // the simulated table is where the object stands
+  MissionDevices devices;
+  devices.robot = &world;
+  devices.ft = &world;
+  for (Arm arm : kArms) devices.ft_mounts[idx(arm)] = {world.X_FS(arm), world.tool_load(arm)};
+  devices.cameras = K;
+  Mission mission = make_mission(model, o.object, o.layout, mo, devices, logger ? ring.get() : nullptr);
+  MissionCycle* cycle = mission.cycle.get();
+  const MissionParams& mp = mission.params;
   if (!cycle->initialize()) throw std::runtime_error("mission: the simulated robot gave no measurement");
 
   std::array<vision::ResultQueue, control::kNumArms> to_cycle;

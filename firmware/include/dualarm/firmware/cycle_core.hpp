@@ -116,6 +116,8 @@ class CycleCore {
   }
   std::uint64_t telemetry_dropped() const noexcept { return telemetry_dropped_; }
   std::uint64_t nonfinite_guarded() const noexcept { return nonfinite_guarded_; }
+  /// Periods whose read brought no new measurement (kNoData), in all.
+  std::uint64_t no_data_reads() const noexcept { return no_data_reads_; }
   const TimingStats& timing() const noexcept { return *timing_; }
   TimingStats& timing() noexcept { return *timing_; }
 
@@ -136,6 +138,7 @@ class CycleCore {
   std::int64_t t0_ns_ = 0;
   std::uint64_t telemetry_dropped_ = 0;
   std::uint64_t nonfinite_guarded_ = 0;
+  std::uint64_t no_data_reads_ = 0;
 };
 
 }  // namespace dualarm::firmware
