@@ -5,7 +5,7 @@ file(GLOB DUALARM_HOSTSIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(dualarm_hostsim ${DUALARM_HOSTSIM_SOURCES})
 add_library(dualarm::hostsim ALIAS dualarm_hostsim)
 target_include_directories(dualarm_hostsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dualarm_hostsim PUBLIC dualarm::control dualarm::drivers PRIVATE yaml-cpp dualarm_warnings)
+target_link_libraries(dualarm_hostsim PUBLIC dualarm::config dualarm::control dualarm::drivers PRIVATE yaml-cpp dualarm_warnings)
 target_link_libraries(dualarm_hostsim PRIVATE PkgConfig::APRILTAG)  # tag bitmaps for the simulated cameras
 if(DUALARM_SANITIZE)
   # The renderer is the sanitizer suite's hottest code (the locate and whole-scenario tests): at

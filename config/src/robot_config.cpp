@@ -1,4 +1,5 @@
 #include <dualarm/config/robot_config.hpp>
+#include <dualarm/config/yaml_fields.hpp>
 
 #include <yaml-cpp/yaml.h>
 
@@ -30,6 +31,13 @@ using control::Vector3d;
 
 namespace {
 
+// The shared YAML field reader (yaml_fields.hpp).
+using yaml::child;
+using yaml::describe;
+using yaml::element;
+using yaml::parse_double;
+using yaml::Parser;
+
 // Degrees <-> radians, written exactly as control/src/robot_model.cpp writes them so that a file
 // holding 170 gives the very same double as the built-in model.
 double deg_to_rad(double d) { return d * std::numbers::pi / 180.0; }
@@ -58,27 +66,6 @@ std::string format_fixed(double v, int decimals) {
   }
   if (s == "-0") s = "0";
   return s;
-}
-
-// Parses a YAML plain scalar as a double: decimal/exponent notation (optional leading '+') and
-// YAML's .inf/-.inf/.nan spellings. Returns false if any character is left over.
-bool parse_double(std::string_view s, double& out) {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-  static constexpr std::pair<std::string_view, double> kSpecial[] = {
-      {".inf", inf},   {".Inf", inf},   {".INF", inf},   {"+.inf", inf}, {"+.Inf", inf},
-      {"+.INF", inf},  {"-.inf", -inf}, {"-.Inf", -inf}, {"-.INF", -inf}, {".nan", nan},
-      {".NaN", nan},   {".NAN", nan}};
-  for (const auto& [text, value] : kSpecial) {
-    if (s == text) {
-      out = value;
-      return true;
-    }
-  }
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty()) return false;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), out, std::chars_format::general);
-  return r.ec == std::errc{} && r.ptr == s.data() + s.size();
 }
 
 // The shortest decimal that parses back to exactly `target` (or as near as any double can) after
@@ -189,211 +176,66 @@ std::string format_vector(const Vector3d& v) {
 // ---------------------------------------------------------------------------------------------
 // Parsing.
 
-std::string child(const std::string& path, std::string_view key) {
-  return path.empty() ? std::string(key) : path + "." + std::string(key);
-}
-std::string element(const std::string& path, std::size_t i) {
-  return path + "[" + std::to_string(i) + "]";
-}
+// Which rotation key each pose used ("flange.left" -> "rpy_deg"), to name control::validate()'s
+// ".rotation" fields as the key the file has.
+using RotationKeys = std::map<std::string, std::string>;
 
-std::string at_line(const YAML::Mark& mark) {
-  return mark.is_null() ? std::string() : " (line " + std::to_string(mark.line + 1) + ")";
-}
-
-std::string describe(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Null: return "nothing (empty value)";
-    case YAML::NodeType::Scalar:
-      return (node.Tag() == "!" ? "the quoted string \"" : "'") + node.Scalar() +
-             (node.Tag() == "!" ? "\"" : "'");
-    case YAML::NodeType::Sequence: return "a sequence";
-    case YAML::NodeType::Map: return "a mapping";
-    case YAML::NodeType::Undefined: break;
-  }
-  return "nothing";
-}
-
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0U : 1U)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
-using Keys = std::initializer_list<std::string_view>;
-
-class Parser {
- public:
-  explicit Parser(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void fail(const std::string& field, const std::string& reason,
-                         const YAML::Mark& mark = YAML::Mark::null_mark()) const {
-    throw ConfigLoadError(file_, field, reason + at_line(mark));
-  }
-
-  YAML::Node load(const std::string& text) const {
-    try {
-      return YAML::Load(text);
-    } catch (const YAML::ParserException& e) {
-      throw ConfigLoadError(file_, "",
-                            "YAML syntax error at line " + std::to_string(e.mark.line + 1) +
-                                ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);
-    }
-  }
-
-  // `node` must be a mapping whose keys are all in `allowed`, each once.
-  void expect_map(const YAML::Node& node, const std::string& path, Keys allowed) const {
-    std::string expected;
-    for (auto k : allowed) expected += (expected.empty() ? "" : ", ") + std::string(k);
-    if (!node.IsMap()) {
-      if (path.empty())
-        throw ConfigLoadError(file_, "", "the top level must be a mapping with keys " + expected);
-      fail(path, "expected a mapping with keys " + expected + ", got " + describe(node), node.Mark());
-    }
-    std::vector<std::string> seen;
-    for (const auto& kv : node) {
-      if (!kv.first.IsScalar()) fail(path, "keys must be plain names", kv.first.Mark());
-      const std::string key = kv.first.Scalar();
-      const std::string field = child(path, key);
-      if (std::find(seen.begin(), seen.end(), key) != seen.end())
-        fail(field, "duplicate key", kv.first.Mark());
-      seen.push_back(key);
-      if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
-      std::string hint;
-      std::size_t best = 4;  // suggest only close matches
-      for (auto k : allowed) {
-        if (const std::size_t d = edit_distance(key, k); d < best) {
-          best = d;
-          hint = "; did you mean '" + std::string(k) + "'?";
-        }
-      }
-      fail(field, "unknown key (expected one of: " + expected + ")" + hint, kv.first.Mark());
-    }
-  }
-
-  YAML::Node require(const YAML::Node& map, const std::string& path, std::string_view key) const {
-    const YAML::Node value = map[std::string(key)];
-    if (!value.IsDefined()) {
-      const YAML::Mark mark = map.Mark();
-      throw ConfigLoadError(file_, child(path, key),
-                            mark.is_null() ? std::string("missing field")
-                                           : "missing field (in the mapping that starts at line " +
-                                                 std::to_string(mark.line + 1) + ")");
-    }
-    return value;
-  }
-
-  double number(const YAML::Node& node, const std::string& field) {
-    marks_[field] = node.Mark();
-    if (!node.IsScalar()) fail(field, "expected a number, got " + describe(node), node.Mark());
-    double value = 0.0;
-    if (node.Tag() == "!" || !parse_double(node.Scalar(), value))
-      fail(field, "expected a number, got " + describe(node), node.Mark());
-    if (!std::isfinite(value))
-      fail(field, "must be a finite number, got " + node.Scalar(), node.Mark());
-    return value;
-  }
-
-  template <std::size_t N>
-  std::array<double, N> numbers(const YAML::Node& node, const std::string& field) {
-    marks_[field] = node.Mark();
-    if (!node.IsSequence())
-      fail(field, "expected a sequence of " + std::to_string(N) + " numbers, got " + describe(node),
-           node.Mark());
-    if (node.size() != N)
-      fail(field, "expected " + std::to_string(N) + " numbers, got " + std::to_string(node.size()),
-           node.Mark());
-    std::array<double, N> out{};
-    for (std::size_t i = 0; i < N; ++i) out[i] = number(node[i], element(field, i));
-    marks_[field] = node.Mark();
-    return out;
-  }
-
-  Vector3d vector3(const YAML::Node& node, const std::string& field) {
-    const auto v = numbers<3>(node, field);
-    return {v[0], v[1], v[2]};
-  }
-
-  std::string text(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsScalar()) fail(field, "expected a string, got " + describe(node), node.Mark());
-    return node.Scalar();
-  }
-
-  // {position: [x, y, z], rpy_deg: [r, p, y] | quaternion_wxyz: [w, x, y, z]}
-  Transform pose(const YAML::Node& node, const std::string& path) {
-    expect_map(node, path, {"position", "rpy_deg", "quaternion_wxyz"});
-    Transform X;
-    X.p = vector3(require(node, path, "position"), child(path, "position"));
-    const YAML::Node rpy = node["rpy_deg"];
-    const YAML::Node quat = node["quaternion_wxyz"];
-    if (rpy.IsDefined() && quat.IsDefined())
-      fail(path, "give either rpy_deg or quaternion_wxyz, not both", node.Mark());
-    if (rpy.IsDefined()) {
-      X.R = rotation_from_rpy_deg(numbers<3>(rpy, child(path, "rpy_deg")));
-      rotation_key_[path] = "rpy_deg";
-    } else if (quat.IsDefined()) {
-      const std::string field = child(path, "quaternion_wxyz");
-      const auto w = numbers<4>(quat, field);
-      const Eigen::Quaterniond q(w[0], w[1], w[2], w[3]);
-      if (!(std::abs(q.norm() - 1.0) <= kQuaternionTolerance))
-        fail(field, "not a unit quaternion (|q| = " + format_shortest(q.norm()) + ", must be 1 within 1e-6)",
+// {position: [x, y, z], rpy_deg: [r, p, y] | quaternion_wxyz: [w, x, y, z]}
+Transform pose(const Parser& p, const YAML::Node& node, const std::string& path, RotationKeys& rotation_key) {
+  p.expect_map(node, path, {"position", "rpy_deg", "quaternion_wxyz"});
+  Transform X;
+  X.p = p.vector3(p.require(node, path, "position"), child(path, "position"));
+  const YAML::Node rpy = node["rpy_deg"];
+  const YAML::Node quat = node["quaternion_wxyz"];
+  if (rpy.IsDefined() && quat.IsDefined())
+    p.fail(path, "give either rpy_deg or quaternion_wxyz, not both", node.Mark());
+  if (rpy.IsDefined()) {
+    X.R = rotation_from_rpy_deg(p.numbers<3>(rpy, child(path, "rpy_deg")));
+    rotation_key[path] = "rpy_deg";
+  } else if (quat.IsDefined()) {
+    const std::string field = child(path, "quaternion_wxyz");
+    const auto w = p.numbers<4>(quat, field);
+    const Eigen::Quaterniond q(w[0], w[1], w[2], w[3]);
+    if (!(std::abs(q.norm() - 1.0) <= kQuaternionTolerance))
+      p.fail(field, "not a unit quaternion (|q| = " + format_shortest(q.norm()) + ", must be 1 within 1e-6)",
              quat.Mark());
-      X.R = q.normalized().toRotationMatrix();
-      rotation_key_[path] = "quaternion_wxyz";
-    } else {
-      fail(path, "missing rotation: give rpy_deg [deg] or quaternion_wxyz", node.Mark());
-    }
-    return X;
+    X.R = q.normalized().toRotationMatrix();
+    rotation_key[path] = "quaternion_wxyz";
+  } else {
+    p.fail(path, "missing rotation: give rpy_deg [deg] or quaternion_wxyz", node.Mark());
   }
+  return X;
+}
 
-  // A control::validate() field name as the YAML path the user edits.
-  std::string yaml_field(const std::string& control_field) const {
-    static constexpr std::pair<std::string_view, std::string_view> kJointSuffixes[] = {
-        {".limits", ".limits_deg"}, {".velocity_limit", ".velocity_limit_deg_s"}};
-    const std::string& f = control_field;
-    if (f.rfind("joints[", 0) == 0) {
-      for (const auto& [from, to] : kJointSuffixes)
-        if (f.size() > from.size() && f.compare(f.size() - from.size(), from.size(), from) == 0)
-          return f.substr(0, f.size() - from.size()) + std::string(to);
-      return f;  // .axis, .point
-    }
-    if (f.rfind("home[", 0) == 0) return "home_deg" + f.substr(4);
-    static constexpr std::string_view kRotation = ".rotation";
-    if (f.size() > kRotation.size() &&
-        f.compare(f.size() - kRotation.size(), kRotation.size(), kRotation) == 0) {
-      const std::string frame = f.substr(0, f.size() - kRotation.size());
-      const auto it = rotation_key_.find(frame);
-      return it == rotation_key_.end() ? f : child(frame, it->second);
-    }
-    return f;  // flange|tool|camera.left|right.position
+// A control::validate() field name as the YAML path the user edits.
+std::string yaml_field(const std::string& control_field, const RotationKeys& rotation_key) {
+  static constexpr std::pair<std::string_view, std::string_view> kJointSuffixes[] = {
+      {".limits", ".limits_deg"}, {".velocity_limit", ".velocity_limit_deg_s"}};
+  const std::string& f = control_field;
+  if (f.rfind("joints[", 0) == 0) {
+    for (const auto& [from, to] : kJointSuffixes)
+      if (f.size() > from.size() && f.compare(f.size() - from.size(), from.size(), from) == 0)
+        return f.substr(0, f.size() - from.size()) + std::string(to);
+    return f;  // .axis, .point
   }
-
-  YAML::Mark mark_of(const std::string& field) const {
-    const auto it = marks_.find(field);
-    return it == marks_.end() ? YAML::Mark::null_mark() : it->second;
+  if (f.rfind("home[", 0) == 0) return "home_deg" + f.substr(4);
+  static constexpr std::string_view kRotation = ".rotation";
+  if (f.size() > kRotation.size() && f.compare(f.size() - kRotation.size(), kRotation.size(), kRotation) == 0) {
+    const std::string frame = f.substr(0, f.size() - kRotation.size());
+    const auto it = rotation_key.find(frame);
+    return it == rotation_key.end() ? f : child(frame, it->second);
   }
+  return f;  // flange|tool|camera.left|right.position
+}
 
- private:
-  std::string file_;
-  std::map<std::string, YAML::Mark> marks_;          // YAML path -> where it is in the file
-  std::map<std::string, std::string> rotation_key_;  // "flange.left" -> "rpy_deg"
-};
-
-std::array<Transform, kNumArms> pose_pair(Parser& p, const YAML::Node& node, const std::string& path) {
+std::array<Transform, kNumArms> pose_pair(const Parser& p, const YAML::Node& node, const std::string& path,
+                                          RotationKeys& rotation_key) {
   p.expect_map(node, path, {"left", "right"});
   std::array<Transform, kNumArms> out{};
   for (Arm arm : kArms) {
     const char* side = control::arm_name(arm);
     out[static_cast<std::size_t>(control::arm_index(arm))] =
-        p.pose(p.require(node, path, side), child(path, side));
+        pose(p, p.require(node, path, side), child(path, side), rotation_key);
   }
   return out;
 }
@@ -413,20 +255,11 @@ std::string read_file(const std::string& path) {
   return text.str();
 }
 
-std::string join_what(const std::string& file, const std::string& field, const std::string& reason) {
-  return field.empty() ? file + ": " + reason : file + ": " + field + ": " + reason;
-}
-
 }  // namespace
 
-ConfigLoadError::ConfigLoadError(std::string file, std::string field, std::string reason)
-    : std::runtime_error(join_what(file, field, reason)),
-      file_(std::move(file)),
-      field_(std::move(field)),
-      reason_(std::move(reason)) {}
-
 RobotModelParams parse_robot_yaml(const std::string& text, const std::string& file_name_for_errors) {
-  Parser p(file_name_for_errors);
+  const Parser p(file_name_for_errors);
+  RotationKeys rotation_key;
   const YAML::Node root = p.load(text);
   p.expect_map(root, "", {"name", "joints", "home_deg", "flange", "tool", "camera", "camera_intrinsics"});
 
@@ -459,9 +292,9 @@ RobotModelParams parse_robot_yaml(const std::string& text, const std::string& fi
   const auto home = p.numbers<kNumJoints>(p.require(root, "", "home_deg"), "home_deg");
   for (int i = 0; i < kNumJoints; ++i) params.q_home[i] = deg_to_rad(home[static_cast<std::size_t>(i)]);
 
-  params.X_BF0 = pose_pair(p, p.require(root, "", "flange"), "flange");
-  params.X_FT = pose_pair(p, p.require(root, "", "tool"), "tool");
-  params.X_FC = pose_pair(p, p.require(root, "", "camera"), "camera");
+  params.X_BF0 = pose_pair(p, p.require(root, "", "flange"), "flange", rotation_key);
+  params.X_FT = pose_pair(p, p.require(root, "", "tool"), "tool", rotation_key);
+  params.X_FC = pose_pair(p, p.require(root, "", "camera"), "camera", rotation_key);
   // Optional: without it both wrist cameras are control::default_wrist_camera().
   if (const YAML::Node K = root["camera_intrinsics"]; K.IsDefined()) {
     p.expect_map(K, "camera_intrinsics", {"left", "right"});
@@ -489,7 +322,7 @@ RobotModelParams parse_robot_yaml(const std::string& text, const std::string& fi
   }
 
   if (const auto error = control::validate(params)) {
-    const std::string field = p.yaml_field(error->field);
+    const std::string field = yaml_field(error->field, rotation_key);
     std::string reason = error->message;
     // Say the numbers in the file's units where control's message has none.
     if (field.rfind("home_deg[", 0) == 0) {
@@ -556,9 +389,10 @@ std::string robot_to_yaml(const RobotModelParams& params) {
 }
 
 TargetPair parse_target_yaml(const std::string& text, const std::string& file_name_for_errors) {
-  Parser p(file_name_for_errors);
+  const Parser p(file_name_for_errors);
+  RotationKeys rotation_key;
   const YAML::Node root = p.load(text);
-  return TargetPair{pose_pair(p, root, "")};
+  return TargetPair{pose_pair(p, root, "", rotation_key)};
 }
 
 TargetPair load_target_file(const std::string& path) {

@@ -1,6 +1,6 @@
 #include <dualarm/hostsim/objects.hpp>
 
-#include "yaml_fields.hpp"
+#include <dualarm/config/yaml_fields.hpp>
 
 #include <yaml-cpp/yaml.h>
 
@@ -418,17 +418,15 @@ std::string format_vector(const Vector3d& v) {
   return s;
 }
 
-// The YAML field reader shared with the other hostsim files (yaml_fields.hpp).
-using detail::child;
-using detail::element;
-using detail::Keys;
-using detail::parse_double;
-using detail::Parser;
+// The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
+using config::yaml::child;
+using config::yaml::element;
+using config::yaml::Parser;
 
 }  // namespace
 
 ObjectParams parse_object_yaml(const std::string& text, const std::string& file_name_for_errors) {
-  Parser ps(file_name_for_errors);
+  const Parser ps(file_name_for_errors);
   const YAML::Node root = ps.load(text);
   if (!root.IsMap()) ps.fail("", "the top level must be a mapping");
   ps.expect_map(root, "",

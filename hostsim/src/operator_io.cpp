@@ -1,7 +1,7 @@
 // Operator scripts (YAML), skeleton recordings (CSV) and their replay.
 #include <dualarm/hostsim/simulated_operator.hpp>
 
-#include "yaml_fields.hpp"
+#include <dualarm/config/yaml_fields.hpp>
 
 #include <yaml-cpp/yaml.h>
 
@@ -27,13 +27,13 @@ using control::Vector3d;
 
 namespace {
 
-// The YAML field reader shared with the other hostsim files (yaml_fields.hpp).
-using detail::child;
-using detail::element;
-using detail::Keys;
-using detail::parse_double;
-using detail::parse_int;
-using detail::Parser;
+// The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
+using config::yaml::child;
+using config::yaml::element;
+using config::yaml::Keys;
+using config::yaml::parse_double;
+using config::yaml::parse_int;
+using config::yaml::Parser;
 
 struct ActionInfo {
   std::string_view name;

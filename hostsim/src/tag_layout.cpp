@@ -1,7 +1,7 @@
 // Tag layouts: the built-ins and the file format (tag_layout.hpp, docs/vision.md).
 #include <dualarm/hostsim/tag_layout.hpp>
 
-#include "yaml_fields.hpp"
+#include <dualarm/config/yaml_fields.hpp>
 
 #include <yaml-cpp/yaml.h>
 
@@ -25,8 +25,10 @@ using control::Vector3d;
 
 namespace {
 
-using detail::child;
-using detail::element;
+// The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
+using config::yaml::child;
+using config::yaml::element;
+using config::yaml::Parser;
 
 // The printed tag with its white margin: for tag36h11 the margin is one cell of the 8 across the
 // black square, so the printed square is 10/8 of the tag size.
@@ -51,33 +53,16 @@ std::string fmt2(const Eigen::Vector2d& v) {
   return s;
 }
 
-// The hostsim YAML field reader (yaml_fields.hpp), plus what tag layouts add: integers written
-// as numbers, 2-vectors, tags.
-class Parser : public detail::Parser {
- public:
-  using detail::Parser::Parser;
-
-  int integer(const YAML::Node& node, const std::string& field) const {
-    const double v = number(node, field);
-    if (v != std::floor(v) || std::abs(v) > 1e9) fail(field, "expected an integer", node.Mark());
-    return static_cast<int>(v);
-  }
-
-  Eigen::Vector2d vec2(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsSequence() || node.size() != 2) fail(field, "expected 2 numbers", node.Mark());
-    return {number(node[0], element(field, 0)), number(node[1], element(field, 1))};
-  }
-
-  TagSpec tag(const YAML::Node& node, const std::string& path) const {
-    expect_map(node, path, {"id", "size_m", "center_m", "yaw_deg"});
-    TagSpec t;
-    t.id = integer(require(node, path, "id"), child(path, "id"));
-    t.size_m = number(require(node, path, "size_m"), child(path, "size_m"));
-    t.p_PG_P = vec2(require(node, path, "center_m"), child(path, "center_m"));
-    if (node["yaw_deg"]) t.yaw_rad = number(node["yaw_deg"], child(path, "yaw_deg")) * M_PI / 180.0;
-    return t;
-  }
-};
+// {id, size_m, center_m, yaw_deg}: a tag on its plane.
+TagSpec tag(const Parser& ps, const YAML::Node& node, const std::string& path) {
+  ps.expect_map(node, path, {"id", "size_m", "center_m", "yaw_deg"});
+  TagSpec t;
+  t.id = ps.whole_number(ps.require(node, path, "id"), child(path, "id"));
+  t.size_m = ps.number(ps.require(node, path, "size_m"), child(path, "size_m"));
+  t.p_PG_P = ps.vector2(ps.require(node, path, "center_m"), child(path, "center_m"));
+  if (node["yaw_deg"]) t.yaw_rad = ps.number(node["yaw_deg"], child(path, "yaw_deg")) * M_PI / 180.0;
+  return t;
+}
 
 std::string tag_to_yaml(const TagSpec& t) {
   std::string s = "{id: ";
@@ -169,7 +154,7 @@ std::optional<control::ConfigError> validate(const TagLayout& layout) {
 }
 
 TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file_name_for_errors) {
-  Parser ps(file_name_for_errors);
+  const Parser ps(file_name_for_errors);
   const YAML::Node root = ps.load(text);
   if (!root.IsMap()) ps.fail("", "not a tag-layout file (expected a mapping)");
   ps.expect_map(root, "", {"object", "family", "planes"});
@@ -198,13 +183,13 @@ TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file
     if (up.norm() < 1e-6 || up.normalized().cross(normal).norm() < 1e-3)
       ps.fail(child(base, "up"), "must not be zero or parallel to the normal");
     p.X_OP = plane_frame(origin, normal, up);
-    p.half_extent_m = ps.vec2(ps.require(n, base, "half_extent_m"), child(base, "half_extent_m"));
+    p.half_extent_m = ps.vector2(ps.require(n, base, "half_extent_m"), child(base, "half_extent_m"));
     if (n["albedo"]) p.albedo = ps.number(n["albedo"], child(base, "albedo"));
-    p.target = ps.tag(ps.require(n, base, "target"), child(base, "target"));
+    p.target = tag(ps, ps.require(n, base, "target"), child(base, "target"));
     if (n["support"]) {
       const YAML::Node s = n["support"];
       if (!s.IsSequence()) ps.fail(child(base, "support"), "expected a list of tags", s.Mark());
-      for (std::size_t k = 0; k < s.size(); ++k) p.support.push_back(ps.tag(s[k], element(child(base, "support"), k)));
+      for (std::size_t k = 0; k < s.size(); ++k) p.support.push_back(tag(ps, s[k], element(child(base, "support"), k)));
     }
     layout.planes.push_back(p);
   }

@@ -14,33 +14,14 @@
 ///  - quaternion_wxyz must be unit within 1e-6 (it is then normalised, never silently otherwise);
 ///  - unknown and duplicate keys, quoted numbers, non-finite numbers and wrong sizes are errors.
 
+#include <dualarm/config/load_error.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/types.hpp>
 
 #include <array>
-#include <stdexcept>
 #include <string>
 
 namespace dualarm::config {
-
-/// A rejected file. what() = "<file>: <field>: <reason>", e.g.
-/// "robot.yaml: joints[3].axis: not a unit vector (|h| = 0.5)". `field` is the YAML path
-/// (`a.b[2].c`); it is empty for whole-file problems (cannot read it, YAML syntax error, top level
-/// not a mapping), and then what() = "<file>: <reason>". Reasons carry the line (1-based) where
-/// the file has one.
-class ConfigLoadError : public std::runtime_error {
- public:
-  ConfigLoadError(std::string file, std::string field, std::string reason);
-
-  const std::string& file() const noexcept { return file_; }
-  const std::string& field() const noexcept { return field_; }
-  const std::string& reason() const noexcept { return reason_; }
-
- private:
-  std::string file_;
-  std::string field_;
-  std::string reason_;
-};
 
 /// Reads and validates a robot-model file (format: docs/robot-model.md). Checks the structure
 /// (keys, types, sizes, finite numbers, unit quaternions) and then control::validate(), whose
