@@ -6,8 +6,8 @@
 /// random views at 0.35-0.8 m and up to 45 deg, blur 0.6 px, noise 2 grey levels). Before timing,
 /// main() checks that every frame gives a valid plane estimate; it aborts if not.
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/detector.hpp>
 #include <dualarm/vision/pipeline.hpp>
 
@@ -33,7 +33,7 @@ namespace dh = dualarm::hostsim;
 constexpr std::size_t kNumFrames = 16;
 
 struct Frames {
-  dc::TagLayout layout = dh::built_in_tag_layout("cardboard_box");
+  dc::TagLayout layout = dualarm::config::built_in_tag_layout("cardboard_box");
   dc::CameraIntrinsics K = dc::default_wrist_camera();
   std::vector<dc::GrayFrame> frames;
   std::vector<dc::Transform> X_CO;  // the views, for BM_Render

@@ -6,15 +6,15 @@
 // writes its data files and figure into the output folder, and appends rows to the table.
 #include "commands.hpp"
 
+#include <dualarm/config/object.hpp>
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/control/force_control.hpp>
 #include <dualarm/firmware/builtin_operator.hpp>
 #include <dualarm/firmware/grasp_sim.hpp>
 #include <dualarm/firmware/locate_sim.hpp>
 #include <dualarm/firmware/mission.hpp>
 #include <dualarm/firmware/report.hpp>
-#include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -181,8 +181,8 @@ void fig8(Paper& p) {
 void locate_figure(Paper& p, const std::string& id, const std::string& object, const std::optional<control::Transform>& X_BO,
                    const std::string& what, const std::string& paper_says) {
   LocateSimOptions o;
-  o.object = hostsim::built_in_object(object);
-  o.layout = hostsim::built_in_tag_layout(object);
+  o.object = config::built_in_object(object);
+  o.layout = config::built_in_tag_layout(object);
   o.X_BO = X_BO;
   o.seed = 1;
   std::vector<LocateTraceSample> trace;
@@ -238,7 +238,7 @@ void fig17(Paper& p) {
 void fig18(Paper& p) {
   // Slightly away from the centre with a large yaw: the edge of the range the locate scenario is
   // tested over (docs/vision.md: +-6 cm x, +-2 cm y, +-5 cm z, yaw +-15 deg).
-  const hostsim::ObjectParams obj = hostsim::built_in_object("large_ball");
+  const config::ObjectParams obj = config::built_in_object("large_ball");
   const control::Transform X0 = default_placement(p.model, obj);
   const control::Vector3d c_B = X0 * (0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O));
   const control::Matrix3d R = Eigen::AngleAxisd(15.0 * std::numbers::pi / 180.0, control::Vector3d::UnitZ()).toRotationMatrix();
@@ -258,9 +258,9 @@ GraspSimSummary grasp_run(Paper& p, const std::string& scenario, const std::stri
                           const std::string& log) {
   GraspSimOptions o;
   o.scenario = scenario;
-  o.object = hostsim::built_in_object(object);
-  if (scenario == "tilt") o.object = hostsim::with_plate(o.object);
-  if (scenario == "sinusoid") o.object = hostsim::with_loose_ball(o.object);
+  o.object = config::built_in_object(object);
+  if (scenario == "tilt") o.object = config::with_plate(o.object);
+  if (scenario == "sinusoid") o.object = config::with_loose_ball(o.object);
   o.compensation = compensation;
   o.cycle.squeeze.setpoint_n = scenario == "tilt" || scenario == "sinusoid" ? 40.0 : 20.0;  // as dualarm sim
   o.cycle.squeeze.gain_m_s_n = 8e-4;
@@ -501,10 +501,10 @@ void fig22(Paper& p) {
 // 0.9 kg mass fixed to an interior wall; the operator's command against the object. Run at the
 // project's default squeeze (20 N) and at its heavy-load set-point (40 N, as tilt and sinusoid; the
 // paper gives no set-point for this run, and raised the Plastic Bucket's to 60 N).
-MissionSummary mission_run(Paper& p, const hostsim::ObjectParams& obj, double setpoint_n, const std::string& log) {
+MissionSummary mission_run(Paper& p, const config::ObjectParams& obj, double setpoint_n, const std::string& log) {
   MissionSimOptions o;
   o.object = obj;
-  o.layout = hostsim::built_in_tag_layout("plastic_tub");
+  o.layout = config::built_in_tag_layout("plastic_tub");
   o.seed = 1;
   for (auto& sensor : o.world.sensors) sensor.seed = 1;
   o.cycle.squeeze.setpoint_n = setpoint_n;
@@ -529,9 +529,9 @@ MissionSummary mission_run(Paper& p, const hostsim::ObjectParams& obj, double se
 }
 
 void fig23(Paper& p) {
-  hostsim::ObjectParams obj = hostsim::built_in_object("plastic_tub");
+  config::ObjectParams obj = config::built_in_object("plastic_tub");
   const control::Vector3d toward_left = (obj.contacts[0].p_O - obj.contacts[1].p_O).normalized();
-  obj.fixed_mass = hostsim::FixedMass{0.9, 0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O) + 0.08 * toward_left};
+  obj.fixed_mass = config::FixedMass{0.9, 0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O) + 0.08 * toward_left};
   obj.name = "plastic_tub_with_0.9kg";
   const std::array<double, 2> setpoints{20.0, 40.0};
   std::array<MissionSummary, 2> runs;

@@ -2,16 +2,16 @@
 #include "commands.hpp"
 #include "options.hpp"
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/config/robot_config.hpp>
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/firmware/grasp_sim.hpp>
 #include <dualarm/firmware/builtin_operator.hpp>
 #include <dualarm/firmware/locate_sim.hpp>
 #include <dualarm/firmware/mission.hpp>
 #include <dualarm/firmware/report.hpp>
 #include <dualarm/firmware/sim.hpp>
-#include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -255,11 +255,11 @@ control::Transform parse_object_pose(const std::string& text) {
 int run_locate(const SimArgs& args, const control::DualArmModel& model) {
   LocateSimOptions o;
   const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
-  o.object = is_file ? hostsim::load_object_file(args.object) : hostsim::built_in_object(args.object);
+  o.object = is_file ? config::load_object_file(args.object) : config::built_in_object(args.object);
   if (!args.tags.empty()) {
-    o.layout = hostsim::load_tag_layout_file(args.tags);
+    o.layout = config::load_tag_layout_file(args.tags);
   } else if (!is_file) {
-    o.layout = hostsim::built_in_tag_layout(args.object);
+    o.layout = config::built_in_tag_layout(args.object);
   } else {
     throw std::invalid_argument("--object " + args.object + ": an object file needs --tags FILE (its tag layout)");
   }
@@ -293,9 +293,9 @@ int run_locate(const SimArgs& args, const control::DualArmModel& model) {
 int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   MissionSimOptions o;
   const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
-  o.object = is_file ? hostsim::load_object_file(args.object) : hostsim::built_in_object(args.object);
-  if (!args.tags.empty()) o.layout = hostsim::load_tag_layout_file(args.tags);
-  else if (!is_file) o.layout = hostsim::built_in_tag_layout(args.object);
+  o.object = is_file ? config::load_object_file(args.object) : config::built_in_object(args.object);
+  if (!args.tags.empty()) o.layout = config::load_tag_layout_file(args.tags);
+  else if (!is_file) o.layout = config::built_in_tag_layout(args.object);
   else throw std::invalid_argument("--object " + args.object + ": an object file needs --tags FILE (its tag layout)");
   if (args.object_pose == "random") o.X_BO = random_placement(model, o.object, args.seed);
   else if (!args.object_pose.empty()) o.X_BO = parse_object_pose(args.object_pose);
@@ -405,9 +405,9 @@ int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
   GraspSimOptions o;
   o.scenario = args.scenario;
   const bool is_file = args.object.find('/') != std::string::npos || args.object.find(".yaml") != std::string::npos;
-  o.object = is_file ? hostsim::load_object_file(args.object) : hostsim::built_in_object(args.object);
-  if (!is_file && args.scenario == "tilt") o.object = hostsim::with_plate(o.object);
-  if (!is_file && args.scenario == "sinusoid") o.object = hostsim::with_loose_ball(o.object);
+  o.object = is_file ? config::load_object_file(args.object) : config::built_in_object(args.object);
+  if (!is_file && args.scenario == "tilt") o.object = config::with_plate(o.object);
+  if (!is_file && args.scenario == "sinusoid") o.object = config::with_loose_ball(o.object);
   o.compensation = args.compensation == "on";
   o.cycle.load.mode = args.load_estimate == "online" ? control::LoadEstimatorMode::kOnline : control::LoadEstimatorMode::kConstant;
   // Heavy loads (the plate, the loose ball) need a firmer squeeze, as the paper raised it to 60 N.

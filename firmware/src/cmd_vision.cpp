@@ -3,7 +3,7 @@
 #include "commands.hpp"
 #include "vision_sweep.hpp"
 
-#include <dualarm/hostsim/tag_layout.hpp>
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/vision/calibration.hpp>
 #include <dualarm/vision/detector.hpp>
 #include <dualarm/vision/image_io.hpp>
@@ -41,7 +41,7 @@ int run_vision(const VisionArgs& args) {
   const control::GrayFrame image = vision::load_gray_image(args.image);
   std::optional<control::TagLayout> layout;
   std::optional<control::CameraIntrinsics> K;
-  if (!args.tags.empty()) layout = hostsim::load_tag_layout_file(args.tags);
+  if (!args.tags.empty()) layout = config::load_tag_layout_file(args.tags);
   if (!args.camera.empty()) {
     K = vision::load_calibration_file(args.camera);
     if (K->width_px != image.width || K->height_px != image.height)

@@ -82,7 +82,7 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
 }
 
 GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const hostsim::GraspWorld& world,
-                                          const hostsim::ObjectParams& object, const hostsim::GraspWorldParams& params,
+                                          const config::ObjectParams& object, const hostsim::GraspWorldParams& params,
                                           bool compensation, bool auto_squeeze_gain) {
   GraspCycleOptions copt = base;
   copt.load_compensation = compensation;
@@ -96,7 +96,7 @@ GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const h
     // The crush limit must sit above what the grasp itself asks: with load compensation the bottom
     // pad's set-point reaches eta_s + m g. Keep the monitor's limit (60 N by default) unless the
     // set-point and the object's data-sheet weight need more.
-    const double weight_n = hostsim::composite_inertia(object).mass_kg * params.physics.gravity_B.norm() +
+    const double weight_n = config::composite_inertia(object).mass_kg * params.physics.gravity_B.norm() +
                             (object.sliding_mass ? object.sliding_mass->mass_kg * params.physics.gravity_B.norm() : 0.0);
     copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
     // A load loose inside the container shifts the support and hits the walls: the support rule
@@ -146,7 +146,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
   const Vector3d c_mid_O = 0.5 * (o.object.contacts[0].p_O + o.object.contacts[1].p_O);
   const double span_pads = (kin.X_BT[0].p - kin.X_BT[1].p).norm();
-  const double span_obj = hostsim::contact_distance_m(o.object);
+  const double span_obj = config::contact_distance_m(o.object);
   if (span_obj + 2.0 * o.gap_m > span_pads + 1e-9 || span_obj < 0.1)
     throw std::invalid_argument(o.object.name + ": contact distance " + std::to_string(span_obj) +
                                 " m does not fit between the pads at home (" + std::to_string(span_pads) + " m)");

@@ -165,7 +165,7 @@ LocateCycleResult LocateCycle::step(std::int64_t t_ns, vision::ResultQueue& left
   return res;
 }
 
-control::ServoObject servo_object(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+control::ServoObject servo_object(const control::DualArmModel& model, const config::ObjectParams& object,
                                   const control::TagLayout& layout) {
   control::ServoObject s;
   control::KinematicsData kin;
@@ -218,7 +218,7 @@ control::Vector15d observation_pose(const control::DualArmModel& model, double b
   return q;
 }
 
-Transform default_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object) {
+Transform default_placement(const control::DualArmModel& model, const config::ObjectParams& object) {
   control::KinematicsData kin;
   control::forward_kinematics(model, model.q_home(), kin);
   const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
@@ -226,7 +226,7 @@ Transform default_placement(const control::DualArmModel& model, const hostsim::O
   return Transform{control::Matrix3d::Identity(), mid - c_mid_O};
 }
 
-Transform random_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+Transform random_placement(const control::DualArmModel& model, const config::ObjectParams& object,
                            std::uint64_t seed) {
   SplitMix rng{seed * 0x2545F4914F6CDD1DULL + 17};
   const Transform X0 = default_placement(model, object);

@@ -2,6 +2,8 @@
 
 #include "options.hpp"
 
+#include <dualarm/config/object.hpp>
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/drivers/ati_can_port.hpp>
 #include <dualarm/drivers/can_bus.hpp>
 #include <dualarm/drivers/ft_port.hpp>
@@ -16,8 +18,6 @@
 #include <dualarm/firmware/telemetry.hpp>
 #include <dualarm/firmware/timing.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
-#include <dualarm/hostsim/objects.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/calibration.hpp>
 #include <dualarm/vision/operator_pipeline.hpp>
 #include <dualarm/vision/pipeline.hpp>
@@ -135,12 +135,12 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     return r;
   }
   step.ok(model_name);
-  hostsim::ObjectParams object;
+  config::ObjectParams object;
   control::TagLayout layout;
   const std::string object_name = "object (" + (cfg.object.file.empty() ? cfg.object.name : cfg.object.file) + ")";
   try {
-    object = cfg.object.file.empty() ? hostsim::built_in_object(cfg.object.name) : hostsim::load_object_file(cfg.object.file);
-    layout = cfg.object.tags.empty() ? hostsim::built_in_tag_layout(cfg.object.name) : hostsim::load_tag_layout_file(cfg.object.tags);
+    object = cfg.object.file.empty() ? config::built_in_object(cfg.object.name) : config::load_object_file(cfg.object.file);
+    layout = cfg.object.tags.empty() ? config::built_in_tag_layout(cfg.object.name) : config::load_tag_layout_file(cfg.object.tags);
   } catch (const std::exception& e) {
     step.refuse(object_name, e.what());
     return r;
@@ -282,7 +282,7 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   }
   copt.g_B = wp.physics.gravity_B;
   const double g = wp.physics.gravity_B.norm();
-  const double weight_n = hostsim::composite_inertia(object).mass_kg * g +
+  const double weight_n = config::composite_inertia(object).mass_kg * g +
                           (object.sliding_mass ? object.sliding_mass->mass_kg * g : 0.0);
   copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
   if (object.sliding_mass) {

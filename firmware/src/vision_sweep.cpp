@@ -2,8 +2,8 @@
 // seeded random views; the pipeline's voted plane pose is compared with the truth.
 #include "vision_sweep.hpp"
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/detector.hpp>
 #include <dualarm/vision/plane_pose.hpp>
 
@@ -45,7 +45,7 @@ struct Cell {
 }  // namespace
 
 int run_vision_sweep(const VisionSweepArgs& args) {
-  const control::TagLayout layout = hostsim::built_in_tag_layout(args.object);
+  const control::TagLayout layout = config::built_in_tag_layout(args.object);
   const control::CameraIntrinsics K = control::default_wrist_camera();
   const control::TagPlane& plane = layout.planes[0];
   vision::DetectorParams dp;

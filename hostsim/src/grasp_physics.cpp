@@ -45,9 +45,9 @@ void check_param(const char* field, double v, bool allow_zero) {
 
 }  // namespace
 
-RigidObjectPhysics::RigidObjectPhysics(const ObjectParams& object, const PhysicsParams& params)
+RigidObjectPhysics::RigidObjectPhysics(const config::ObjectParams& object, const PhysicsParams& params)
     : object_(object), params_(params) {
-  if (const auto e = validate(object)) {
+  if (const auto e = config::validate(object)) {
     std::string what = e->field;
     what.append(": ").append(e->message);
     throw std::invalid_argument(what);
@@ -64,10 +64,10 @@ RigidObjectPhysics::RigidObjectPhysics(const ObjectParams& object, const Physics
   check_param("support_tangential_stiffness_n_m", params.support_tangential_stiffness_n_m, false);
   check_param("support_rolling_damping_n_m_s", params.support_rolling_damping_n_m_s, true);
 
-  body_ = composite_inertia(object_);
+  body_ = config::composite_inertia(object_);
   I_inv_O_ = body_.I_Cm_O.inverse();
   if (object_.sliding_mass) {
-    const SlidingMass& s = *object_.sliding_mass;
+    const config::SlidingMass& s = *object_.sliding_mass;
     m_b_ = s.mass_kg;
     // Linear spring-damper impact: e = exp(-zeta pi / sqrt(1 - zeta^2)).
     const double ln_e = std::log(s.restitution);
@@ -171,7 +171,7 @@ double RigidObjectPhysics::mechanical_energy_j() const noexcept {
   double e = 0.5 * body_.mass_kg * v_BCm_.squaredNorm() + 0.5 * w.dot(L_B_) -
              body_.mass_kg * params_.gravity_B.dot(p_BCm_);
   if (m_b_ > 0.0) {
-    const SlidingMass& sm = *object_.sliding_mass;
+    const config::SlidingMass& sm = *object_.sliding_mass;
     const Vector3d r = R_BO_ * (sm.p_O + s_ * sm.axis_O - body_.p_OCm_O);
     const Vector3d v_b = v_BCm_ + w.cross(r) + s_dot_ * (R_BO_ * sm.axis_O);
     e += 0.5 * m_b_ * v_b.squaredNorm() - m_b_ * params_.gravity_B.dot(p_BCm_ + r);
@@ -225,7 +225,7 @@ void RigidObjectPhysics::substep(const std::array<Transform, 2>& X_BT,
   const Matrix3d I = I_B();
   Vector3d a_cm, tau_eff;
   if (m_b_ > 0.0) {
-    const SlidingMass& sm = *object_.sliding_mass;
+    const config::SlidingMass& sm = *object_.sliding_mass;
     const Vector3d& g = params_.gravity_B;
     const Vector3d r = R_BO_ * (sm.p_O + s_ * sm.axis_O - body_.p_OCm_O);
     const Vector3d ax = R_BO_ * sm.axis_O;
@@ -289,7 +289,7 @@ void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6
   const auto iu = static_cast<std::size_t>(i);
   ContactState& cs = contacts_[iu];
   Vector6d& wrench = wrench_pad_B_[iu];
-  const ContactPlane& plane = object_.contacts[iu];
+  const config::ContactPlane& plane = object_.contacts[iu];
   const Vector3d n = R_BO_ * plane.n_O;
   const Vector3d c = X_BO() * plane.p_O;
   const Vector3d& p_T = X_BT.p;

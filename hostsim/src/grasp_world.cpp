@@ -31,7 +31,7 @@ Vector3d rotation_vector(const control::Matrix3d& R) {
 
 }  // namespace
 
-GraspWorld::GraspWorld(const control::DualArmModel& model, const ObjectParams& object,
+GraspWorld::GraspWorld(const control::DualArmModel& model, const config::ObjectParams& object,
                        const GraspWorldParams& params, const control::Vector15d& q0_rad,
                        const control::Transform& X_BO0)
     : model_(model),

@@ -19,9 +19,9 @@ GraspSimSummary run(const std::string& scenario, const std::string& object,
   const control::DualArmModel model(control::sda10_params());
   GraspSimOptions o;
   o.scenario = scenario;
-  o.object = hostsim::built_in_object(object);
-  if (scenario == "tilt") o.object = hostsim::with_plate(o.object);
-  if (scenario == "sinusoid") o.object = hostsim::with_loose_ball(o.object);
+  o.object = config::built_in_object(object);
+  if (scenario == "tilt") o.object = config::with_plate(o.object);
+  if (scenario == "sinusoid") o.object = config::with_loose_ball(o.object);
   o.compensation = compensation;
   o.cycle.squeeze.gain_m_s_n = 8e-4;
   if (scenario == "tilt" || scenario == "sinusoid") o.cycle.squeeze.setpoint_n = 40.0;  // as dualarm sim
@@ -209,7 +209,7 @@ TEST(GraspScenarios, OnlineWeightEstimateConvergesToTheLoad) {
   const control::DualArmModel model(control::sda10_params());
   GraspSimOptions o;
   o.scenario = "tilt";
-  o.object = hostsim::with_plate(hostsim::built_in_object("plastic_tub"));
+  o.object = config::with_plate(config::built_in_object("plastic_tub"));
   o.cycle.squeeze.gain_m_s_n = 8e-4;
   o.cycle.squeeze.setpoint_n = 40.0;
   o.cycle.load.mode = control::LoadEstimatorMode::kOnline;

@@ -8,8 +8,8 @@
 // min for the 20 placements x 5 objects, and ASan is slower still. So the suite runs one
 // random placement per object, and the full sweep runs behind DUALARM_LOCATE_SWEEP=20 or
 // scripts/locate_sweep.sh (docs/vision.md, "Visual servoing", has the command and its result).
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/firmware/locate_sim.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 
 #include <gtest/gtest.h>
 
@@ -36,8 +36,8 @@ LocateSimSummary run(const control::DualArmModel& model, const std::string& obje
                      double max_time_s = 12.0) {
   LocateSimOptions o;
   o.max_time_s = max_time_s;
-  o.object = hostsim::built_in_object(object);
-  o.layout = hostsim::built_in_tag_layout(object);
+  o.object = config::built_in_object(object);
+  o.layout = config::built_in_tag_layout(object);
   o.X_BO = random_placement(model, o.object, seed);
   o.seed = seed;
   return run_locate_sim(model, o);
@@ -136,8 +136,8 @@ TEST(Locate, UsesTheRobotConfigsCameraIntrinsics) {
 TEST(Locate, SearchFindsPlanesOutOfViewFromTheObservationPose) {
   const control::DualArmModel model(control::sda10_params());
   LocateSimOptions o;
-  o.object = hostsim::built_in_object("cardboard_box");
-  o.layout = hostsim::built_in_tag_layout("cardboard_box");
+  o.object = config::built_in_object("cardboard_box");
+  o.layout = config::built_in_tag_layout("cardboard_box");
 #if defined(DUALARM_SANITIZE)
   GTEST_SKIP() << "Release only (CI time): under the sanitizers ZeroAllocLocate.SearchWhileNoPlaneIsInView runs the search";
 #endif
@@ -181,7 +181,7 @@ TEST(Locate, RepeatsBitForBit) {
 
 TEST(Locate, RandomPlacementsStayInTheirRange) {
   const control::DualArmModel model(control::sda10_params());
-  const hostsim::ObjectParams obj = hostsim::built_in_object("cooler");
+  const config::ObjectParams obj = config::built_in_object("cooler");
   const control::Transform X0 = default_placement(model, obj);
   for (std::uint64_t seed = 0; seed < 200; ++seed) {
     const control::Transform X = random_placement(model, obj, seed);

@@ -1,13 +1,13 @@
 // The whole scenario (Fig. 11) in lockstep: it completes for every Table I object with the built-in
 // operator, a replayed recording of the operator gives the identical log, and every loop break
 // leads to its reaction in simulation (slip, crush, stale sensor, object not found, tracking lost).
+#include <dualarm/config/object.hpp>
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/builtin_operator.hpp>
 #include <dualarm/firmware/cli.hpp>
 #include <dualarm/firmware/mission.hpp>
-#include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -45,8 +45,8 @@ struct MissionRun {
   MissionSimOptions o;
   std::unique_ptr<hostsim::SimulatedOperator> op;
   explicit MissionRun(const std::string& object, const std::string& script_yaml = kBuiltInMissionOperatorYaml) {
-    o.object = hostsim::built_in_object(object);
-    o.layout = hostsim::built_in_tag_layout(object);
+    o.object = config::built_in_object(object);
+    o.layout = config::built_in_tag_layout(object);
     op = std::make_unique<hostsim::SimulatedOperator>(hostsim::parse_operator_script(script_yaml, "test script"));
     o.operator_feed = {op.get(), [p = op.get()](std::int64_t t) { p->advance_to(t); }, op->duration_s(), "test"};
     o.effects.supersample = 1;  // faster rendering; the locate tests cover supersampled frames
@@ -342,8 +342,8 @@ TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
   MissionSimOptions o;
   // Every Table I object completes (docs/vision.md, "The pick scenario"); the widest two have their
   // own test below.
-  o.object = hostsim::built_in_object("cardboard_box");
-  o.layout = hostsim::built_in_tag_layout("cardboard_box");
+  o.object = config::built_in_object("cardboard_box");
+  o.layout = config::built_in_tag_layout("cardboard_box");
   o.effects.supersample = 1;
   o.pick = true;
 #if defined(DUALARM_SANITIZE)
@@ -370,8 +370,8 @@ TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
 TEST(MissionPick, TheWidestObjectsHoldTheLastWaypointNearAJointLimit) {
   for (const char* name : {"plastic_tub", "plastic_bucket"}) {
     MissionSimOptions o;
-    o.object = hostsim::built_in_object(name);
-    o.layout = hostsim::built_in_tag_layout(name);
+    o.object = config::built_in_object(name);
+    o.layout = config::built_in_tag_layout(name);
     o.pick = true;
     o.ground_truth_vision = true;
     const MissionSummary s = run_mission_sim(sda10(), o);

@@ -432,7 +432,7 @@ TEST(Report, TheSqueezeWindowStartsAtTheSimulatorsLiftStart) {
   const control::DualArmModel model(control::sda10_params());
   GraspSimOptions g;
   g.scenario = "grasp";
-  g.object = hostsim::built_in_object("large_ball");
+  g.object = config::built_in_object("large_ball");
   g.cycle.squeeze.gain_m_s_n = 8e-4;
   g.log_path = (d / "run.csv").string();
   const GraspSimSummary s = run_grasp_sim(model, g);

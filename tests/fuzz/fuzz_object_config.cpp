@@ -1,12 +1,12 @@
-// Object files (hostsim/objects.hpp, parse_object_yaml): the input is the text of a file.
+// Object files (config/object.hpp, parse_object_yaml): the input is the text of a file.
 // Start-up code that throws by design (std::runtime_error "<file>: <field>: <reason>"):
 //  - a rejection is a std::exception whose message starts with the file name;
 //  - an accepted object passes validate() and object_to_yaml -> parse_object_yaml gives it back
-//    exactly (operator==, as objects.hpp promises).
+//    exactly (operator==, as object.hpp promises).
 // Crashes, sanitizer reports and exceptions of other types are bugs (they escape the target).
 #include "fuzz_target.hpp"
 
-#include <dualarm/hostsim/objects.hpp>
+#include <dualarm/config/object.hpp>
 
 #include <cstdio>
 #include <exception>
@@ -18,13 +18,13 @@ constexpr const char* kFile = "fuzz_object.yaml";
 }  // namespace
 
 DUALARM_FUZZ_TARGET(fuzz_object_config) {
-  using namespace dualarm::hostsim;
+  using namespace dualarm::config;
   const std::string text(reinterpret_cast<const char*>(data), size);
   ObjectParams p;
   try {
     p = parse_object_yaml(text, kFile);
   } catch (const std::exception& e) {
-    // Start-up code may throw, but every rejection names the file (objects.hpp's contract).
+    // Start-up code may throw, but every rejection names the file (object.hpp's contract).
     FUZZ_CHECK(std::string(e.what()).rfind(std::string(kFile) + ": ", 0) == 0);
     return;
   }

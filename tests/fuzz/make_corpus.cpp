@@ -2,6 +2,7 @@
 // real encoders (and the shipped config files), plus a few malformed ones of each kind.
 // Usage: dualarm_fuzz_make_corpus <source dir> <output dir>   (docs/fuzzing.md; the output is
 // committed as tests/fuzz/corpus/). Deterministic: the same sources give the same bytes.
+#include <dualarm/config/object.hpp>
 #include <dualarm/config/robot_config.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/drivers/ati_can.hpp>
@@ -9,7 +10,6 @@
 #include <dualarm/drivers/hsc_protocol.hpp>
 #include <dualarm/drivers/skeleton_layouts.hpp>
 #include <dualarm/drivers/skeleton_protocol.hpp>
-#include <dualarm/hostsim/objects.hpp>
 
 #include <array>
 #include <cmath>
@@ -423,7 +423,7 @@ void configs(const fs::path& src) {
     if (e.path().extension() != ".yaml") continue;
     write_text("object_config", "valid_" + e.path().filename().string(), read_text(e.path()));
   }
-  using namespace dualarm::hostsim;
+  using namespace dualarm::config;
   write_text("object_config", "valid_tub_with_plate.yaml", object_to_yaml(with_plate(built_in_object("plastic_tub"))));
   write_text("object_config", "valid_cooler_with_ball.yaml", object_to_yaml(with_loose_ball(built_in_object("cooler"))));
   const std::string ex = read_text(src / "config/objects/example.yaml");

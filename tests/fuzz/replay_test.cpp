@@ -4,10 +4,10 @@
 // seeds. docs/fuzzing.md.
 #include "fuzz_target.hpp"
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/config/robot_config.hpp>
 #include <dualarm/drivers/hsc_protocol.hpp>
 #include <dualarm/drivers/skeleton_protocol.hpp>
-#include <dualarm/hostsim/objects.hpp>
 
 #include <gtest/gtest.h>
 
@@ -160,7 +160,7 @@ TEST(FuzzCorpus, ConfigSeedsNamedValidLoad) {
       if (d == "robot_config") {
         EXPECT_NO_THROW(static_cast<void>(dualarm::config::parse_robot_yaml(text, "x"))) << f;
       } else if (d == "object_config") {
-        EXPECT_NO_THROW(static_cast<void>(dualarm::hostsim::parse_object_yaml(text, "x"))) << f;
+        EXPECT_NO_THROW(static_cast<void>(dualarm::config::parse_object_yaml(text, "x"))) << f;
       } else {
         EXPECT_NO_THROW(static_cast<void>(dualarm::config::parse_target_yaml(text, "x"))) << f;
       }

@@ -8,6 +8,7 @@
 #include "alloc_interposer.hpp"
 #include "rt_helpers.hpp"
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/control/grasp_monitor.hpp>
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
@@ -15,7 +16,6 @@
 #include <dualarm/firmware/grasp_cycle.hpp>
 #include <dualarm/firmware/telemetry.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
-#include <dualarm/hostsim/objects.hpp>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -67,7 +67,7 @@ struct GraspStack {
 
   explicit GraspStack(const char* name)
       : model(control::sda10_params()),
-        object(hostsim::built_in_object("plastic_bucket")),
+        object(config::built_in_object("plastic_bucket")),
         X_BO0(initial_object_pose(model, object)),
         world(std::make_unique<hostsim::GraspWorld>(model, object, world_params, model.q_home(), X_BO0)),
         options(make_options(*world, object, world_params)),
@@ -85,19 +85,19 @@ struct GraspStack {
   GraspStack(const GraspStack&) = delete;
   GraspStack& operator=(const GraspStack&) = delete;
 
-  static Transform initial_object_pose(const control::DualArmModel& m, const hostsim::ObjectParams& obj) {
+  static Transform initial_object_pose(const control::DualArmModel& m, const config::ObjectParams& obj) {
     control::KinematicsData kin;
     control::forward_kinematics(m, m.q_home(), kin);
     const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
     const Vector3d c_mid_O = 0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O);
     const double span_pads = (kin.X_BT[0].p - kin.X_BT[1].p).norm();
-    const double span_obj = hostsim::contact_distance_m(obj);
+    const double span_obj = config::contact_distance_m(obj);
     if (span_obj + 2.0 * kGapM > span_pads + 1e-9 || span_obj < 0.1)
       throw std::invalid_argument(obj.name + " does not fit between the pads at home");
     return Transform{control::Matrix3d::Identity(), mid - c_mid_O};
   }
 
-  static GraspCycleOptions make_options(const hostsim::GraspWorld& w, const hostsim::ObjectParams& obj,
+  static GraspCycleOptions make_options(const hostsim::GraspWorld& w, const config::ObjectParams& obj,
                                         const hostsim::GraspWorldParams& wp) {
     GraspCycleOptions o;
     o.squeeze.gain_m_s_n = 8e-4;  // `dualarm sim`'s --squeeze-gain default
@@ -127,7 +127,7 @@ struct GraspStack {
   }
 
   control::DualArmModel model;
-  hostsim::ObjectParams object;
+  config::ObjectParams object;
   hostsim::GraspWorldParams world_params{};
   Transform X_BO0;
   std::unique_ptr<hostsim::GraspWorld> world;

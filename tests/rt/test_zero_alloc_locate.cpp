@@ -6,12 +6,12 @@
 #include "alloc_interposer.hpp"
 #include "rt_helpers.hpp"
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/locate_sim.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/pipeline.hpp>
 
 #include <gtest/gtest.h>
@@ -31,8 +31,8 @@ using control::Transform;
 
 TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   const control::DualArmModel model(control::sda10_params());
-  const hostsim::ObjectParams object = hostsim::built_in_object("cardboard_box");
-  const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+  const config::ObjectParams object = config::built_in_object("cardboard_box");
+  const control::TagLayout layout = config::built_in_tag_layout("cardboard_box");
   const Transform X_BO = firmware::random_placement(model, object, 3);
   hostsim::PlantParams plant;
   plant.noise_std_rad = 1e-5;
@@ -124,8 +124,8 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
 // offsets, still without allocation or lock.
 TEST(ZeroAllocLocate, SearchWhileNoPlaneIsInView) {
   const control::DualArmModel model(control::sda10_params());
-  const hostsim::ObjectParams object = hostsim::built_in_object("cardboard_box");
-  const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+  const config::ObjectParams object = config::built_in_object("cardboard_box");
+  const control::TagLayout layout = config::built_in_tag_layout("cardboard_box");
   hostsim::PlantParams plant;
   hostsim::SimulatedRobot robot(model, plant, firmware::observation_pose(model, 0.12));
   const control::CameraIntrinsics K = control::default_wrist_camera();

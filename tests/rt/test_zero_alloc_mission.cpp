@@ -6,13 +6,13 @@
 #include "alloc_interposer.hpp"
 #include "rt_helpers.hpp"
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/builtin_operator.hpp>
 #include <dualarm/firmware/mission.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 
 #include <gtest/gtest.h>
 
@@ -29,8 +29,8 @@ using control::MissionState;
 
 TEST(ZeroAllocMission, EveryStateAndTransitionWithAllThreadsRunning) {
   const control::DualArmModel model(control::sda10_params());
-  const hostsim::ObjectParams object = hostsim::built_in_object("cardboard_box");
-  const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+  const config::ObjectParams object = config::built_in_object("cardboard_box");
+  const control::TagLayout layout = config::built_in_tag_layout("cardboard_box");
   const control::Transform X_BO = firmware::default_placement(model, object);
   hostsim::GraspWorldParams wp;
   hostsim::GraspWorld world(model, object, wp, firmware::observation_pose(model, 0.12), X_BO);

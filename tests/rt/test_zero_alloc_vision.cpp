@@ -5,12 +5,12 @@
 #include "alloc_interposer.hpp"
 #include "rt_helpers.hpp"
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/executive.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/pipeline.hpp>
 
 #include <gtest/gtest.h>
@@ -41,7 +41,7 @@ TEST(ZeroAllocVision, CycleWithTheVisionPipelineRunning) {
   cycle.set_target(hold);
 
   // The box 0.5 m in front of the left wrist camera at home, its left plane facing it.
-  const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+  const control::TagLayout layout = config::built_in_tag_layout("cardboard_box");
   Transform X_CP;
   X_CP.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
   X_CP.R = X_CP.R * Eigen::AngleAxisd(0.3, control::Vector3d::UnitX()).toRotationMatrix();

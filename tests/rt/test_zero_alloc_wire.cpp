@@ -7,13 +7,13 @@
 #include "alloc_interposer.hpp"
 #include "rt_helpers.hpp"
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/firmware/grasp_cycle.hpp>
 #include <dualarm/firmware/timing.hpp>
 #include <dualarm/firmware/wire_rig.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
-#include <dualarm/hostsim/objects.hpp>
 
 #include <gtest/gtest.h>
 
@@ -31,7 +31,7 @@ using control::Vector3d;
 
 TEST(ZeroAllocWire, GraspCycleThroughTheUdpDriversWithWireFaults) {
   const control::DualArmModel model(control::sda10_params());
-  const hostsim::ObjectParams object = hostsim::built_in_object("cardboard_box");
+  const config::ObjectParams object = config::built_in_object("cardboard_box");
   control::KinematicsData kin;
   control::forward_kinematics(model, model.q_home(), kin);
   const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);

@@ -2,12 +2,12 @@
 // and the V4L2 camera's error path.
 #include "scene.hpp"
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_model.hpp>
-#include <dualarm/hostsim/simulated_camera.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
-#include <dualarm/vision/pipeline.hpp>
 #include <dualarm/control/spsc_ring.hpp>
+#include <dualarm/hostsim/simulated_camera.hpp>
+#include <dualarm/vision/pipeline.hpp>
 #include <dualarm/vision/v4l2_camera.hpp>
 
 #include <gtest/gtest.h>
@@ -98,7 +98,7 @@ TEST(Composition, ObjectAndTargetInTheBaseFrame) {
   const auto arm = control::Arm::kLeft;
   const Transform X_BF = kin.X_BF[static_cast<std::size_t>(control::arm_index(arm))];
   const Transform X_FC = model.X_FC(arm);
-  const control::TagLayout layout = hostsim::built_in_tag_layout("plastic_tub");
+  const control::TagLayout layout = config::built_in_tag_layout("plastic_tub");
   const Transform X_CP = test::view_of_plane(0.5, 20 * kDeg, 0.5);
   const Transform X_BO_true = X_BF * X_FC * X_CP * layout.planes[0].X_OP.inverse();
 
@@ -124,7 +124,7 @@ TEST(Composition, ObjectAndTargetInTheBaseFrame) {
 
 // The thread: results appear in the queue with the scene's capture time and a correct pose.
 TEST(CameraPipeline, DeliversResultsThroughTheQueue) {
-  const control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+  const control::TagLayout layout = config::built_in_tag_layout("cardboard_box");
   hostsim::SimulatedCamera camera(control::default_wrist_camera(), layout);
   const Transform X_CP_true = test::view_of_plane(0.45, 25 * kDeg, 0.3);
   const Transform X_CO = X_CP_true * layout.planes[0].X_OP.inverse();

@@ -2,8 +2,8 @@
 // pipeline (corners and the pixel convention, plane pose, vote, flips, rejection, determinism).
 #include "scene.hpp"
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
 #include <dualarm/vision/detector.hpp>
 #include <dualarm/vision/plane_pose.hpp>
 
@@ -23,7 +23,7 @@ using hostsim::SimulatedCamera;
 constexpr double kDeg = M_PI / 180.0;
 
 struct Rig {
-  control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+  control::TagLayout layout = config::built_in_tag_layout("cardboard_box");
   control::CameraIntrinsics K = control::default_wrist_camera();
   std::unique_ptr<SimulatedCamera> camera;
   control::GrayFrame frame;
@@ -303,7 +303,7 @@ TEST(Synthetic, WholePixelShortcutGivesTheSameFrames) {
       K.distortion[0] = -0.12;
       K.distortion[1] = 0.03;
     }
-    control::TagLayout layout = hostsim::built_in_tag_layout("cardboard_box");
+    control::TagLayout layout = config::built_in_tag_layout("cardboard_box");
     if (c.yawed)
       for (auto& plane : layout.planes) {
         plane.target.yaw_rad = 0.3;

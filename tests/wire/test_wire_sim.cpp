@@ -29,7 +29,7 @@ GraspSimSummary grasp(bool wire, const std::vector<std::string>& faults = {}, co
                       std::uint32_t loss_cycles = kTolerantLossCycles, double ft_stale_s = 0.01) {
   GraspSimOptions o;
   o.scenario = "grasp";
-  o.object = hostsim::built_in_object("cardboard_box");
+  o.object = config::built_in_object("cardboard_box");
   o.cycle.squeeze.gain_m_s_n = 8e-4;
   for (const auto& f : faults) o.faults.push_back(parse_fault(f));
   o.wire = wire;

@@ -1,7 +1,7 @@
 #pragma once
 /// @file Where the fiducial tags sit on an object (paper Sec. V.A, Fig. 6): each contact plane
 /// carries one target tag and support tags around it. Plain data shared by the renderer (hostsim/)
-/// and the pipeline (vision/); files are read by hostsim::load_tag_layout_file().
+/// and the pipeline (vision/); files are read by config::load_tag_layout_file().
 ///
 /// Frames: O object; P a tag plane (origin on the plane, z_P the plane's outward normal, x_P and
 /// y_P in the plane); G one tag (origin at the tag's centre, x_G to the right of the printed tag,

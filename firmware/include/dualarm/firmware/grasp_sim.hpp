@@ -18,7 +18,7 @@ namespace dualarm::firmware {
 
 struct GraspSimOptions {
   std::string scenario = "grasp";  ///< grasp | setpoints | tilt | sinusoid
-  hostsim::ObjectParams object{};
+  config::ObjectParams object{};
   bool compensation = true;        ///< load compensation (eq. 16) on or off
   std::vector<InjectedFault> faults;
   hostsim::GraspWorldParams world{};
@@ -73,7 +73,7 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
 /// what the grasp itself asks, the support and balance tolerances of a loose load, and (if
 /// `auto_squeeze_gain`) K_f capped by the object's stiffness at the set-point.
 [[nodiscard]] GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const hostsim::GraspWorld& world,
-                                                        const hostsim::ObjectParams& object,
+                                                        const config::ObjectParams& object,
                                                         const hostsim::GraspWorldParams& params, bool compensation,
                                                         bool auto_squeeze_gain);
 

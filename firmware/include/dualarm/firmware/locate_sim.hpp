@@ -12,12 +12,12 @@
 /// result, and hands the result to the cycle `latency_s` of simulated time after its capture. Each
 /// frame is rendered from one published scene, with the noise seeded by its sequence, so a run
 /// is bit-identical whatever the threads' timing.
+#include <dualarm/config/object.hpp>
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_link.hpp>
 #include <dualarm/control/tag_layout.hpp>
 #include <dualarm/control/task_control.hpp>
 #include <dualarm/control/visual_servo.hpp>
-#include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 #include <dualarm/vision/pipeline.hpp>
 
@@ -150,7 +150,7 @@ class LocateCycle {
 /// The servo's view of an object: its contacts, the target tag of the plane of each contact, and
 /// the roll hints from the home tool poses (object at identity orientation). @throws
 /// std::invalid_argument if a contact has no tag plane.
-[[nodiscard]] control::ServoObject servo_object(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+[[nodiscard]] control::ServoObject servo_object(const control::DualArmModel& model, const config::ObjectParams& object,
                                                 const control::TagLayout& layout);
 
 /// The arms' start: home with each pad moved `back_m` further out along its contact normal (the
@@ -158,11 +158,11 @@ class LocateCycle {
 [[nodiscard]] control::Vector15d observation_pose(const control::DualArmModel& model, double back_m);
 
 /// The default placement: the object's contact midpoint at the home pads' midpoint, upright.
-[[nodiscard]] control::Transform default_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object);
+[[nodiscard]] control::Transform default_placement(const control::DualArmModel& model, const config::ObjectParams& object);
 
 /// A random placement in the documented reachable range around the default: +-6 cm along x_B,
 /// +-2 cm along y_B, +-5 cm along z_B, yaw +-15 deg about z_B (upright on a table).
-[[nodiscard]] control::Transform random_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+[[nodiscard]] control::Transform random_placement(const control::DualArmModel& model, const config::ObjectParams& object,
                                                   std::uint64_t seed);
 
 /// One sample of both tools' pose errors against the desired poses from the TRUE object (plots).
@@ -173,7 +173,7 @@ struct LocateTraceSample {
 };
 
 struct LocateSimOptions {
-  hostsim::ObjectParams object{};
+  config::ObjectParams object{};
   control::TagLayout layout{};
   std::optional<control::Transform> X_BO;  ///< placement; default_placement() if unset
   double back_m = 0.12;                    ///< observation pose: pads this far out of home [m]

@@ -137,7 +137,7 @@ struct OperatorFeed {
 };
 
 struct MissionSimOptions {
-  hostsim::ObjectParams object{};
+  config::ObjectParams object{};
   control::TagLayout layout{};
   std::optional<control::Transform> X_BO;  ///< placement; default_placement() if unset
   std::uint64_t seed = 1;

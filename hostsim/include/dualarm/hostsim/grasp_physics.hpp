@@ -37,8 +37,8 @@
 ///
 /// Deterministic: the same inputs give bit-identical results. Not thread-safe.
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/control/types.hpp>
-#include <dualarm/hostsim/objects.hpp>
 
 #include <Eigen/Geometry>
 
@@ -109,7 +109,7 @@ class RigidObjectPhysics final : public GraspPhysics {
   /// Copies and validates the object; folds its fixed mass in (composite_inertia()). The object is
   /// reset() at the identity pose. @throws std::invalid_argument "<field>: <reason>" when
   /// validate(object) fails or the physics parameters are not positive/finite.
-  explicit RigidObjectPhysics(const ObjectParams& object, const PhysicsParams& params = {});
+  explicit RigidObjectPhysics(const config::ObjectParams& object, const PhysicsParams& params = {});
 
   void reset(const control::Transform& X_BO) override;
   void step(const std::array<control::Transform, 2>& X_BT,
@@ -140,9 +140,9 @@ class RigidObjectPhysics final : public GraspPhysics {
   /// Height of the table plane [m].
   [[nodiscard]] double table_height_m() const noexcept { return table_z_; }
   /// The composite rigid body (container + fixed mass) and the total mass with the sliding mass.
-  [[nodiscard]] const RigidBodyInertia& body() const noexcept { return body_; }
+  [[nodiscard]] const config::RigidBodyInertia& body() const noexcept { return body_; }
   [[nodiscard]] double total_mass_kg() const noexcept { return body_.mass_kg + m_b_; }
-  [[nodiscard]] const ObjectParams& object() const noexcept { return object_; }
+  [[nodiscard]] const config::ObjectParams& object() const noexcept { return object_; }
   [[nodiscard]] const PhysicsParams& params() const noexcept { return params_; }
 
  private:
@@ -156,9 +156,9 @@ class RigidObjectPhysics final : public GraspPhysics {
   control::Vector3d omega_B() const noexcept;
   control::Matrix3d I_B() const noexcept;
 
-  ObjectParams object_;
+  config::ObjectParams object_;
   PhysicsParams params_;
-  RigidBodyInertia body_;
+  config::RigidBodyInertia body_;
   control::Matrix3d I_inv_O_ = control::Matrix3d::Identity();
   double m_b_ = 0.0;           // sliding mass [kg] (0: none)
   double c_wall_ = 0.0;        // wall damping from restitution [N s/m]
@@ -179,8 +179,8 @@ class RigidObjectPhysics final : public GraspPhysics {
   std::array<control::Vector6d, 2> wrench_pad_B_{};
   std::array<control::Vector3d, 2> bristle_B_{};  // tangential bristle displacement [m]
   std::array<double, 2> torsion_angle_rad_{};
-  std::array<control::Vector3d, kMaxSupportPoints> support_bristle_B_{};
-  std::array<bool, kMaxSupportPoints> support_touching_{};
+  std::array<control::Vector3d, config::kMaxSupportPoints> support_bristle_B_{};
+  std::array<bool, config::kMaxSupportPoints> support_touching_{};
   double table_z_ = 0.0;
 
   // Pads at the end of the previous step (sub-steps interpolate from them).

@@ -10,12 +10,12 @@
 ///  3. the object physics advances by dt with the pads moving kinematically;
 ///  4. each F/T sensor sees the object's wrench on its pad plus the tool's weight, at its pose X_BS.
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/control/ft_source.hpp>
 #include <dualarm/control/kinematics.hpp>
 #include <dualarm/control/robot_link.hpp>
 #include <dualarm/hostsim/ft_sensor.hpp>
 #include <dualarm/hostsim/grasp_physics.hpp>
-#include <dualarm/hostsim/objects.hpp>
 #include <dualarm/hostsim/simulated_robot.hpp>
 
 #include <array>
@@ -33,7 +33,7 @@ struct GraspWorldParams {
 class GraspWorld final : public control::RobotLink, public control::FtSource {
  public:
   /// @param X_BO0 initial object pose (at rest on its table). Throws on invalid parameters.
-  GraspWorld(const control::DualArmModel& model, const ObjectParams& object, const GraspWorldParams& params,
+  GraspWorld(const control::DualArmModel& model, const config::ObjectParams& object, const GraspWorldParams& params,
              const control::Vector15d& q0_rad, const control::Transform& X_BO0);
 
   [[nodiscard]] control::LinkStatus read(control::JointMeasurement& out) noexcept override;

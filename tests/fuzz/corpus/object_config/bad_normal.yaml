@@ -1,5 +1,5 @@
 # An example object file for dualarm (format: docs/grasp-physics.md). Load it with
-# dualarm::hostsim::load_object_file(); every field is checked and an error names the file and
+# dualarm::config::load_object_file(); every field is checked and an error names the file and
 # the field, e.g. "example.yaml: contacts.left.normal: must be a unit vector (|v| = 2.000000)".
 #
 # Frame O: any frame fixed to the object; the built-ins use the container's centre, z_O up when

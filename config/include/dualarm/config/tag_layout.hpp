@@ -3,14 +3,14 @@
 /// built-in layouts of the Table I objects and the tag-layout file format (docs/vision.md, example
 /// config/tags/cardboard_box.yaml). Start-up only: everything here allocates and may throw.
 
+#include <dualarm/config/object.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/tag_layout.hpp>
-#include <dualarm/hostsim/objects.hpp>
 
 #include <optional>
 #include <string>
 
-namespace dualarm::hostsim {
+namespace dualarm::config {
 
 /// A plane frame from a point, an outward normal and an "up" direction (projected onto the
 /// plane; y_P): z_P = n, y_P = up - (up . n) n normalised, x_P = y_P x z_P.
@@ -46,4 +46,4 @@ namespace dualarm::hostsim {
 /// The layout in the file format (numbers round-trip exactly).
 [[nodiscard]] std::string tag_layout_to_yaml(const control::TagLayout& layout);
 
-}  // namespace dualarm::hostsim
+}  // namespace dualarm::config

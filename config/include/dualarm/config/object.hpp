@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace dualarm::hostsim {
+namespace dualarm::config {
 
 /// Largest number of points in a StiffnessCurve.
 inline constexpr std::size_t kMaxCurvePoints = 16;
@@ -147,4 +147,4 @@ struct RigidBodyInertia {
 /// Exact field-by-field equality (for tests of the file round trip).
 [[nodiscard]] bool operator==(const ObjectParams& a, const ObjectParams& b) noexcept;
 
-}  // namespace dualarm::hostsim
+}  // namespace dualarm::config

@@ -1,4 +1,4 @@
-#include <dualarm/hostsim/objects.hpp>
+#include <dualarm/config/object.hpp>
 
 #include <dualarm/config/yaml_fields.hpp>
 
@@ -19,7 +19,7 @@
 #include <system_error>
 #include <utility>
 
-namespace dualarm::hostsim {
+namespace dualarm::config {
 
 using control::ConfigError;
 using control::Matrix3d;
@@ -419,9 +419,9 @@ std::string format_vector(const Vector3d& v) {
 }
 
 // The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
-using config::yaml::child;
-using config::yaml::element;
-using config::yaml::Parser;
+using yaml::child;
+using yaml::element;
+using yaml::Parser;
 
 }  // namespace
 
@@ -571,4 +571,4 @@ std::string object_to_yaml(const ObjectParams& p) {
   return s;
 }
 
-}  // namespace dualarm::hostsim
+}  // namespace dualarm::config

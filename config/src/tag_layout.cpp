@@ -1,5 +1,5 @@
 // Tag layouts: the built-ins and the file format (tag_layout.hpp, docs/vision.md).
-#include <dualarm/hostsim/tag_layout.hpp>
+#include <dualarm/config/tag_layout.hpp>
 
 #include <dualarm/config/yaml_fields.hpp>
 
@@ -15,7 +15,7 @@
 #include <string_view>
 #include <vector>
 
-namespace dualarm::hostsim {
+namespace dualarm::config {
 
 using control::TagLayout;
 using control::TagPlane;
@@ -26,9 +26,9 @@ using control::Vector3d;
 namespace {
 
 // The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
-using config::yaml::child;
-using config::yaml::element;
-using config::yaml::Parser;
+using yaml::child;
+using yaml::element;
+using yaml::Parser;
 
 // The printed tag with its white margin: for tag36h11 the margin is one cell of the 8 across the
 // black square, so the printed square is 10/8 of the tag size.
@@ -228,4 +228,4 @@ std::string tag_layout_to_yaml(const TagLayout& layout) {
   return s;
 }
 
-}  // namespace dualarm::hostsim
+}  // namespace dualarm::config
