@@ -1,5 +1,7 @@
 #include <dualarm/firmware/grasp_sim.hpp>
 
+#include <dualarm/config/grasp_settings.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -91,13 +93,16 @@ GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const h
     copt.X_FS[a] = world.X_FS(arm);
     copt.tools[a] = world.tool_load(arm);
   }
-  copt.g_B = params.physics.gravity_B;
+  // The simulated cell's gravity (the plant's), and the squeeze-gain cap if asked.
+  config::GraspSettings settings;
+  settings.g_B = params.physics.gravity_B;
+  settings.auto_squeeze_gain = auto_squeeze_gain;
+  copt.g_B = settings.g_B;
   {
     // The crush limit must sit above what the grasp itself asks: with load compensation the bottom
     // pad's set-point reaches eta_s + m g. Keep the monitor's limit (60 N by default) unless the
     // set-point and the object's data-sheet weight need more.
-    const double weight_n = config::composite_inertia(object).mass_kg * params.physics.gravity_B.norm() +
-                            (object.sliding_mass ? object.sliding_mass->mass_kg * params.physics.gravity_B.norm() : 0.0);
+    const double weight_n = config::data_sheet_weight_n(object, settings.g_B);
     copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
     // A load loose inside the container shifts the support and hits the walls: the support rule
     // must tolerate its weight moving (its impacts are Fig. 22's spikes, not slips), and the
@@ -109,17 +114,9 @@ GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const h
       copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
     }
   }
-  if (auto_squeeze_gain) {
-    // Keep the squeeze loop's gain zeta K_f k below kLoopGain_1_s at the set-point whatever the
-    // object's stiffness k (the robot's 100-150 ms dead time bounds it): a rigid cooler gets a
-    // lower K_f than a soft ball. Uses the object's stiffness curve, as an operator would use the
-    // object's data sheet; beyond the paper, which switched to open loop for the cooler.
-    constexpr double kLoopGain_1_s = 12.0;
-    double x = 0.0;
-    while (x < 0.05 && object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
-    const double k = std::max(1.0, object.stiffness.stiffness_n_m(x));
-    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
-  }
+  // Keep the squeeze loop's gain below the dead time's bound whatever the object's stiffness.
+  copt.squeeze.gain_m_s_n =
+      config::squeeze_gain_m_s_n(settings, object, copt.squeeze.setpoint_n, copt.squeeze.gain_m_s_n);
   copt.cycle.control.period_s = params.plant.period_s;
   copt.monitor.period_s = params.plant.period_s;
   return copt;

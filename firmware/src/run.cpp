@@ -2,6 +2,7 @@
 
 #include "options.hpp"
 
+#include <dualarm/config/grasp_settings.hpp>
 #include <dualarm/config/object.hpp>
 #include <dualarm/config/tag_layout.hpp>
 #include <dualarm/drivers/ati_can_port.hpp>
@@ -17,7 +18,6 @@
 #include <dualarm/firmware/realtime.hpp>
 #include <dualarm/firmware/telemetry.hpp>
 #include <dualarm/firmware/timing.hpp>
-#include <dualarm/hostsim/grasp_world.hpp>
 #include <dualarm/vision/calibration.hpp>
 #include <dualarm/vision/operator_pipeline.hpp>
 #include <dualarm/vision/pipeline.hpp>
@@ -270,7 +270,7 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   // The cycle's objects (before the robot: the watchdog wants a command every period once the
   // session is open). As run_mission_sim sets them up.
   const control::ServoObject servo_obj = servo_object(*model, object, layout);
-  const hostsim::GraspWorldParams wp{};
+  const config::GraspSettings grasp_settings{};  // the cell's gravity, the squeeze-gain cap
   GraspCycleOptions copt{};
   for (Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(control::arm_index(arm));
@@ -280,10 +280,9 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
         control::Vector3d(0.0, 0.0, sc.mount_z_m)};
     copt.tools[a] = control::ToolLoad{sc.tool_mass_kg, sc.p_SCm_S};
   }
-  copt.g_B = wp.physics.gravity_B;
-  const double g = wp.physics.gravity_B.norm();
-  const double weight_n = config::composite_inertia(object).mass_kg * g +
-                          (object.sliding_mass ? object.sliding_mass->mass_kg * g : 0.0);
+  copt.g_B = grasp_settings.g_B;
+  const double g = grasp_settings.g_B.norm();
+  const double weight_n = config::data_sheet_weight_n(object, grasp_settings.g_B);
   copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
   if (object.sliding_mass) {
     const double ball_n = object.sliding_mass->mass_kg * g;
@@ -291,13 +290,8 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);
     copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
   }
-  {
-    constexpr double kLoopGain_1_s = 12.0;
-    double x = 0.0;
-    while (x < 0.05 && object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
-    const double k = std::max(1.0, object.stiffness.stiffness_n_m(x));
-    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
-  }
+  copt.squeeze.gain_m_s_n =
+      config::squeeze_gain_m_s_n(grasp_settings, object, copt.squeeze.setpoint_n, copt.squeeze.gain_m_s_n);
   copt.cycle.control.period_s = static_cast<double>(kPeriodNs) * 1e-9;
   copt.monitor.period_s = copt.cycle.control.period_s;
   copt.approach_speed_m_s = std::max(copt.approach_speed_m_s, 0.006);

@@ -8,6 +8,7 @@
 #include "alloc_interposer.hpp"
 #include "rt_helpers.hpp"
 
+#include <dualarm/config/grasp_settings.hpp>
 #include <dualarm/config/object.hpp>
 #include <dualarm/control/grasp_monitor.hpp>
 #include <dualarm/control/kinematics.hpp>
@@ -109,11 +110,8 @@ struct GraspStack {
     }
     o.g_B = wp.physics.gravity_B;
     // run_grasp_sim's auto_squeeze_gain: zeta K_f k <= 12/s at the set-point.
-    constexpr double kLoopGain_1_s = 12.0;
-    double x = 0.0;
-    while (x < 0.05 && obj.stiffness.force_n(x) < o.squeeze.setpoint_n) x += 1e-5;
-    const double k = std::max(1.0, obj.stiffness.stiffness_n_m(x));
-    o.squeeze.gain_m_s_n = std::min(o.squeeze.gain_m_s_n, kLoopGain_1_s / k);
+    o.squeeze.gain_m_s_n = config::squeeze_gain_m_s_n(config::GraspSettings{}, obj, o.squeeze.setpoint_n,
+                                                      o.squeeze.gain_m_s_n);
     o.cycle.control.period_s = wp.plant.period_s;
     o.monitor.period_s = wp.plant.period_s;
     return o;

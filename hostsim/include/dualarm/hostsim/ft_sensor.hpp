@@ -22,6 +22,7 @@
 /// seed and call sequence. Stale mode (fault injection) stops producing samples: sequence, t_ns
 /// and the wrench freeze.
 
+#include <dualarm/config/grasp_settings.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/types.hpp>
 
@@ -49,7 +50,7 @@ struct FtSensorParams {
   control::Vector3d p_SCm_S{0.0, 0.0, 0.03};  ///< its centre of mass in S [m]
   control::Transform X_FS{control::Matrix3d::Identity(), control::Vector3d(0.0, 0.0, 0.0157)};
   control::Transform X_ST{control::Matrix3d::Identity(), control::Vector3d(0.0, 0.0, 0.0593)};
-  control::Vector3d gravity_B{0.0, 0.0, -9.81};  ///< [m/s^2]
+  control::Vector3d gravity_B{0.0, 0.0, -config::kStandardGravity_m_s2};  ///< [m/s^2]
 };
 
 /// Checks every field (finite; ranges, resolutions, rate > 0; noise, tool mass >= 0; rate

@@ -37,6 +37,7 @@
 ///
 /// Deterministic: the same inputs give bit-identical results. Not thread-safe.
 
+#include <dualarm/config/grasp_settings.hpp>
 #include <dualarm/config/object.hpp>
 #include <dualarm/control/types.hpp>
 
@@ -88,7 +89,7 @@ class GraspPhysics {
 /// ObjectParams). Units in the names.
 struct PhysicsParams {
   double substep_s = 0.25e-3;  ///< largest internal step [s]
-  control::Vector3d gravity_B{0.0, 0.0, -9.81};  ///< [m/s^2]
+  control::Vector3d gravity_B{0.0, 0.0, -config::kStandardGravity_m_s2};  ///< [m/s^2]
   double pad_tangential_stiffness_n_m = 3e4;     ///< rubber pad shear stiffness k_t [N/m]
   double pad_tangential_damping_n_s_m = 60.0;    ///< c_t [N s/m]
   double max_penetration_m = 0.05;               ///< deeper than this the pad is "through"
