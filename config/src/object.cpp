@@ -9,11 +9,9 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
@@ -511,15 +509,7 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
 }
 
 ObjectParams load_object_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    std::string what = path;
-    what.append(": cannot read the file");
-    throw std::runtime_error(what);
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_object_yaml(ss.str(), path);
+  return parse_object_yaml(yaml::read_file(path), path);
 }
 
 std::string object_to_yaml(const ObjectParams& p) {

@@ -6,8 +6,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <map>
@@ -37,6 +35,7 @@ using yaml::describe;
 using yaml::element;
 using yaml::parse_double;
 using yaml::Parser;
+using yaml::read_file;
 
 // Degrees <-> radians, written exactly as control/src/robot_model.cpp writes them so that a file
 // holding 170 gives the very same double as the built-in model.
@@ -238,21 +237,6 @@ std::array<Transform, kNumArms> pose_pair(const Parser& p, const YAML::Node& nod
         pose(p, p.require(node, path, side), child(path, side), rotation_key);
   }
   return out;
-}
-
-std::string read_file(const std::string& path) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status))
-    throw ConfigLoadError(path, "", "cannot open file (no such file)");
-  if (std::filesystem::is_directory(status))
-    throw ConfigLoadError(path, "", "cannot open file (it is a directory)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigLoadError(path, "", "cannot open file (permission denied or unreadable)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ConfigLoadError(path, "", "cannot read file");
-  return text.str();
 }
 
 }  // namespace

@@ -8,9 +8,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
-#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
@@ -198,11 +196,7 @@ TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file
 }
 
 TagLayout load_tag_layout_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_tag_layout_yaml(ss.str(), path);
+  return parse_tag_layout_yaml(yaml::read_file(path), path);
 }
 
 std::string tag_layout_to_yaml(const TagLayout& layout) {

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
 #include <utility>
 #include <vector>
 
@@ -89,6 +91,21 @@ std::string describe(const YAML::Node& node) {
     case YAML::NodeType::Undefined: break;
   }
   return "nothing";
+}
+
+std::string read_file(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status))
+    throw ConfigLoadError(path, "", "cannot open file (no such file)");
+  if (std::filesystem::is_directory(status))
+    throw ConfigLoadError(path, "", "cannot open file (it is a directory)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigLoadError(path, "", "cannot open file (permission denied or unreadable)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigLoadError(path, "", "cannot read file");
+  return text.str();
 }
 
 Parser::Parser(std::string file, std::string base_dir) : file_(std::move(file)), base_dir_(std::move(base_dir)) {}

@@ -133,15 +133,7 @@ OperatorScript parse_operator_script(const std::string& yaml_text, const std::st
 }
 
 OperatorScript load_operator_script(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    std::string what = path;
-    what.append(": cannot read the file");
-    throw std::runtime_error(what);
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_operator_script(ss.str(), path);
+  return parse_operator_script(config::yaml::read_file(path), path);
 }
 
 // ---------------------------------------------------------------------------------------------

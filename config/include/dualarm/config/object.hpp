@@ -11,6 +11,7 @@
 /// Start-up only: built_in_object(), load_object_file() and object_to_yaml() allocate and throw.
 /// The two curve accessors are real-time safe.
 
+#include <dualarm/config/load_error.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/types.hpp>
 
@@ -132,7 +133,8 @@ struct RigidBodyInertia {
 /// Reads and validates an object file (format: docs/grasp-physics.md, example
 /// config/objects/example.yaml). Unknown or duplicate keys, quoted or non-finite numbers, wrong
 /// sizes and everything validate() rejects are errors.
-/// @throws std::runtime_error "<file>: <field>: <reason>" (field empty for whole-file problems).
+/// @throws ConfigLoadError (a std::runtime_error) "<file>: <field>: <reason> (line N)", field empty
+/// for whole-file problems (config/yaml_fields.hpp).
 [[nodiscard]] ObjectParams load_object_file(const std::string& path);
 
 /// As load_object_file() on the text of a file; `file_name_for_errors` labels the errors.

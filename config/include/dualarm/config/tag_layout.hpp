@@ -3,6 +3,7 @@
 /// built-in layouts of the Table I objects and the tag-layout file format (docs/vision.md, example
 /// config/tags/cardboard_box.yaml). Start-up only: everything here allocates and may throw.
 
+#include <dualarm/config/load_error.hpp>
 #include <dualarm/config/object.hpp>
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/tag_layout.hpp>
@@ -37,7 +38,7 @@ namespace dualarm::config {
 [[nodiscard]] std::optional<control::ConfigError> validate(const control::TagLayout& layout);
 
 /// Reads and validates a tag-layout file. Unknown or duplicate keys are errors.
-/// @throws std::runtime_error "<file>: <field>: <reason>".
+/// @throws ConfigLoadError (a std::runtime_error) "<file>: <field>: <reason> (line N)".
 [[nodiscard]] control::TagLayout load_tag_layout_file(const std::string& path);
 
 /// As load_tag_layout_file() on the file's text.

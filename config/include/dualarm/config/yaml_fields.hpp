@@ -52,6 +52,11 @@ template <typename Int>
 
 using Keys = std::initializer_list<std::string_view>;
 
+/// The text of the file at `path`. @throws ConfigLoadError(path, "", "cannot open file (no such
+/// file)" | "cannot open file (it is a directory)" | "cannot open file (permission denied or
+/// unreadable)" | "cannot read file").
+[[nodiscard]] std::string read_file(const std::string& path);
+
 /// Reads the fields of one file; every failure names the file given at construction.
 class Parser {
  public:
