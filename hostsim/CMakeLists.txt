@@ -1,5 +1,6 @@
-# dualarm::hostsim — the simulated robot, objects, contacts, sensors (and later cameras, operator),
-# and the wire-level servers. The servers speak the drivers' protocols with the drivers' own codecs
+# dualarm::hostsim — the simulated robot, the objects' contact physics (their data sheets, the tag
+# layouts and the YAML field reader are dualarm::config's), sensors, cameras, operator, and the
+# wire-level servers. The servers speak the drivers' protocols with the drivers' own codecs
 # (dualarm::drivers); drivers never depend on hostsim.
 file(GLOB DUALARM_HOSTSIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(dualarm_hostsim ${DUALARM_HOSTSIM_SOURCES})
