@@ -7,7 +7,6 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <initializer_list>
 #include <limits>
@@ -402,23 +401,11 @@ bool operator==(const ObjectParams& a, const ObjectParams& b) noexcept {
 
 namespace {
 
-std::string format_number(double v) {
-  if (v == 0.0) v = 0.0;  // never "-0"
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return {buf, r.ptr};
-}
-
-std::string format_vector(const Vector3d& v) {
-  std::string s = "[";
-  s.append(format_number(v.x())).append(", ").append(format_number(v.y())).append(", ");
-  s.append(format_number(v.z())).append("]");
-  return s;
-}
-
 // The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
 using yaml::child;
 using yaml::element;
+using yaml::format_number;
+using yaml::format_vector;
 using yaml::Parser;
 
 }  // namespace

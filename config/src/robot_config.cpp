@@ -33,6 +33,8 @@ namespace {
 using yaml::child;
 using yaml::describe;
 using yaml::element;
+using yaml::format_number;
+using yaml::format_vector;
 using yaml::parse_double;
 using yaml::Parser;
 using yaml::read_file;
@@ -47,13 +49,6 @@ constexpr double kRpyWriteTolerance = 1e-14;   // max |R(rpy) - R| accepted by r
 
 // ---------------------------------------------------------------------------------------------
 // Numbers as text: locale-independent, strict.
-
-std::string format_shortest(double v) {
-  if (v == 0.0) v = 0.0;  // never write "-0"
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return {buf, r.ptr};
-}
 
 std::string format_fixed(double v, int decimals) {
   char buf[512];
@@ -97,12 +92,12 @@ std::string format_exact(double target, double first_guess, F to_target) {
   };
   for (double c : candidates) {
     for (int decimals = 0; decimals <= 17; ++decimals) consider(format_fixed(c, decimals));
-    consider(format_shortest(c));
+    consider(format_number(c));
   }
-  return best.empty() ? format_shortest(first_guess) : best;  // empty only for non-finite input
+  return best.empty() ? format_number(first_guess) : best;  // empty only for non-finite input
 }
 
-std::string format_metres(double v) { return format_shortest(v); }
+std::string format_metres(double v) { return format_number(v); }
 std::string format_rad_as_deg(double r) {
   return format_exact(r, rad_to_deg(r), [](double d) { return deg_to_rad(d); });
 }
@@ -158,18 +153,14 @@ std::string format_rotation(const Matrix3d& R) {
       return "rpy_deg: " + format_list({text[0], text[1], text[2]});
   }
   const Eigen::Quaterniond q = Eigen::Quaterniond(R).normalized();
-  return "quaternion_wxyz: " + format_list({format_shortest(q.w()), format_shortest(q.x()),
-                                            format_shortest(q.y()), format_shortest(q.z())});
+  return "quaternion_wxyz: " + format_list({format_number(q.w()), format_number(q.x()),
+                                            format_number(q.y()), format_number(q.z())});
 }
 
 std::string format_pose(const Transform& X) {
   return "{position: " +
          format_list({format_metres(X.p.x()), format_metres(X.p.y()), format_metres(X.p.z())}) +
          ", " + format_rotation(X.R) + "}";
-}
-
-std::string format_vector(const Vector3d& v) {
-  return format_list({format_metres(v.x()), format_metres(v.y()), format_metres(v.z())});
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -196,7 +187,7 @@ Transform pose(const Parser& p, const YAML::Node& node, const std::string& path,
     const auto w = p.numbers<4>(quat, field);
     const Eigen::Quaterniond q(w[0], w[1], w[2], w[3]);
     if (!(std::abs(q.norm() - 1.0) <= kQuaternionTolerance))
-      p.fail(field, "not a unit quaternion (|q| = " + format_shortest(q.norm()) + ", must be 1 within 1e-6)",
+      p.fail(field, "not a unit quaternion (|q| = " + format_number(q.norm()) + ", must be 1 within 1e-6)",
              quat.Mark());
     X.R = q.normalized().toRotationMatrix();
     rotation_key[path] = "quaternion_wxyz";
@@ -311,7 +302,7 @@ RobotModelParams parse_robot_yaml(const std::string& text, const std::string& fi
     // Say the numbers in the file's units where control's message has none.
     if (field.rfind("home_deg[", 0) == 0) {
       const auto i = static_cast<std::size_t>(std::stoi(field.substr(9)));
-      reason += " (home_deg[" + std::to_string(i) + "] = " + format_shortest(home[i]) +
+      reason += " (home_deg[" + std::to_string(i) + "] = " + format_number(home[i]) +
                 ", limits_deg of joints[" + std::to_string(i) + "] = " +
                 format_list({format_rad_as_deg(params.joints[i].lower_rad),
                              format_rad_as_deg(params.joints[i].upper_rad)}) +
@@ -360,13 +351,13 @@ std::string robot_to_yaml(const RobotModelParams& params) {
   for (Arm arm : kArms) {
     const control::CameraIntrinsics& K = params.camera_intrinsics[static_cast<std::size_t>(control::arm_index(arm))];
     out << "  " << control::arm_name(arm) << ": {image_px: "
-        << format_list({format_shortest(K.width_px), format_shortest(K.height_px)})
-        << ", focal_px: " << format_list({format_shortest(K.fx_px), format_shortest(K.fy_px)})
-        << ", principal_px: " << format_list({format_shortest(K.cx_px), format_shortest(K.cy_px)})
+        << format_list({format_number(K.width_px), format_number(K.height_px)})
+        << ", focal_px: " << format_list({format_number(K.fx_px), format_number(K.fy_px)})
+        << ", principal_px: " << format_list({format_number(K.cx_px), format_number(K.cy_px)})
         << ", distortion: "
-        << format_list({format_shortest(K.distortion[0]), format_shortest(K.distortion[1]),
-                        format_shortest(K.distortion[2]), format_shortest(K.distortion[3]),
-                        format_shortest(K.distortion[4])})
+        << format_list({format_number(K.distortion[0]), format_number(K.distortion[1]),
+                        format_number(K.distortion[2]), format_number(K.distortion[3]),
+                        format_number(K.distortion[4])})
         << "}\n";
   }
   return out.str();

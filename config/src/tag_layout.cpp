@@ -6,7 +6,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <initializer_list>
 #include <stdexcept>
@@ -26,30 +25,14 @@ namespace {
 // The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
 using yaml::child;
 using yaml::element;
+using yaml::format_number;
+using yaml::format_vector;
+using yaml::format_vector2;
 using yaml::Parser;
 
 // The printed tag with its white margin: for tag36h11 the margin is one cell of the 8 across the
 // black square, so the printed square is 10/8 of the tag size.
 constexpr double kPrintedOverTagSize = 10.0 / 8.0;
-
-std::string fmt(double v) {
-  if (v == 0.0) v = 0.0;
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return {buf, r.ptr};
-}
-
-std::string fmt3(const Vector3d& v) {
-  std::string s = "[";
-  s.append(fmt(v.x())).append(", ").append(fmt(v.y())).append(", ").append(fmt(v.z())).append("]");
-  return s;
-}
-
-std::string fmt2(const Eigen::Vector2d& v) {
-  std::string s = "[";
-  s.append(fmt(v.x())).append(", ").append(fmt(v.y())).append("]");
-  return s;
-}
 
 // {id, size_m, center_m, yaw_deg}: a tag on its plane.
 TagSpec tag(const Parser& ps, const YAML::Node& node, const std::string& path) {
@@ -64,8 +47,8 @@ TagSpec tag(const Parser& ps, const YAML::Node& node, const std::string& path) {
 
 std::string tag_to_yaml(const TagSpec& t) {
   std::string s = "{id: ";
-  s.append(std::to_string(t.id)).append(", size_m: ").append(fmt(t.size_m)).append(", center_m: ").append(fmt2(t.p_PG_P));
-  if (t.yaw_rad != 0.0) s.append(", yaw_deg: ").append(fmt(t.yaw_rad * 180.0 / M_PI));
+  s.append(std::to_string(t.id)).append(", size_m: ").append(format_number(t.size_m)).append(", center_m: ").append(format_vector2(t.p_PG_P));
+  if (t.yaw_rad != 0.0) s.append(", yaw_deg: ").append(format_number(t.yaw_rad * 180.0 / M_PI));
   s.append("}");
   return s;
 }
@@ -210,11 +193,11 @@ std::string tag_layout_to_yaml(const TagLayout& layout) {
   for (const TagPlane& p : layout.planes) {
     s.append("  - name: ").append(p.name).append("\n");
     s.append("    contact: ").append(p.contact == 0 ? "left" : p.contact == 1 ? "right" : "none").append("\n");
-    s.append("    origin_m: ").append(fmt3(p.X_OP.p)).append("\n");
-    s.append("    normal: ").append(fmt3(p.X_OP.R.col(2))).append("\n");
-    s.append("    up: ").append(fmt3(p.X_OP.R.col(1))).append("\n");
-    s.append("    half_extent_m: ").append(fmt2(p.half_extent_m)).append("\n");
-    s.append("    albedo: ").append(fmt(p.albedo)).append("\n");
+    s.append("    origin_m: ").append(format_vector(p.X_OP.p)).append("\n");
+    s.append("    normal: ").append(format_vector(p.X_OP.R.col(2))).append("\n");
+    s.append("    up: ").append(format_vector(p.X_OP.R.col(1))).append("\n");
+    s.append("    half_extent_m: ").append(format_vector2(p.half_extent_m)).append("\n");
+    s.append("    albedo: ").append(format_number(p.albedo)).append("\n");
     s.append("    target: ").append(tag_to_yaml(p.target)).append("\n");
     s.append("    support:\n");
     for (const TagSpec& t : p.support) s.append("      - ").append(tag_to_yaml(t)).append("\n");

@@ -72,6 +72,27 @@ bool parse_double(std::string_view s, double& out) {
   return r.ec == std::errc{} && r.ptr == s.data() + s.size();
 }
 
+std::string format_number(double v) {
+  if (v == 0.0) v = 0.0;  // never write "-0"
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return {buf, r.ptr};
+}
+
+// (append, not operator+: GCC 12 -O3 warns -Wrestrict on "[" + std::string, a false positive.)
+std::string format_vector(const control::Vector3d& v) {
+  std::string s = "[";
+  s.append(format_number(v.x())).append(", ").append(format_number(v.y())).append(", ");
+  s.append(format_number(v.z())).append("]");
+  return s;
+}
+
+std::string format_vector2(const Eigen::Vector2d& v) {
+  std::string s = "[";
+  s.append(format_number(v.x())).append(", ").append(format_number(v.y())).append("]");
+  return s;
+}
+
 std::string child(const std::string& path, std::string_view key) {
   return path.empty() ? std::string(key) : path + "." + std::string(key);
 }

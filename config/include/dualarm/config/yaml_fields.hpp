@@ -12,6 +12,8 @@
 ///  - settings (*_setting): an absent or null value gives the default; scalars are read as
 ///    strtod / strtoll (base 0, so 0x20) read them. Used by the run configuration.
 ///
+/// Also the file reader (read_file) and the number format of every file writer (format_number).
+///
 /// Start-up only: everything here allocates and throws; never on the cycle.
 
 #include <dualarm/config/load_error.hpp>
@@ -51,6 +53,14 @@ template <typename Int>
 [[nodiscard]] std::string describe(const YAML::Node& node);
 
 using Keys = std::initializer_list<std::string_view>;
+
+/// `v` in the shortest form that parses back to the identical double (0 for -0), as every
+/// dualarm file writer writes numbers.
+[[nodiscard]] std::string format_number(double v);
+/// "[x, y, z]" of format_number()s.
+[[nodiscard]] std::string format_vector(const control::Vector3d& v);
+/// "[x, y]" of format_number()s.
+[[nodiscard]] std::string format_vector2(const Eigen::Vector2d& v);
 
 /// The text of the file at `path`. @throws ConfigLoadError(path, "", "cannot open file (no such
 /// file)" | "cannot open file (it is a directory)" | "cannot open file (permission denied or
