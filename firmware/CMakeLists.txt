@@ -7,5 +7,5 @@ add_library(dualarm_firmware ${DUALARM_FIRMWARE_SOURCES})
 add_library(dualarm::firmware ALIAS dualarm_firmware)
 target_include_directories(dualarm_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dualarm_firmware
-  PUBLIC dualarm::control dualarm::drivers dualarm::config dualarm::vision dualarm::hostsim Threads::Threads
+  PUBLIC dualarm::control dualarm::drivers dualarm::config dualarm::vision Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json yaml-cpp dualarm_warnings)

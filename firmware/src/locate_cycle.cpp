@@ -149,7 +149,7 @@ LocateCycleResult LocateCycle::step(const CycleClock& clock, vision::ResultQueue
   return res;
 }
 
-control::ServoObject servo_object(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+control::ServoObject servo_object(const control::DualArmModel& model, const config::ObjectParams& object,
                                   const control::TagLayout& layout) {
   control::ServoObject s;
   control::KinematicsData kin;
@@ -172,7 +172,7 @@ control::ServoObject servo_object(const control::DualArmModel& model, const host
   return s;
 }
 
-Transform default_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object) {
+Transform default_placement(const control::DualArmModel& model, const config::ObjectParams& object) {
   control::KinematicsData kin;
   control::forward_kinematics(model, model.q_home(), kin);
   const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);

@@ -1,6 +1,9 @@
 #include <dualarm/sim/grasp_sim.hpp>
 
+#include <dualarm/firmware/mission_factory.hpp>
 #include <dualarm/firmware/runner.hpp>
+
+#include <dualarm/config/grasp_settings.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -84,49 +87,6 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
   }
 }
 
-GraspCycleOptions grasp_cycle_options_for(const GraspCycleOptions& base, const hostsim::GraspWorld& world,
-                                          const hostsim::ObjectParams& object, const hostsim::GraspWorldParams& params,
-                                          bool compensation, bool auto_squeeze_gain) {
-  GraspCycleOptions copt = base;
-  copt.load_compensation = compensation;
-  for (Arm arm : kArms) {
-    const auto a = static_cast<std::size_t>(control::arm_index(arm));
-    copt.X_FS[a] = world.X_FS(arm);
-    copt.tools[a] = world.tool_load(arm);
-  }
-  copt.g_B = params.physics.gravity_B;
-  {
-    // The crush limit must sit above what the grasp itself asks: with load compensation the bottom
-    // pad's set-point reaches eta_s + m g. Keep the monitor's limit (60 N by default) unless the
-    // set-point and the object's data-sheet weight need more.
-    const double weight_n = hostsim::composite_inertia(object).mass_kg * params.physics.gravity_B.norm() +
-                            (object.sliding_mass ? object.sliding_mass->mass_kg * params.physics.gravity_B.norm() : 0.0);
-    copt.monitor.crush_limit_n = std::max(copt.monitor.crush_limit_n, 2.0 * copt.squeeze.setpoint_n + 1.5 * weight_n);
-    // A load loose inside the container shifts the support and hits the walls: the support rule
-    // must tolerate its weight moving (its impacts are Fig. 22's spikes, not slips), and the
-    // squeeze-loss rule a short unloading of one pad at an impact.
-    if (object.sliding_mass) {
-      const double ball_n = object.sliding_mass->mass_kg * params.physics.gravity_B.norm();
-      copt.monitor.support_deficit_n = std::max(copt.monitor.support_deficit_n, ball_n);
-      copt.monitor.balance_deficit_n = std::max(copt.monitor.balance_deficit_n, ball_n);  // slip (e): its own motion
-      copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
-    }
-  }
-  if (auto_squeeze_gain) {
-    // Keep the squeeze loop's gain zeta K_f k below kLoopGain_1_s at the set-point whatever the
-    // object's stiffness k (the robot's 100-150 ms dead time bounds it): a rigid cooler gets a
-    // lower K_f than a soft ball. Uses the object's stiffness curve, as an operator would use the
-    // object's data sheet; beyond the paper, which switched to open loop for the cooler.
-    constexpr double kLoopGain_1_s = 12.0;
-    double x = 0.0;
-    while (x < 0.05 && object.stiffness.force_n(x) < copt.squeeze.setpoint_n) x += 1e-5;
-    const double k = std::max(1.0, object.stiffness.stiffness_n_m(x));
-    copt.squeeze.gain_m_s_n = std::min(copt.squeeze.gain_m_s_n, kLoopGain_1_s / k);
-  }
-  copt.cycle.control.period_s = params.plant.period_s;
-  copt.monitor.period_s = params.plant.period_s;
-  return copt;
-}
 
 std::vector<ObjectWaypoint> setpoints_waypoints(const Transform& X_lift) {
   const Vector3d ex = Vector3d::UnitX(), ez = Vector3d::UnitZ();
@@ -149,7 +109,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
   const Vector3d c_mid_O = 0.5 * (o.object.contacts[0].p_O + o.object.contacts[1].p_O);
   const double span_pads = (kin.X_BT[0].p - kin.X_BT[1].p).norm();
-  const double span_obj = hostsim::contact_distance_m(o.object);
+  const double span_obj = config::contact_distance_m(o.object);
   if (span_obj + 2.0 * o.gap_m > span_pads + 1e-9 || span_obj < 0.1)
     throw std::invalid_argument(o.object.name + ": contact distance " + std::to_string(span_obj) +
                                 " m does not fit between the pads at home (" + std::to_string(span_pads) + " m)");
@@ -186,7 +146,14 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
       truth.write(world.physics().X_BO());
     });
   }
-  GraspCycleOptions copt = grasp_cycle_options_for(o.cycle, world, o.object, o.world, o.compensation, o.auto_squeeze_gain);
+  // The grasp's options by the rule every mission uses (mission_factory.hpp), with the world's
+  // sensor mounts and gravity.
+  std::array<FtMount, control::kNumArms> mounts{};
+  for (Arm arm : kArms) mounts[static_cast<std::size_t>(control::arm_index(arm))] = {world.X_FS(arm), world.tool_load(arm)};
+  config::GraspSettings settings;
+  settings.g_B = o.world.physics.gravity_B;
+  settings.auto_squeeze_gain = o.auto_squeeze_gain;
+  GraspCycleOptions copt = grasp_cycle_options(o.cycle, o.object, mounts, settings, o.world.plant.period_s, o.compensation);
   if (o.wire) copt.cycle.stale_cycles_max = static_cast<int>(o.wire_options.loss_cycles);
 
   auto ring = std::make_unique<TelemetryRing>();

@@ -73,7 +73,7 @@ control::Vector15d observation_pose(const control::DualArmModel& model, double b
   return q;
 }
 
-Transform random_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+Transform random_placement(const control::DualArmModel& model, const config::ObjectParams& object,
                            std::uint64_t seed) {
   SplitMix rng{seed * 0x2545F4914F6CDD1DULL + 17};
   const Transform X0 = default_placement(model, object);

@@ -5,9 +5,9 @@
 #include <dualarm/sim/builtin_operator.hpp>
 #include <dualarm/tools/cli.hpp>
 #include <dualarm/sim/mission_sim.hpp>
-#include <dualarm/hostsim/objects.hpp>
+#include <dualarm/config/object.hpp>
 #include <dualarm/hostsim/simulated_operator.hpp>
-#include <dualarm/hostsim/tag_layout.hpp>
+#include <dualarm/config/tag_layout.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -47,8 +47,8 @@ struct MissionRun {
   MissionSimOptions o;
   std::unique_ptr<hostsim::SimulatedOperator> op;
   explicit MissionRun(const std::string& object, const std::string& script_yaml = kBuiltInMissionOperatorYaml) {
-    o.object = hostsim::built_in_object(object);
-    o.layout = hostsim::built_in_tag_layout(object);
+    o.object = config::built_in_object(object);
+    o.layout = config::built_in_tag_layout(object);
     op = std::make_unique<hostsim::SimulatedOperator>(hostsim::parse_operator_script(script_yaml, "test script"));
     o.operator_feed = {op.get(), [p = op.get()](std::int64_t t) { p->advance_to(t); }, op->duration_s(), "test"};
     o.effects.supersample = 1;  // faster rendering; the locate tests cover supersampled frames
@@ -344,8 +344,8 @@ TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
   MissionSimOptions o;
   // Every Table I object completes (docs/vision.md, "The pick scenario"); the widest two have their
   // own test below.
-  o.object = hostsim::built_in_object("cardboard_box");
-  o.layout = hostsim::built_in_tag_layout("cardboard_box");
+  o.object = config::built_in_object("cardboard_box");
+  o.layout = config::built_in_tag_layout("cardboard_box");
   o.effects.supersample = 1;
   o.pick = true;
 #if defined(DUALARM_SANITIZE)
@@ -372,8 +372,8 @@ TEST(MissionPick, LocatesGraspsAndRunsTheSetpointsSequence) {
 TEST(MissionPick, TheWidestObjectsHoldTheLastWaypointNearAJointLimit) {
   for (const char* name : {"plastic_tub", "plastic_bucket"}) {
     MissionSimOptions o;
-    o.object = hostsim::built_in_object(name);
-    o.layout = hostsim::built_in_tag_layout(name);
+    o.object = config::built_in_object(name);
+    o.layout = config::built_in_tag_layout(name);
     o.pick = true;
     o.ground_truth_vision = true;
     const MissionSummary s = run_mission_sim(mission_sda10(), o);

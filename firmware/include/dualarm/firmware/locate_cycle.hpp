@@ -9,7 +9,7 @@
 #include <dualarm/control/task_control.hpp>
 #include <dualarm/control/visual_servo.hpp>
 #include <dualarm/firmware/cycle_core.hpp>
-#include <dualarm/hostsim/objects.hpp>
+#include <dualarm/config/object.hpp>
 #include <dualarm/vision/pipeline.hpp>
 
 #include <array>
@@ -142,12 +142,12 @@ class LocateCycle {
 /// The servo's view of an object: its contacts, the target tag of the plane of each contact, and
 /// the roll hints from the home tool poses (object at identity orientation). @throws
 /// std::invalid_argument if a contact has no tag plane.
-[[nodiscard]] control::ServoObject servo_object(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+[[nodiscard]] control::ServoObject servo_object(const control::DualArmModel& model, const config::ObjectParams& object,
                                                 const control::TagLayout& layout);
 
 
 /// The default placement: the object's contact midpoint at the home pads' midpoint, upright.
-[[nodiscard]] control::Transform default_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object);
+[[nodiscard]] control::Transform default_placement(const control::DualArmModel& model, const config::ObjectParams& object);
 
 
 }  // namespace dualarm::firmware

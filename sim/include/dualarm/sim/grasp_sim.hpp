@@ -18,7 +18,7 @@ namespace dualarm::sim {
 
 struct GraspSimOptions {
   std::string scenario = "grasp";  ///< grasp | setpoints | tilt | sinusoid
-  hostsim::ObjectParams object{};
+  config::ObjectParams object{};
   bool compensation = true;        ///< load compensation (eq. 16) on or off
   std::vector<InjectedFault> faults;
   hostsim::GraspWorldParams world{};
@@ -67,15 +67,6 @@ struct GraspSimSummary {
 /// left sensor, robot-silent (the robot stops answering; lockstep only). Wire faults are not the
 /// world's (WireRig applies them).
 void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFault>& pending, double t_s);
-
-/// The grasp cycle's options for `object` in `world`, from `base`: the sensor frames and tool
-/// loads of the world, gravity and periods, load compensation on or off, the crush limit above
-/// what the grasp itself asks, the support and balance tolerances of a loose load, and (if
-/// `auto_squeeze_gain`) K_f capped by the object's stiffness at the set-point.
-[[nodiscard]] firmware::GraspCycleOptions grasp_cycle_options_for(const firmware::GraspCycleOptions& base, const hostsim::GraspWorld& world,
-                                                        const hostsim::ObjectParams& object,
-                                                        const hostsim::GraspWorldParams& params, bool compensation,
-                                                        bool auto_squeeze_gain);
 
 /// One target of the object's motion and how long it is held once reached [s].
 struct ObjectWaypoint {

@@ -13,7 +13,7 @@
 /// frame is rendered from one published scene, with the noise seeded by its sequence, so a run
 /// is bit-identical whatever the threads' timing.
 #include <dualarm/firmware/locate_cycle.hpp>
-#include <dualarm/hostsim/objects.hpp>
+#include <dualarm/config/object.hpp>
 #include <dualarm/hostsim/simulated_camera.hpp>
 
 #include <array>
@@ -31,7 +31,7 @@ namespace dualarm::sim {
 
 /// A random placement in the documented reachable range around the default: +-6 cm along x_B,
 /// +-2 cm along y_B, +-5 cm along z_B, yaw +-15 deg about z_B (upright on a table).
-[[nodiscard]] control::Transform random_placement(const control::DualArmModel& model, const hostsim::ObjectParams& object,
+[[nodiscard]] control::Transform random_placement(const control::DualArmModel& model, const config::ObjectParams& object,
                                                   std::uint64_t seed);
 
 /// One sample of both tools' pose errors against the desired poses from the TRUE object (plots).
@@ -42,7 +42,7 @@ struct LocateTraceSample {
 };
 
 struct LocateSimOptions {
-  hostsim::ObjectParams object{};
+  config::ObjectParams object{};
   control::TagLayout layout{};
   std::optional<control::Transform> X_BO;  ///< placement; default_placement() if unset
   double back_m = 0.12;                    ///< observation pose: pads this far out of home [m]

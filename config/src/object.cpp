@@ -1,25 +1,22 @@
-#include <dualarm/hostsim/objects.hpp>
+#include <dualarm/config/object.hpp>
 
-#include "yaml_fields.hpp"
+#include <dualarm/config/yaml_fields.hpp>
 
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
 #include <utility>
 
-namespace dualarm::hostsim {
+namespace dualarm::config {
 
 using control::ConfigError;
 using control::Matrix3d;
@@ -404,31 +401,17 @@ bool operator==(const ObjectParams& a, const ObjectParams& b) noexcept {
 
 namespace {
 
-std::string format_number(double v) {
-  if (v == 0.0) v = 0.0;  // never "-0"
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return {buf, r.ptr};
-}
-
-std::string format_vector(const Vector3d& v) {
-  std::string s = "[";
-  s.append(format_number(v.x())).append(", ").append(format_number(v.y())).append(", ");
-  s.append(format_number(v.z())).append("]");
-  return s;
-}
-
-// The YAML field reader shared with the other hostsim files (yaml_fields.hpp).
-using detail::child;
-using detail::element;
-using detail::Keys;
-using detail::parse_double;
-using detail::Parser;
+// The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
+using yaml::child;
+using yaml::element;
+using yaml::format_number;
+using yaml::format_vector;
+using yaml::Parser;
 
 }  // namespace
 
 ObjectParams parse_object_yaml(const std::string& text, const std::string& file_name_for_errors) {
-  Parser ps(file_name_for_errors);
+  const Parser ps(file_name_for_errors);
   const YAML::Node root = ps.load(text);
   if (!root.IsMap()) ps.fail("", "the top level must be a mapping");
   ps.expect_map(root, "",
@@ -513,15 +496,7 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
 }
 
 ObjectParams load_object_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    std::string what = path;
-    what.append(": cannot read the file");
-    throw std::runtime_error(what);
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_object_yaml(ss.str(), path);
+  return parse_object_yaml(yaml::read_file(path), path);
 }
 
 std::string object_to_yaml(const ObjectParams& p) {
@@ -573,4 +548,4 @@ std::string object_to_yaml(const ObjectParams& p) {
   return s;
 }
 
-}  // namespace dualarm::hostsim
+}  // namespace dualarm::config

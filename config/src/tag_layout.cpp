@@ -1,21 +1,18 @@
 // Tag layouts: the built-ins and the file format (tag_layout.hpp, docs/vision.md).
-#include <dualarm/hostsim/tag_layout.hpp>
+#include <dualarm/config/tag_layout.hpp>
 
-#include "yaml_fields.hpp"
+#include <dualarm/config/yaml_fields.hpp>
 
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
-#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
 
-namespace dualarm::hostsim {
+namespace dualarm::config {
 
 using control::TagLayout;
 using control::TagPlane;
@@ -25,64 +22,33 @@ using control::Vector3d;
 
 namespace {
 
-using detail::child;
-using detail::element;
+// The YAML field reader of every dualarm file format (config/yaml_fields.hpp).
+using yaml::child;
+using yaml::element;
+using yaml::format_number;
+using yaml::format_vector;
+using yaml::format_vector2;
+using yaml::Parser;
 
 // The printed tag with its white margin: for tag36h11 the margin is one cell of the 8 across the
 // black square, so the printed square is 10/8 of the tag size.
 constexpr double kPrintedOverTagSize = 10.0 / 8.0;
 
-std::string fmt(double v) {
-  if (v == 0.0) v = 0.0;
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return {buf, r.ptr};
+// {id, size_m, center_m, yaw_deg}: a tag on its plane.
+TagSpec tag(const Parser& ps, const YAML::Node& node, const std::string& path) {
+  ps.expect_map(node, path, {"id", "size_m", "center_m", "yaw_deg"});
+  TagSpec t;
+  t.id = ps.whole_number(ps.require(node, path, "id"), child(path, "id"));
+  t.size_m = ps.number(ps.require(node, path, "size_m"), child(path, "size_m"));
+  t.p_PG_P = ps.vector2(ps.require(node, path, "center_m"), child(path, "center_m"));
+  if (node["yaw_deg"]) t.yaw_rad = ps.number(node["yaw_deg"], child(path, "yaw_deg")) * M_PI / 180.0;
+  return t;
 }
-
-std::string fmt3(const Vector3d& v) {
-  std::string s = "[";
-  s.append(fmt(v.x())).append(", ").append(fmt(v.y())).append(", ").append(fmt(v.z())).append("]");
-  return s;
-}
-
-std::string fmt2(const Eigen::Vector2d& v) {
-  std::string s = "[";
-  s.append(fmt(v.x())).append(", ").append(fmt(v.y())).append("]");
-  return s;
-}
-
-// The hostsim YAML field reader (yaml_fields.hpp), plus what tag layouts add: integers written
-// as numbers, 2-vectors, tags.
-class Parser : public detail::Parser {
- public:
-  using detail::Parser::Parser;
-
-  int integer(const YAML::Node& node, const std::string& field) const {
-    const double v = number(node, field);
-    if (v != std::floor(v) || std::abs(v) > 1e9) fail(field, "expected an integer", node.Mark());
-    return static_cast<int>(v);
-  }
-
-  Eigen::Vector2d vec2(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsSequence() || node.size() != 2) fail(field, "expected 2 numbers", node.Mark());
-    return {number(node[0], element(field, 0)), number(node[1], element(field, 1))};
-  }
-
-  TagSpec tag(const YAML::Node& node, const std::string& path) const {
-    expect_map(node, path, {"id", "size_m", "center_m", "yaw_deg"});
-    TagSpec t;
-    t.id = integer(require(node, path, "id"), child(path, "id"));
-    t.size_m = number(require(node, path, "size_m"), child(path, "size_m"));
-    t.p_PG_P = vec2(require(node, path, "center_m"), child(path, "center_m"));
-    if (node["yaw_deg"]) t.yaw_rad = number(node["yaw_deg"], child(path, "yaw_deg")) * M_PI / 180.0;
-    return t;
-  }
-};
 
 std::string tag_to_yaml(const TagSpec& t) {
   std::string s = "{id: ";
-  s.append(std::to_string(t.id)).append(", size_m: ").append(fmt(t.size_m)).append(", center_m: ").append(fmt2(t.p_PG_P));
-  if (t.yaw_rad != 0.0) s.append(", yaw_deg: ").append(fmt(t.yaw_rad * 180.0 / M_PI));
+  s.append(std::to_string(t.id)).append(", size_m: ").append(format_number(t.size_m)).append(", center_m: ").append(format_vector2(t.p_PG_P));
+  if (t.yaw_rad != 0.0) s.append(", yaw_deg: ").append(format_number(t.yaw_rad * 180.0 / M_PI));
   s.append("}");
   return s;
 }
@@ -169,7 +135,7 @@ std::optional<control::ConfigError> validate(const TagLayout& layout) {
 }
 
 TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file_name_for_errors) {
-  Parser ps(file_name_for_errors);
+  const Parser ps(file_name_for_errors);
   const YAML::Node root = ps.load(text);
   if (!root.IsMap()) ps.fail("", "not a tag-layout file (expected a mapping)");
   ps.expect_map(root, "", {"object", "family", "planes"});
@@ -198,13 +164,13 @@ TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file
     if (up.norm() < 1e-6 || up.normalized().cross(normal).norm() < 1e-3)
       ps.fail(child(base, "up"), "must not be zero or parallel to the normal");
     p.X_OP = plane_frame(origin, normal, up);
-    p.half_extent_m = ps.vec2(ps.require(n, base, "half_extent_m"), child(base, "half_extent_m"));
+    p.half_extent_m = ps.vector2(ps.require(n, base, "half_extent_m"), child(base, "half_extent_m"));
     if (n["albedo"]) p.albedo = ps.number(n["albedo"], child(base, "albedo"));
-    p.target = ps.tag(ps.require(n, base, "target"), child(base, "target"));
+    p.target = tag(ps, ps.require(n, base, "target"), child(base, "target"));
     if (n["support"]) {
       const YAML::Node s = n["support"];
       if (!s.IsSequence()) ps.fail(child(base, "support"), "expected a list of tags", s.Mark());
-      for (std::size_t k = 0; k < s.size(); ++k) p.support.push_back(ps.tag(s[k], element(child(base, "support"), k)));
+      for (std::size_t k = 0; k < s.size(); ++k) p.support.push_back(tag(ps, s[k], element(child(base, "support"), k)));
     }
     layout.planes.push_back(p);
   }
@@ -213,11 +179,7 @@ TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file
 }
 
 TagLayout load_tag_layout_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_tag_layout_yaml(ss.str(), path);
+  return parse_tag_layout_yaml(yaml::read_file(path), path);
 }
 
 std::string tag_layout_to_yaml(const TagLayout& layout) {
@@ -231,11 +193,11 @@ std::string tag_layout_to_yaml(const TagLayout& layout) {
   for (const TagPlane& p : layout.planes) {
     s.append("  - name: ").append(p.name).append("\n");
     s.append("    contact: ").append(p.contact == 0 ? "left" : p.contact == 1 ? "right" : "none").append("\n");
-    s.append("    origin_m: ").append(fmt3(p.X_OP.p)).append("\n");
-    s.append("    normal: ").append(fmt3(p.X_OP.R.col(2))).append("\n");
-    s.append("    up: ").append(fmt3(p.X_OP.R.col(1))).append("\n");
-    s.append("    half_extent_m: ").append(fmt2(p.half_extent_m)).append("\n");
-    s.append("    albedo: ").append(fmt(p.albedo)).append("\n");
+    s.append("    origin_m: ").append(format_vector(p.X_OP.p)).append("\n");
+    s.append("    normal: ").append(format_vector(p.X_OP.R.col(2))).append("\n");
+    s.append("    up: ").append(format_vector(p.X_OP.R.col(1))).append("\n");
+    s.append("    half_extent_m: ").append(format_vector2(p.half_extent_m)).append("\n");
+    s.append("    albedo: ").append(format_number(p.albedo)).append("\n");
     s.append("    target: ").append(tag_to_yaml(p.target)).append("\n");
     s.append("    support:\n");
     for (const TagSpec& t : p.support) s.append("      - ").append(tag_to_yaml(t)).append("\n");
@@ -243,4 +205,4 @@ std::string tag_layout_to_yaml(const TagLayout& layout) {
   return s;
 }
 
-}  // namespace dualarm::hostsim
+}  // namespace dualarm::config
