@@ -79,7 +79,7 @@ void parse_teleop(const Parser& p, const YAML::Node& n, vision::TeleopParams& t)
 
 RunConfig parse_run_config(const std::string& text, const std::string& file_name, const std::string& base_dir) {
   const Parser p(file_name, base_dir);
-  const YAML::Node root = p.load(text);
+  YAML::Node root = p.load(text);  // not const: root["absent"] must stay a usable (undefined) node
   if (!root.IsMap()) p.fail("", "expected a mapping of sections (robot, ft, cameras, ...)");
   p.expect_optional_map(root, "", {"robot", "ft", "cameras", "skeleton", "object", "realtime", "log", "supervisor", "teleop"});
   for (const char* required : {"robot", "ft", "cameras", "skeleton", "object"})
