@@ -46,7 +46,6 @@ set(DUALARM_FULL_TESTS
   JitterLoad.IdleThenLoadedSideBySide
   JitterLoad.StressNgIsStartedStoppedAndAnEarlyExitIsAnError
   JitterLoad.TheCommandLineRefusesBadLoadsAndRunsBesideAFakeStressNg
-  Locate.RepeatsBitForBit
   Locate.SearchFindsPlanesOutOfViewFromTheObservationPose
   Locate.TheLargeBallsHardestPlacementsAlignWithTheTwoPlaneEstimate
   Locate.UsesTheRobotConfigsCameraIntrinsics

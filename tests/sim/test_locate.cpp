@@ -49,7 +49,7 @@ class LocateEveryObject : public ::testing::TestWithParam<std::string> {};
 TEST_P(LocateEveryObject, AlignsAtRandomReachablePlacements) {
 #if defined(DUALARM_SANITIZE)
   // Under ASan + UBSan the instrumented renderer makes one locate run take minutes: the sanitizer
-  // suite checks memory safety on one object (and Locate.RepeatsBitForBit); the Release suite runs
+  // suite checks memory safety on one object (and the pinned locate hash, determinism.PinnedScenarioHashes); the Release suite runs
   // every object. Keeps the whole CI run well under its 30 minutes.
   if (GetParam() != "cardboard_box") GTEST_SKIP() << "under the sanitizers only the cardboard box runs (every object runs in Release)";
 #endif
@@ -157,27 +157,6 @@ TEST(Locate, SearchFindsPlanesOutOfViewFromTheObservationPose) {
     std::printf("[ info     ] search: object at (%.2f, %.2f, %.2f) m, aligned after %.2f s, %u search legs\n", d.x(),
                 d.y(), d.z(), s.aligned_after_s, s.search_legs);
   }
-}
-
-TEST(Locate, RepeatsBitForBit) {
-#if defined(DUALARM_SANITIZE)
-  GTEST_SKIP() << "Release only (CI time): determinism is a property of the build that ships";
-#endif
-  const control::DualArmModel model(control::sda10_params());
-  // 1.5 s of simulated time (44 frame pairs through the pipeline threads) is enough to compare.
-  const LocateSimSummary a = run(model, "cardboard_box", 7, 1.5);
-  const LocateSimSummary b = run(model, "cardboard_box", 7, 1.5);
-  EXPECT_GT(a.measurements, 10U);
-  EXPECT_EQ(a.status, b.status);
-  EXPECT_EQ(a.cycles, b.cycles);
-  EXPECT_EQ(a.aligned_after_s, b.aligned_after_s);
-  EXPECT_EQ(a.measurements, b.measurements);
-  for (std::size_t i = 0; i < 2; ++i) {
-    EXPECT_EQ(a.arms[i].pos_err_m, b.arms[i].pos_err_m);
-    EXPECT_EQ(a.arms[i].rot_err_rad, b.arms[i].rot_err_rad);
-    EXPECT_EQ(a.arms[i].p_BT, b.arms[i].p_BT);
-  }
-  EXPECT_EQ(a.estimate_err_m, b.estimate_err_m);
 }
 
 TEST(Locate, RandomPlacementsStayInTheirRange) {

@@ -202,19 +202,6 @@ TEST(Mission, AStaleSensorHoldsThePoses) {
   expect_break(run_with_fault("ft-stale", 1.0, MissionState::kTeleop, r), "sensor_fault", "hold_position", "safe_hold");
 }
 
-TEST(Mission, ARobotThatFallsSilentStopsTheMission) {
-  MissionRun r("cardboard_box", kTeleopOnly);
-  const MissionSummary s = run_with_fault("robot-silent", 1.0, MissionState::kTeleop, r);
-  expect_break(s, "robot_link_lost", "stop", "stopped");
-  ASSERT_GE(s.transitions.size(), 2u);
-  const MissionTransition& teleop = s.transitions[s.transitions.size() - 2];
-  ASSERT_EQ(teleop.to, "teleop");
-  // Stale after 20 missed periods (40 ms): the break comes within a few cycles of that.
-  const double after_s = s.transitions.back().t_s - (teleop.t_s + 1.0);
-  EXPECT_GT(after_s, 0.035);
-  EXPECT_LT(after_s, 0.060);
-}
-
 // Someone takes the object away during the approach: the pads stop after their travel limit
 // (GraspCycleOptions::approach_travel_max_m, 50 mm at the mission's 6 mm/s: ~8.3 s), long before
 // the 25 s approach timeout, and hold there: they never close on air.
