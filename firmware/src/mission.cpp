@@ -66,6 +66,11 @@ MissionCycle::MissionCycle(const control::DualArmModel& model, control::RobotLin
       sup_(params.supervisor),
       teleop_(params.teleop) {
   if (!(dt_ > 0.0)) throw std::invalid_argument("mission: the cycle period must be > 0");
+  if (p_.X_BO_known) {
+    LocateSearch no_search;
+    no_search.enabled = false;  // the pose is known: the arms hold until the approach
+    locate_.set_search(no_search);
+  }
 }
 
 bool MissionCycle::initialize() {
@@ -100,7 +105,7 @@ void MissionCycle::enter(MissionState s, const control::SupervisorOutput& out) n
     case MissionState::kApproach:
       grasp_.start();  // the robot where locate left it: nothing is handed over, the core is shared
       grasp_active_ = true;
-      X_cmd_ = locate_.filter().estimate();
+      X_cmd_ = p_.X_BO_known ? *p_.X_BO_known : locate_.filter().estimate();
       grasp_.start_approach(X_cmd_);
       break;
     case MissionState::kSqueeze: X_cmd_ = X_goal_ = grasp_.object_target(); break;
@@ -184,7 +189,10 @@ MissionStep MissionCycle::step(const CycleClock& clock, vision::ResultQueue& lef
     locate_.annotate(cycles_, static_cast<std::uint8_t>(s));
     ms.locate = locate_.step(clock, left, right, log_compute_time);
     cycle_fault_input(ms.locate.fault, in);
-    if (locate_.filter().valid()) {
+    if (p_.X_BO_known) {
+      // Nothing to locate: hold (no vision reaches the queues), then approach the known pose.
+      in.aligned = t - sup_.entered_s() >= p_.known_object_wait_s;
+    } else if (locate_.filter().valid()) {
       const control::TaskTarget target = control::desired_tool_poses(locate_.filter().estimate(), object_, servo_.standoff_m);
       bool within = true;
       for (Arm arm : kArms) {

@@ -1,5 +1,6 @@
 #include <dualarm/firmware/mission_factory.hpp>
 
+#include <dualarm/config/tag_layout.hpp>
 #include <dualarm/firmware/locate_cycle.hpp>
 
 #include <algorithm>
@@ -43,6 +44,15 @@ GraspCycleOptions grasp_cycle_options(const GraspCycleOptions& base, const confi
   return copt;
 }
 
+namespace {
+
+const control::TagLayout& default_layout_storage(const config::ObjectParams& object, Mission& m) {
+  m.layout = config::default_tag_layout(object);
+  return m.layout;
+}
+
+}  // namespace
+
 Mission make_mission(const control::DualArmModel& model, const config::ObjectParams& object,
                      const control::TagLayout& layout, const MissionOptions& o, const MissionDevices& devices,
                      TelemetryRing* ring) {
@@ -58,8 +68,12 @@ Mission make_mission(const control::DualArmModel& model, const config::ObjectPar
   m.params.X_BO_home = X_default;
   m.params.X_BO_home.p.z() += m.params.lift_m;
   m.params.table_z_m = o.table_z_m.value_or(X_default.p.z());
-  m.servo_object = servo_object(model, object, layout);
-  m.cycle = std::make_unique<MissionCycle>(model, *devices.robot, *devices.ft, layout, m.servo_object, o.servo, m.grasp,
+  // An object whose pose is known needs no tags: without a layout it gets the default one (the
+  // locate phase, which would read it, is skipped).
+  const control::TagLayout& tags =
+      layout.planes.empty() && o.mission.X_BO_known ? default_layout_storage(object, m) : layout;
+  m.servo_object = servo_object(model, object, tags);
+  m.cycle = std::make_unique<MissionCycle>(model, *devices.robot, *devices.ft, tags, m.servo_object, o.servo, m.grasp,
                                            devices.cameras, m.params, ring, o.gate);
   return m;
 }

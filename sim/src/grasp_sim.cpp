@@ -31,24 +31,21 @@ Transform rotated(const Transform& X, const Vector3d& axis_B, double angle_rad, 
   return Transform{Eigen::AngleAxisd(angle_rad, axis_B).toRotationMatrix() * X.R, X.p + shift_B};
 }
 
-struct Waypoint {
-  Transform X_BO;
-  double hold_s;
-};
+constexpr double kSinusoidDurationS = 45.0;
 
 // The motion after lift, per scenario (targets of the object frame in B).
-std::vector<Waypoint> motion_plan(const std::string& scenario, const Transform& X_lift) {
+std::vector<ObjectWaypoint> motion_plan(const std::string& scenario, const Transform& X_lift) {
   const Vector3d ex = Vector3d::UnitX();
-  std::vector<Waypoint> w;
+  std::vector<ObjectWaypoint> w;
   if (scenario == "grasp") {
     w.push_back({X_lift, 2.0});
   } else if (scenario == "setpoints") {  // Fig. 19
-    for (const ObjectWaypoint& p : setpoints_waypoints(X_lift)) w.push_back({p.X_BO, p.hold_s});
+    w = setpoints_waypoints(X_lift);
   } else if (scenario == "tilt") {  // Fig. 21: one sensor ends up carrying most of the weight
     w = {{rotated(X_lift, ex, deg(35.0), Vector3d::Zero()), 3.0},
          {rotated(X_lift, ex, deg(60.0), Vector3d::Zero()), 12.0}};
-  } else if (scenario == "sinusoid") {  // Fig. 22: filled in by the sinusoid law below
-    w = {{X_lift, 45.0}};
+  } else if (scenario == "sinusoid") {  // Fig. 22: the sinusoid law of run_grasp_sim
+    w = {{X_lift, kSinusoidDurationS}};
   } else {
     throw std::invalid_argument("--scenario '" + scenario + "': one of grasp, setpoints, tilt, sinusoid");
   }
@@ -100,7 +97,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   GraspSimSummary s;
   s.scenario = o.scenario;
   s.object = o.object.name;
-  const std::vector<Waypoint> probe = motion_plan(o.scenario, Transform{});  // validates the name
+  const std::vector<ObjectWaypoint> probe = motion_plan(o.scenario, Transform{});  // validates the name
   (void)probe;
 
   // Place the object between the pads at home: its left contact a gap in front of the left pad.
@@ -146,48 +143,55 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
       truth.write(world.physics().X_BO());
     });
   }
-  // The grasp's options by the rule every mission uses (mission_factory.hpp), with the world's
-  // sensor mounts and gravity.
-  std::array<FtMount, control::kNumArms> mounts{};
-  for (Arm arm : kArms) mounts[static_cast<std::size_t>(control::arm_index(arm))] = {world.X_FS(arm), world.tool_load(arm)};
-  config::GraspSettings settings;
-  settings.g_B = o.world.physics.gravity_B;
-  settings.auto_squeeze_gain = o.auto_squeeze_gain;
-  GraspCycleOptions copt = grasp_cycle_options(o.cycle, o.object, mounts, settings, o.world.plant.period_s, o.compensation);
-  if (o.wire) copt.cycle.stale_cycles_max = static_cast<int>(o.wire_options.loss_cycles);
+  // The mission, from the one factory (as `dualarm run` and the whole scenario build it): its
+  // grasp sequence (approach, squeeze, lift, home) is the one every scenario runs. The object's
+  // pose is known (the pads start facing its contacts, gap_m out), so locate is skipped; after
+  // the lift the scenario's motion runs from the home pose, where the lift ends.
+  MissionOptions mo;
+  mo.grasp = o.cycle;
+  mo.settings.g_B = o.world.physics.gravity_B;
+  mo.settings.auto_squeeze_gain = o.auto_squeeze_gain;
+  mo.compensation = o.compensation;
+  mo.period_s = o.world.plant.period_s;
+  mo.stale_cycles_max = o.wire ? static_cast<int>(o.wire_options.loss_cycles) : o.cycle.cycle.stale_cycles_max;
+  mo.approach_speed_min_m_s = 0.0;  // the pads start 15 mm out: the grasp's own 4 mm/s
+  mo.mission.X_BO_known = X_BO0;
+  mo.table_z_m = X_BO0.p.z();
+  MissionDevices devices;
+  devices.robot = rig ? &rig->link() : static_cast<control::RobotLink*>(&world);
+  devices.ft = rig ? &rig->ft() : static_cast<control::FtSource*>(&world);
+  for (Arm arm : kArms) devices.ft_mounts[static_cast<std::size_t>(control::arm_index(arm))] = {world.X_FS(arm), world.tool_load(arm)};
+  devices.cameras = {model.camera_intrinsics(Arm::kLeft), model.camera_intrinsics(Arm::kRight)};
 
   auto ring = std::make_unique<TelemetryRing>();
   std::unique_ptr<TelemetryLogger> logger;
   if (!o.log_path.empty()) logger = std::make_unique<TelemetryLogger>(*ring, o.log_path);
-  control::RobotLink& link = rig ? rig->link() : static_cast<control::RobotLink&>(world);
-  control::FtSource& ft = rig ? rig->ft() : static_cast<control::FtSource&>(world);
-  CycleCore core(model, link, copt.cycle.stale_cycles_max, logger ? ring.get() : nullptr);
-  GraspCycle cycle(core, ft, copt);
+  Mission mission = make_mission(model, o.object, control::TagLayout{}, mo, devices, logger ? ring.get() : nullptr);
+  MissionCycle& cycle = *mission.cycle;
   const auto start = [&] {
-    if (!core.initialize()) throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
-    cycle.start();
+    if (!cycle.initialize()) throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
   };
   if (!rig) start();
 
   const double dt = o.world.plant.period_s;
   const double t_max = 90.0;
-  std::vector<Waypoint> plan;
-  std::size_t wp = 0;
-  double wp_since = -1.0, settle_since = -1.0, latch_at = -1.0, next_progress = 1.0;
-  double sq_sum = 0.0, sq_max = 0.0, stop_at = -1.0;
-  bool timed_out = false;
+  ObjectPlan plan(motion_plan(o.scenario, mission.params.X_BO_home));
+  double next_progress = 1.0, sq_sum = 0.0, sq_max = 0.0, stop_at = -1.0, ready_at = -1.0;
   std::uint64_t sq_n = 0;
-  bool measuring = false;
-  Transform X_lift{}, X_sin0{};
-  enum class Stage { kWait, kApproach, kSqueeze, kLift, kMotion, kDone } stage = Stage::kWait;
+  bool done = false;
   const double first_fault_t = o.faults.empty() ? -1.0 : o.faults.front().t_s;
+  std::array<vision::ResultQueue, control::kNumArms> no_vision;
+  vision::OperatorQueue no_operator;
 
+  auto realtime_timing_stats = std::make_unique<TimingStats>();  // with --wire: the runner's
+  TimingStats& realtime_timing = *realtime_timing_stats;
   const auto wall0 = std::chrono::steady_clock::now();
   Transform X_BO_truth = world.physics().X_BO();
   std::uint64_t n0 = 0;  // with --wire: the simulator's tick when the loop starts
   double cycle_fault_t = -1.0;
-  // One cycle of the scenario: the world's faults (lockstep), the script, the grasp cycle, the
-  // statistics. @return false when the scenario is over.
+  using control::MissionState;
+  // One cycle of the scenario: the world's faults (lockstep), the mission, the motion after the
+  // lift, the statistics. @return false when the scenario is over.
   const auto scenario_cycle = [&](const CycleClock& runner_clock) {
     CycleClock clock = runner_clock;
     clock.period_us = dt * 1e6;
@@ -202,99 +206,58 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
       apply_world_faults(pending, t);  // the world, not the controller, is changed
       X_BO_truth = world.physics().X_BO();
     }
-    // The scenario script.
-    switch (stage) {
-      case Stage::kWait:
-        if (t >= 0.2) {
-          cycle.start_approach(X_BO0);
-          stage = Stage::kApproach;
-        }
-        break;
-      case Stage::kApproach:
-        if (cycle.phase() == GraspPhase::kGrasp) {
-          s.grasped = true;
-          s.t_grasp_s = t;
-          stage = Stage::kSqueeze;
-        } else if (t > 25.0) {
-          stage = Stage::kDone;  // never touched: reported below
-        }
-        break;
-      default:
-        break;
-    }
     clock.t_s = t;
+    clock.t_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
     cycle.set_truth(X_BO_truth);
-    const GraspCycleResult r = cycle.step(clock, rig != nullptr);
-
-    if (stage == Stage::kSqueeze) {
-      const bool ok = std::abs(r.squeeze.e_L_n) < 1.0 && std::abs(r.squeeze.e_R_n) < 1.0;
-      settle_since = ok ? (settle_since < 0.0 ? t : settle_since) : -1.0;
-      if ((settle_since >= 0.0 && t - settle_since >= 0.3) || t - s.t_grasp_s > 4.0) {
-        X_lift = cycle.object_estimate();
-        X_lift.p.z() += 0.10;
-        cycle.set_object_target(X_lift);
-        s.t_lift_s = t;
-        stage = Stage::kLift;
-      }
-    } else if (stage == Stage::kLift) {
-      if (!s.lifted && cycle.object_estimate().p.z() > X_lift.p.z() - 0.08) {
-        cycle.set_lifted(true);
-        s.lifted = true;
-      }
-      if (r.object_position_error_m < 0.003 && latch_at < 0.0) latch_at = t + 0.3;
-      if (latch_at >= 0.0 && t >= latch_at) {
-        cycle.latch_weight();
-        measuring = true;
-        plan = motion_plan(o.scenario, X_lift);
-        wp = 0;
-        wp_since = -1.0;
-        X_sin0 = X_lift;
-        cycle.set_object_target(plan[0].X_BO);
-        stage = Stage::kMotion;
-      }
-    } else if (stage == Stage::kMotion) {
-      if (o.scenario == "sinusoid") {  // tilt back and forth: the loose ball runs wall to wall
-        const double tau = t - latch_at;
+    // The state this cycle runs in (what its telemetry row carries as sup_state).
+    const MissionState state = cycle.supervisor().state();
+    const MissionStep ms = cycle.step(clock, no_vision[0], no_vision[1], no_operator, rig != nullptr);
+    if (state == MissionState::kSqueeze && !s.grasped) {
+      s.grasped = true;
+      s.t_grasp_s = t;
+    }
+    if (state == MissionState::kLift && s.t_lift_s < 0.0) s.t_lift_s = t;
+    if (state == MissionState::kHome) s.lifted = true;
+    // The motion after the lift, from the home pose, once the object is held there.
+    if (state == MissionState::kReady && !done) {
+      if (ready_at < 0.0) ready_at = t;
+      if (o.scenario == "sinusoid") {
         // Fig. 22: a slow sinusoid (the paper's impacts came about 22 s apart), here 15 degrees
         // about the forward axis with a 20 s period, so the ball rolls from wall to wall.
-        cycle.set_object_target(rotated(X_sin0, Vector3d::UnitX(), deg(15.0) * std::sin(2.0 * std::numbers::pi * tau / 20.0),
-                                        Vector3d::Zero()));
-        if (tau > plan[0].hold_s) stage = Stage::kDone;
+        const double tau = t - ready_at;
+        cycle.set_object_goal(rotated(mission.params.X_BO_home, Vector3d::UnitX(),
+                                      deg(15.0) * std::sin(2.0 * std::numbers::pi * tau / 20.0), Vector3d::Zero()));
+        done = tau > kSinusoidDurationS;
       } else {
-        const bool reached = r.object_position_error_m < 0.005 && r.object_rotation_error_rad < 0.01;
-        if (reached && wp_since < 0.0) wp_since = t;
-        if (wp_since >= 0.0 && t - wp_since >= plan[wp].hold_s) {
-          if (++wp >= plan.size()) {
-            stage = Stage::kDone;
-          } else {
-            cycle.set_object_target(plan[wp].X_BO);
-            wp_since = -1.0;
-          }
-        }
-        if (t - latch_at > 60.0) {
-          timed_out = true;
-          stage = Stage::kDone;
+        done = plan.update(cycle, t);
+        if (plan.timed_out()) {
+          s.faults.push_back({"target_not_reached", "", t, -1.0});
+          done = true;
         }
       }
+      s.completed = done && !plan.timed_out();
     }
-    if (measuring && stage != Stage::kDone) {
-      for (double e : {r.squeeze.e_L_n, r.squeeze.e_R_n}) {
+    // The squeeze error while carried (lift, home, the motion), as the whole scenario's summary
+    // and the report's window count it.
+    const bool carried = state == MissionState::kLift || state == MissionState::kHome || state == MissionState::kReady;
+    if (carried && ms.grasp.phase == GraspPhase::kGrasp && !done) {
+      for (double e : {ms.grasp.squeeze.e_L_n, ms.grasp.squeeze.e_R_n}) {
         sq_sum += e * e;
         sq_max = std::max(sq_max, std::abs(e));
         ++sq_n;
       }
     }
     if (o.progress != nullptr && t + 1e-9 >= next_progress) {
-      std::fprintf(o.progress, "[sim %s] t = %5.1f s  phase %-8s squeeze L %6.2f N R %6.2f N (set %5.1f / %5.1f)  object error %6.2f mm\n",
-                   o.scenario.c_str(), t, to_string(cycle.phase()), r.squeeze.f_L_n, r.squeeze.f_R_n,
-                   r.setpoints.f_L_n, r.setpoints.f_R_n, r.object_position_error_m * 1e3);
+      std::fprintf(o.progress, "[sim %s] t = %5.1f s  %-8s squeeze L %6.2f N R %6.2f N (set %5.1f / %5.1f)  object error %6.2f mm\n",
+                   o.scenario.c_str(), t, control::to_string(state), ms.grasp.squeeze.f_L_n, ms.grasp.squeeze.f_R_n,
+                   ms.grasp.setpoints.f_L_n, ms.grasp.setpoints.f_R_n, ms.grasp.object_position_error_m * 1e3);
       next_progress += 1.0;
     }
-    // Stop on a cycle fault at once, on a grasp fault 0.2 s later (so the log shows the aftermath).
-    if (r.grasp_fault && stop_at < 0.0) stop_at = t + 0.2;
-    if (r.base.fault != CycleFault::kNone && cycle_fault_t < 0.0) cycle_fault_t = t;
-    if (r.base.fault != CycleFault::kNone || (stop_at >= 0.0 && t >= stop_at)) return false;
-    return stage != Stage::kDone;
+    // A loop break ends the run 0.2 s later (so the log shows the aftermath).
+    if (ms.grasp.base.fault != CycleFault::kNone && cycle_fault_t < 0.0) cycle_fault_t = t;
+    if (cycle.supervisor().finished() && stop_at < 0.0) stop_at = t + 0.2;
+    if (stop_at >= 0.0 && t >= stop_at) return false;
+    return !done;
   };
   const auto max_cycles = static_cast<std::uint64_t>(t_max / dt);
   std::uint64_t n = 0;
@@ -311,7 +274,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
       RealtimeRunOptions ro;
       ro.period_s = dt;
       ro.max_cycles = max_cycles;
-      n = run_realtime(ro, core.timing(), [&](const CycleClock& c) { return scenario_cycle(c); });
+      n = run_realtime(ro, realtime_timing, [&](const CycleClock& c) { return scenario_cycle(c); });
     });
   } else {
     LockstepRunOptions lo;
@@ -325,7 +288,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     rig->stop();  // the world is ours again
     s.wire = true;
     s.wire_summary = rig->summary();
-    s.deadline_misses = core.timing().misses;
+    s.deadline_misses = realtime_timing.misses;
   }
   if (logger) {
     logger->stop();
@@ -334,38 +297,41 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   s.telemetry_dropped = cycle.telemetry_dropped();
   s.cycles = n;
   s.simulated_time_s = rig ? world.time_s() : static_cast<double>(n) * dt;
-  s.completed = stage == Stage::kDone && s.grasped && !timed_out;
-  if (timed_out) s.faults.push_back({"target_not_reached", "", s.simulated_time_s, -1.0});
-  s.cycle_fault = to_string(cycle.fault());
-  if (cycle.fault() != CycleFault::kNone)
-    s.faults.push_back({to_string(cycle.fault()), "", cycle_fault_t,
-                        first_fault_t >= 0.0 ? (cycle_fault_t - first_fault_t) * 1e3 : -1.0});
+  const GraspCycle& grasp = cycle.grasp();
   for (std::size_t i = 0; i < control::kNumGraspFaults; ++i) {
-    if (!cycle.grasp_faults().active[i]) continue;
+    if (!grasp.grasp_faults().active[i]) continue;
     DetectedFault f;
     f.code = control::to_string(static_cast<control::GraspFault>(i));
     if (static_cast<control::GraspFault>(i) == control::GraspFault::kSlip)
-      f.cause = control::to_string(cycle.grasp_faults().slip_cause);
+      f.cause = control::to_string(grasp.grasp_faults().slip_cause);
     if (static_cast<control::GraspFault>(i) == control::GraspFault::kCrush)
-      f.cause = control::to_string(cycle.grasp_faults().crush_cause);
-    f.t_s = cycle.grasp_faults().t_detected_s[i];
+      f.cause = control::to_string(grasp.grasp_faults().crush_cause);
+    f.t_s = grasp.grasp_faults().t_detected_s[i];
     if (first_fault_t >= 0.0) f.detected_after_ms = (f.t_s - first_fault_t) * 1e3;
     s.faults.push_back(f);
   }
-  if (!s.faults.empty() || cycle.fault() != CycleFault::kNone || !s.grasped || !s.completed) s.status = "fault";
+  s.cycle_fault = to_string(cycle.core().fault());
+  if (cycle.core().fault() != CycleFault::kNone)
+    s.faults.push_back({to_string(cycle.core().fault()), "", cycle_fault_t,
+                        first_fault_t >= 0.0 ? (cycle_fault_t - first_fault_t) * 1e3 : -1.0});
+  // A loop break the monitors did not raise (grasp_failed: nothing touched the pads).
+  const control::BreakCause cause = cycle.supervisor().cause();
+  if (cause == control::BreakCause::kGraspFailed || cause == control::BreakCause::kTargetNotReached)
+    s.faults.push_back({control::to_string(cause), "", s.simulated_time_s, -1.0});
+  if (!s.faults.empty() || !s.grasped || !s.completed) s.status = "fault";
   if (sq_n > 0) {
     s.squeeze_error_rms_n = std::sqrt(sq_sum / static_cast<double>(sq_n));
     s.squeeze_error_max_n = sq_max;
   }
   const Transform X_true = world.physics().X_BO();
-  const Transform& X_d = cycle.object_target();
+  const Transform& X_d = grasp.object_target();
   s.pose_error_final_m = (X_true.p - X_d.p).norm();
   s.pose_error_final_rad = control::rotation_angle_between(X_true.R, X_d.R);
   s.slip_m = world.physics().contact(Arm::kLeft).slip_distance_m + world.physics().contact(Arm::kRight).slip_distance_m;
-  s.weight_estimate_n = cycle.weight_estimate_n();
+  s.weight_estimate_n = grasp.weight_estimate_n();
   s.weight_true_n = world.physics().total_mass_kg() * o.world.physics.gravity_B.norm();
-  s.compute_p50_us = cycle.timing().compute.percentile_us(50.0);
-  s.compute_p99_us = cycle.timing().compute.percentile_us(99.0);
+  s.compute_p50_us = cycle.core().timing().compute.percentile_us(50.0);
+  s.compute_p99_us = cycle.core().timing().compute.percentile_us(99.0);
   return s;
 }
 

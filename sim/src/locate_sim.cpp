@@ -2,6 +2,7 @@
 #include <dualarm/sim/locate_sim.hpp>
 
 #include <dualarm/firmware/executive.hpp>
+#include <dualarm/firmware/mission_factory.hpp>
 #include <dualarm/firmware/runner.hpp>
 #include <dualarm/sim/delay_line.hpp>
 
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -24,6 +26,12 @@ using control::Transform;
 using control::Vector3d;
 
 namespace {
+
+// The locate scenario's robot has no wrist F/T sensors (nothing reads them before the approach).
+class NoForceSensors final : public control::FtSource {
+ public:
+  control::LinkStatus read(Arm, control::FtMeasurement&) noexcept override { return control::LinkStatus::kNoData; }
+};
 
 constexpr auto idx(Arm arm) noexcept { return static_cast<std::size_t>(control::arm_index(arm)); }
 
@@ -118,12 +126,24 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
     pp.idle_sleep_ns = 200'000;
     pipelines[idx(arm)] = std::make_unique<vision::CameraPipeline>(*cameras[idx(arm)], o.layout, pp);
   }
-  control::TaskControlParams cp;
-  cp.period_s = plant.period_s;
-  CycleCore core(model, robot, CycleOptions{}.stale_cycles_max, nullptr);
-  LocateCycle cycle(core, o.layout, object, o.servo, cp, K, o.gate);
-  if (!core.initialize()) throw std::runtime_error("locate: no valid measurement from the simulated robot");
-  cycle.start();
+  // The mission, from the one factory, run in its locate state only: the scenario ends at the
+  // alignment against the TRUE object (below), so the mission's own alignment rule never fires
+  // and its locate timeout lies past the run. No F/T sensors: the locate phase reads none.
+  NoForceSensors no_ft;
+  MissionOptions mo;
+  mo.servo = o.servo;
+  mo.gate = o.gate;
+  mo.period_s = plant.period_s;
+  mo.mission.align_settle_s = std::numeric_limits<double>::infinity();
+  mo.mission.supervisor.locate_timeout_s = o.max_time_s + 1.0;
+  MissionDevices devices;
+  devices.robot = &robot;
+  devices.ft = &no_ft;
+  devices.cameras = K;
+  Mission mission = make_mission(model, o.object, o.layout, mo, devices, nullptr);
+  if (!mission.cycle->initialize()) throw std::runtime_error("locate: no valid measurement from the simulated robot");
+  const LocateCycle& cycle = mission.cycle->locate();
+  vision::OperatorQueue no_operator;
   std::array<vision::ResultQueue, control::kNumArms> to_cycle;
   std::array<DelayLine<vision::VisionResult, 16, &vision::VisionResult::t_capture_ns>, control::kNumArms> delay;
   const auto latency_ns = static_cast<std::int64_t>(std::llround(o.latency_s * 1e9));
@@ -164,7 +184,7 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
       wait_s_sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     }
     for (Arm arm : kArms) delay[idx(arm)].deliver(t_ns, latency_ns, to_cycle[idx(arm)]);
-    const LocateCycleResult res = cycle.step(clock, to_cycle[0], to_cycle[1], false);
+    const LocateCycleResult res = mission.cycle->step(clock, to_cycle[0], to_cycle[1], no_operator, false).locate;
     if (res.fault != CycleFault::kNone) {
       s.status = "fault";
       s.fault = res.fault == CycleFault::kControl ? "control" : to_string(res.fault);

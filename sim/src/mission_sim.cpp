@@ -163,9 +163,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   control::SkeletonFrame frame;
 
   double fault_t0 = o.faults_from == MissionState::kLocate ? 0.0 : -1.0;
-  const std::vector<ObjectWaypoint> pick_plan = o.pick ? setpoints_waypoints(mp.X_BO_home) : std::vector<ObjectWaypoint>{};
-  std::size_t next_wp = 0;
-  double wp_since = -1.0;
+  ObjectPlan pick_plan(o.pick ? setpoints_waypoints(mp.X_BO_home) : std::vector<ObjectWaypoint>{});
   bool plan_done = false;
   LockstepRunOptions lo;
   lo.period_s = dt;
@@ -277,20 +275,15 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     }
     // The pick plan: each waypoint from home, held once reached.
     if (!pick_plan.empty() && now == MissionState::kReady && !plan_done) {
-      if (wp_since < 0.0 && next_wp < pick_plan.size()) {
-        cycle->set_object_goal(pick_plan[next_wp].X_BO);
-        wp_since = 0.0;
-      } else if (wp_since == 0.0 && cycle->at_goal()) {
-        wp_since = t;
-      } else if (wp_since > 0.0 && t - wp_since >= pick_plan[next_wp].hold_s) {
-        wp_since = -1.0;
-        if (++next_wp == pick_plan.size()) {
-          plan_done = true;
-          end_at = t;
-          if (o.progress != nullptr) std::fprintf(o.progress, "[sim] t = %6.2f s  pick: every waypoint reached and held\n", t);
-        } else if (o.progress != nullptr) {
-          std::fprintf(o.progress, "[sim] t = %6.2f s  pick: waypoint %zu of %zu\n", t, next_wp + 1, pick_plan.size());
-        }
+      const std::size_t before = pick_plan.next();
+      plan_done = pick_plan.update(*cycle, t);
+      if (plan_done) {
+        end_at = t;
+        if (o.progress != nullptr)
+          std::fprintf(o.progress, "[sim] t = %6.2f s  pick: %s\n", t,
+                       pick_plan.timed_out() ? "a waypoint was not reached within 60 s" : "every waypoint reached and held");
+      } else if (pick_plan.next() != before && o.progress != nullptr) {
+        std::fprintf(o.progress, "[sim] t = %6.2f s  pick: waypoint %zu of %zu\n", t, pick_plan.next() + 1, pick_plan.size());
       }
     }
     if (cycle->supervisor().finished() && end_at < 0.0) end_at = t + o.linger_s;
@@ -315,7 +308,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   s.cause = control::to_string(sup.cause());
   s.reaction = control::to_string(sup.reaction());
   s.time_in_state_s = sup.time_in_state_s();
-  s.status = sup.state() == MissionState::kExit || plan_done ? "completed"
+  s.status = sup.state() == MissionState::kExit || (plan_done && !pick_plan.timed_out()) ? "completed"
              : (sup.state() == MissionState::kSafeHold || sup.state() == MissionState::kStopped) ? "loop_break"
                                                                                                 : "incomplete";
   s.gestures_ignored = sup.ignored_events();

@@ -17,6 +17,7 @@
 #include <dualarm/vision/teleop.hpp>
 
 #include <cstdint>
+#include <optional>
 
 namespace dualarm::firmware {
 
@@ -40,6 +41,11 @@ struct MissionParams {
   control::Transform X_BO_home{};
   /// Where the object is set down before the pads open (its height on the table) [m]
   double table_z_m = 0.0;
+  /// The object's pose when it is known without vision (a fixture; the grasp scenarios, whose pads
+  /// start facing the contacts): locate is then skipped. The arms hold for known_object_wait_s,
+  /// then the approach starts towards this pose.
+  std::optional<control::Transform> X_BO_known;
+  double known_object_wait_s = 0.2;  ///< [s]
 };
 
 /// Per-cycle result, for the runner's logic and statistics.

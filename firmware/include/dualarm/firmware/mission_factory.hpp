@@ -71,13 +71,15 @@ struct MissionOptions {
 
 /// A built mission: the cycle and what it was built with (for summaries and tests).
 struct Mission {
+  control::TagLayout layout{};        ///< the default layout, when an object of known pose had none
   GraspCycleOptions grasp{};
   MissionParams params{};
   control::ServoObject servo_object{};
   std::unique_ptr<MissionCycle> cycle;
 };
 
-/// Builds the mission for `object` (its data sheet) and `layout` (its tags) on `devices`.
+/// Builds the mission for `object` (its data sheet) and `layout` (its tags; may be empty when
+/// options.mission.X_BO_known is set) on `devices`.
 /// `ring`: telemetry, or nullptr. The cycle is not yet initialized (MissionCycle::initialize()
 /// reads the first measurement: call it right before cycling).
 /// @throws std::invalid_argument for missing devices, an object whose contacts have no tag plane,

@@ -4,6 +4,7 @@
 /// Tools start aligned with the object's contacts (visual servoing comes with the Vision issue).
 
 #include <dualarm/sim/faults.hpp>
+#include <dualarm/sim/object_plan.hpp>
 #include <dualarm/firmware/grasp_cycle.hpp>
 #include <dualarm/firmware/realtime.hpp>
 #include <dualarm/sim/wire_rig.hpp>
@@ -67,12 +68,6 @@ struct GraspSimSummary {
 /// left sensor, robot-silent (the robot stops answering; lockstep only). Wire faults are not the
 /// world's (WireRig applies them).
 void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFault>& pending, double t_s);
-
-/// One target of the object's motion and how long it is held once reached [s].
-struct ObjectWaypoint {
-  control::Transform X_BO{};
-  double hold_s = 0.0;
-};
 
 /// The setpoints sequence of Fig. 19 after a lift to X_lift: tilt 36 deg about x_B and rise 8 cm,
 /// tilt back through -72 deg and shift 4 cm, then turn 25 deg about z_B lower and to the side.
