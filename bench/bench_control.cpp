@@ -43,8 +43,10 @@ constexpr std::size_t kNumKinCases = 64;  // cases with stored kinematics (2 x 6
 constexpr double kAgreeTol = 1e-9;
 
 [[noreturn]] void fail(const char* what, std::size_t index, double value) {
-  std::fprintf(stderr, "dualarm_bench: setup check failed: %s (case %zu, value %.3e); the "
-               "benchmarks would compare different things, aborting\n", what, index, value);
+  std::fprintf(stderr,
+               "dualarm_bench: setup check failed: %s (case %zu, value %.3e); the "
+               "benchmarks would compare different things, aborting\n",
+               what, index, value);
   std::abort();
 }
 
@@ -64,10 +66,10 @@ dc::TaskControlParams control_params() {
 struct Cases {
   dc::DualArmModel model{dc::sda10_params()};
   dc::TaskControlParams params = control_params();
-  std::vector<dc::Vector15d> q;        ///< uniform inside the position limits (FK benchmarks)
-  std::vector<dc::Vector15d> q_meas;   ///< uniform inside the limits shrunk by the potential margin
-  std::vector<dc::Vector15d> q_cmd;    ///< q_meas plus increments in flight (+-0.03 rad)
-  std::vector<dc::TaskTarget> target;  ///< 0.1 rad and 5 cm (along one axis) from the tool poses
+  std::vector<dc::Vector15d> q;             ///< uniform inside the position limits (FK benchmarks)
+  std::vector<dc::Vector15d> q_meas;        ///< uniform inside the limits shrunk by the potential margin
+  std::vector<dc::Vector15d> q_cmd;         ///< q_meas plus increments in flight (+-0.03 rad)
+  std::vector<dc::TaskTarget> target;       ///< 0.1 rad and 5 cm (along one axis) from the tool poses
   std::vector<dc::KinematicsData> kin;      ///< at q_meas, first kNumKinCases cases
   std::vector<dc::KinematicsData> kin_cmd;  ///< at q_cmd, first kNumKinCases cases
 
@@ -144,8 +146,7 @@ KDL::Vector to_kdl(const dc::Vector3d& v) { return KDL::Vector(v.x(), v.y(), v.z
 
 KDL::Frame to_kdl(const dc::Transform& X) {
   const dc::Matrix3d& R = X.R;
-  return KDL::Frame(KDL::Rotation(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0),
-                                  R(2, 1), R(2, 2)),
+  return KDL::Frame(KDL::Rotation(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)),
                     to_kdl(X.p));
 }
 
@@ -161,8 +162,7 @@ KDL::Chain make_chain(const dc::DualArmModel& model, dc::Arm arm) {
     const int i = dc::joint_index(arm, j);
     const KDL::Vector p = to_kdl(model.p_B(i));
     chain.addSegment(KDL::Segment(model.joint_name(i),
-                                  KDL::Joint(model.joint_name(i), p, to_kdl(model.h_B(i)),
-                                             KDL::Joint::RotAxis),
+                                  KDL::Joint(model.joint_name(i), p, to_kdl(model.h_B(i)), KDL::Joint::RotAxis),
                                   KDL::Frame::Identity()));
   }
   chain.addSegment(KDL::Segment(std::string(dc::arm_name(arm)) + "_tool", KDL::Joint(KDL::Joint::None),
@@ -195,8 +195,7 @@ struct KdlArms {
     int status = 0;
     for (dc::Arm arm : dc::kArms) {
       const auto a = static_cast<std::size_t>(dc::arm_index(arm));
-      for (int j = 0; j < dc::kChainJoints; ++j)
-        q[a](static_cast<unsigned int>(j)) = q15[dc::joint_index(arm, j)];
+      for (int j = 0; j < dc::kChainJoints; ++j) q[a](static_cast<unsigned int>(j)) = q15[dc::joint_index(arm, j)];
       status |= fk[a]->JntToCart(q[a], X_BT[a]);
       status |= jac[a]->JntToJac(q[a], J[a]);
     }
@@ -228,8 +227,8 @@ void check_kdl_agrees(const Cases& cs) {
         const auto jj = static_cast<unsigned int>(j);
         for (unsigned int r = 0; r < 3; ++r) {
           const auto ri = static_cast<int>(r);
-          err = std::max(err, std::abs(kdl.J[a](r, jj) - kin.J(row + 3 + ri, col)));      // v
-          err = std::max(err, std::abs(kdl.J[a](r + 3, jj) - kin.J(row + ri, col)));      // omega
+          err = std::max(err, std::abs(kdl.J[a](r, jj) - kin.J(row + 3 + ri, col)));  // v
+          err = std::max(err, std::abs(kdl.J[a](r + 3, jj) - kin.J(row + ri, col)));  // omega
         }
       }
       if (!(err <= kAgreeTol)) fail("KDL and dualarm Jacobian columns differ", c, err);

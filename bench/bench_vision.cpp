@@ -51,7 +51,9 @@ struct Frames {
       const double a = M_PI * uni(rng);
       const double d = 0.575 + 0.225 * uni(rng);
       dc::Transform X_CP;
-      X_CP.R = R0 * Eigen::AngleAxisd(0.785 * std::abs(uni(rng)), dc::Vector3d(std::cos(a), std::sin(a), 0.0)).toRotationMatrix();
+      X_CP.R =
+          R0 *
+          Eigen::AngleAxisd(0.785 * std::abs(uni(rng)), dc::Vector3d(std::cos(a), std::sin(a), 0.0)).toRotationMatrix();
       X_CP.p = dc::Vector3d(0.08 * d * uni(rng), 0.08 * d * uni(rng), d);
       dc::GrayFrame f;
       f.allocate(K.width_px, K.height_px);
@@ -112,7 +114,13 @@ void BM_Render(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
 }
-BENCHMARK(BM_Render)->ArgNames({"S", "shortcut"})->Args({1, 1})->Args({2, 0})->Args({2, 1})->Args({4, 0})->Args({4, 1})
+BENCHMARK(BM_Render)
+    ->ArgNames({"S", "shortcut"})
+    ->Args({1, 1})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Args({4, 0})
+    ->Args({4, 1})
     ->Unit(benchmark::kMillisecond);
 
 // The pose part alone (both planes: IPPE per tag, vote, refinement) on each frame's detections.
@@ -120,7 +128,8 @@ void BM_PlaneEstimate_only(benchmark::State& state) {
   const Frames& F = frames();
   dv::TagDetector detector;
   std::vector<std::vector<dv::TagDetection>> dets(kNumFrames);
-  for (std::size_t i = 0; i < kNumFrames; ++i) detector.detect(dv::ImageView(F.frames[i]), dv::RejectionParams{}, dets[i]);
+  for (std::size_t i = 0; i < kNumFrames; ++i)
+    detector.detect(dv::ImageView(F.frames[i]), dv::RejectionParams{}, dets[i]);
   std::size_t i = 0;
   for (auto _ : state) {
     const auto& d = dets[i++ % kNumFrames];

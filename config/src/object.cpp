@@ -135,20 +135,17 @@ std::optional<ConfigError> validate(const ObjectParams& p) {
     return error("contacts.right.normal", "must face away from the left contact's normal");
   {
     const StiffnessCurve& c = p.stiffness;
-    if (c.num_points < 2 || c.num_points > kMaxCurvePoints)
-      return error("stiffness_curve", "must have 2 to 16 points");
+    if (c.num_points < 2 || c.num_points > kMaxCurvePoints) return error("stiffness_curve", "must have 2 to 16 points");
     for (std::size_t k = 0; k < c.num_points; ++k) {
       const std::string field = "stiffness_curve[" + std::to_string(k) + "]";
       if (!std::isfinite(c.x_m[k]) || !std::isfinite(c.f_n[k])) return error(field, "must be finite");
       if (k == 0 && (c.x_m[0] != 0.0 || c.f_n[0] != 0.0)) return error(field, "must be [0, 0]");
-      if (k > 0 && !(c.x_m[k] > c.x_m[k - 1]))
-        return error(field, "penetrations must increase strictly");
+      if (k > 0 && !(c.x_m[k] > c.x_m[k - 1])) return error(field, "penetrations must increase strictly");
       if (k > 0 && c.f_n[k] < c.f_n[k - 1]) return error(field, "forces must not decrease");
     }
     const std::size_t l = c.num_points - 1;
     if (!(c.f_n[l] > c.f_n[l - 1]))
-      return error("stiffness_curve[" + std::to_string(l) + "]",
-                   "the last segment must have a positive slope");
+      return error("stiffness_curve[" + std::to_string(l) + "]", "the last segment must have a positive slope");
   }
   if (auto e = check_non_negative("damping_n_s_m", p.damping_n_s_m)) return e;
   if (auto e = check_positive("friction_mu", p.friction_mu)) return e;
@@ -156,8 +153,7 @@ std::optional<ConfigError> validate(const ObjectParams& p) {
   if (p.num_support_points < 1 || p.num_support_points > kMaxSupportPoints)
     return error("support_points_m", "must have 1 to 4 points");
   for (std::size_t k = 0; k < p.num_support_points; ++k)
-    if (!finite(p.support_points_O[k]))
-      return error("support_points_m[" + std::to_string(k) + "]", "must be finite");
+    if (!finite(p.support_points_O[k])) return error("support_points_m[" + std::to_string(k) + "]", "must be finite");
   if (p.fixed_mass) {
     if (auto e = check_positive("fixed_mass.mass_kg", p.fixed_mass->mass_kg)) return e;
     if (!finite(p.fixed_mass->p_O)) return error("fixed_mass.position_m", "must be finite");
@@ -209,8 +205,8 @@ Matrix3d box_shell_inertia(double m, double a, double b, double c, bool open_top
 // Four support points at the corners (+-hx, +-hy) of the bottom z = z_bottom.
 void corner_supports(ObjectParams& p, double hx, double hy, double z_bottom) {
   p.num_support_points = 4;
-  p.support_points_O = {Vector3d(hx, hy, z_bottom), Vector3d(-hx, hy, z_bottom),
-                        Vector3d(-hx, -hy, z_bottom), Vector3d(hx, -hy, z_bottom)};
+  p.support_points_O = {Vector3d(hx, hy, z_bottom), Vector3d(-hx, hy, z_bottom), Vector3d(-hx, -hy, z_bottom),
+                        Vector3d(hx, -hy, z_bottom)};
 }
 
 StiffnessCurve curve(std::initializer_list<std::pair<double, double>> points) {
@@ -221,8 +217,7 @@ StiffnessCurve curve(std::initializer_list<std::pair<double, double>> points) {
 
 // Contacts on the +-y_O walls at height z; each outward normal tilted down by `taper_rad` (a
 // container wider at the top) and the left one also turned by `yaw_left_rad` about z_O.
-void side_contacts(ObjectParams& p, double distance_m, double z, double taper_rad,
-                   double yaw_left_rad) {
+void side_contacts(ObjectParams& p, double distance_m, double z, double taper_rad, double yaw_left_rad) {
   const double h = distance_m / 2;
   const Vector3d n_left(0.0, std::cos(taper_rad), -std::sin(taper_rad));
   const Vector3d n_right(0.0, -std::cos(taper_rad), -std::sin(taper_rad));
@@ -237,8 +232,15 @@ ObjectParams cardboard_box() {
   const double a = 0.30, b = 0.353, c = 0.25;
   p.I_Cm_O = box_shell_inertia(p.mass_kg, a, b, c, false);
   side_contacts(p, 0.353, 0.0, 0.0, 0.0);
-  p.stiffness = curve({{0, 0}, {0.002, 8}, {0.004, 18}, {0.006, 30}, {0.008, 45}, {0.010, 65},
-                       {0.012, 90}, {0.015, 135}, {0.018, 185}});
+  p.stiffness = curve({{0, 0},
+                       {0.002, 8},
+                       {0.004, 18},
+                       {0.006, 30},
+                       {0.008, 45},
+                       {0.010, 65},
+                       {0.012, 90},
+                       {0.015, 135},
+                       {0.018, 185}});
   p.damping_n_s_m = 40;
   p.friction_mu = 0.8;
   corner_supports(p, 0.13, 0.16, -c / 2);
@@ -252,8 +254,8 @@ ObjectParams plastic_tub() {
   const double a = 0.30, b = 0.355, c = 0.20;
   p.I_Cm_O = box_shell_inertia(p.mass_kg, a, b, c, true);
   side_contacts(p, 0.355, 0.0, deg(5.0), 0.0);  // tapered walls: not parallel
-  p.stiffness = curve({{0, 0}, {0.002, 10}, {0.004, 25}, {0.006, 45}, {0.008, 70}, {0.010, 100},
-                       {0.012, 135}, {0.014, 175}});
+  p.stiffness = curve(
+      {{0, 0}, {0.002, 10}, {0.004, 25}, {0.006, 45}, {0.008, 70}, {0.010, 100}, {0.012, 135}, {0.014, 175}});
   p.damping_n_s_m = 40;
   p.friction_mu = 0.6;
   corner_supports(p, 0.12, 0.14, -c / 2);
@@ -281,8 +283,7 @@ ObjectParams cooler() {
   const double a = 0.40, b = 0.32, c = 0.30;
   p.I_Cm_O = box_shell_inertia(p.mass_kg, a, b, c, false);
   side_contacts(p, 0.320, 0.0, 0.0, 0.0);
-  p.stiffness = curve({{0, 0}, {0.0005, 10}, {0.001, 25}, {0.002, 60}, {0.003, 105}, {0.004, 155},
-                       {0.005, 210}});
+  p.stiffness = curve({{0, 0}, {0.0005, 10}, {0.001, 25}, {0.002, 60}, {0.003, 105}, {0.004, 155}, {0.005, 210}});
   p.damping_n_s_m = 150;
   p.friction_mu = 0.6;
   corner_supports(p, 0.18, 0.14, -c / 2);
@@ -300,8 +301,7 @@ ObjectParams plastic_bucket() {
   p.I_Cm_O(2, 2) = p.mass_kg * r * r;
   // Tapered wall (4 deg) and a curved surface whose local normal at the left pad is turned 3 deg.
   side_contacts(p, 0.360, 0.0, deg(4.0), deg(3.0));
-  p.stiffness = curve({{0, 0}, {0.001, 8}, {0.002, 20}, {0.004, 50}, {0.006, 90}, {0.008, 140},
-                       {0.010, 200}});
+  p.stiffness = curve({{0, 0}, {0.001, 8}, {0.002, 20}, {0.004, 50}, {0.006, 90}, {0.008, 140}, {0.010, 200}});
   p.damping_n_s_m = 80;
   p.friction_mu = 0.6;
   corner_supports(p, 0.10, 0.10, -h / 2);
@@ -317,8 +317,7 @@ double lowest_support_z(const ObjectParams& p) {
 }  // namespace
 
 const std::vector<std::string>& built_in_object_names() {
-  static const std::vector<std::string> names{"cardboard_box", "plastic_tub", "large_ball",
-                                              "cooler", "plastic_bucket"};
+  static const std::vector<std::string> names{"cardboard_box", "plastic_tub", "large_ball", "cooler", "plastic_bucket"};
   return names;
 }
 
@@ -367,30 +366,26 @@ ObjectParams with_loose_ball(const ObjectParams& obj) {
 }
 
 bool operator==(const ObjectParams& a, const ObjectParams& b) noexcept {
-  if (a.name != b.name || a.mass_kg != b.mass_kg || a.I_Cm_O != b.I_Cm_O ||
-      a.p_OCm_O != b.p_OCm_O || a.damping_n_s_m != b.damping_n_s_m ||
-      a.friction_mu != b.friction_mu || a.pad_radius_m != b.pad_radius_m ||
-      a.num_support_points != b.num_support_points ||
-      a.stiffness.num_points != b.stiffness.num_points)
+  if (a.name != b.name || a.mass_kg != b.mass_kg || a.I_Cm_O != b.I_Cm_O || a.p_OCm_O != b.p_OCm_O ||
+      a.damping_n_s_m != b.damping_n_s_m || a.friction_mu != b.friction_mu || a.pad_radius_m != b.pad_radius_m ||
+      a.num_support_points != b.num_support_points || a.stiffness.num_points != b.stiffness.num_points)
     return false;
   for (std::size_t i = 0; i < 2; ++i)
     if (a.contacts[i].p_O != b.contacts[i].p_O || a.contacts[i].n_O != b.contacts[i].n_O) return false;
   for (std::size_t k = 0; k < a.stiffness.num_points; ++k)
-    if (a.stiffness.x_m[k] != b.stiffness.x_m[k] || a.stiffness.f_n[k] != b.stiffness.f_n[k])
-      return false;
+    if (a.stiffness.x_m[k] != b.stiffness.x_m[k] || a.stiffness.f_n[k] != b.stiffness.f_n[k]) return false;
   for (std::size_t k = 0; k < a.num_support_points; ++k)
     if (a.support_points_O[k] != b.support_points_O[k]) return false;
   if (a.fixed_mass.has_value() != b.fixed_mass.has_value()) return false;
-  if (a.fixed_mass && (a.fixed_mass->mass_kg != b.fixed_mass->mass_kg ||
-                       a.fixed_mass->p_O != b.fixed_mass->p_O))
+  if (a.fixed_mass && (a.fixed_mass->mass_kg != b.fixed_mass->mass_kg || a.fixed_mass->p_O != b.fixed_mass->p_O))
     return false;
   if (a.sliding_mass.has_value() != b.sliding_mass.has_value()) return false;
   if (a.sliding_mass) {
     const SlidingMass& s = *a.sliding_mass;
     const SlidingMass& t = *b.sliding_mass;
-    if (s.mass_kg != t.mass_kg || s.axis_O != t.axis_O || s.p_O != t.p_O ||
-        s.half_travel_m != t.half_travel_m || s.wall_stiffness_n_m != t.wall_stiffness_n_m ||
-        s.restitution != t.restitution || s.damping_n_s_m != t.damping_n_s_m)
+    if (s.mass_kg != t.mass_kg || s.axis_O != t.axis_O || s.p_O != t.p_O || s.half_travel_m != t.half_travel_m ||
+        s.wall_stiffness_n_m != t.wall_stiffness_n_m || s.restitution != t.restitution ||
+        s.damping_n_s_m != t.damping_n_s_m)
       return false;
   }
   return true;
@@ -415,9 +410,8 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
   const YAML::Node root = ps.load(text);
   if (!root.IsMap()) ps.fail("", "the top level must be a mapping");
   ps.expect_map(root, "",
-                {"name", "mass_kg", "com_m", "inertia_kg_m2", "contacts", "stiffness_curve",
-                 "damping_n_s_m", "friction_mu", "pad_radius_m", "support_points_m", "fixed_mass",
-                 "sliding_mass"});
+                {"name", "mass_kg", "com_m", "inertia_kg_m2", "contacts", "stiffness_curve", "damping_n_s_m",
+                 "friction_mu", "pad_radius_m", "support_points_m", "fixed_mass", "sliding_mass"});
   ObjectParams p;
   p.name = ps.text(ps.require(root, "", "name"), "name");
   p.mass_kg = ps.number(ps.require(root, "", "mass_kg"), "mass_kg");
@@ -428,8 +422,7 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
     const auto get = [&](const char* k) {
       return ps.number(ps.require(n, "inertia_kg_m2", k), child("inertia_kg_m2", k));
     };
-    const double xx = get("xx"), yy = get("yy"), zz = get("zz"), xy = get("xy"), xz = get("xz"),
-                 yz = get("yz");
+    const double xx = get("xx"), yy = get("yy"), zz = get("zz"), xy = get("xy"), xz = get("xz"), yz = get("yz");
     p.I_Cm_O << xx, xy, xz, xy, yy, yz, xz, yz, zz;
   }
   {
@@ -446,27 +439,22 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
   {
     const YAML::Node n = ps.require(root, "", "stiffness_curve");
     if (!n.IsSequence() || n.size() < 2 || n.size() > kMaxCurvePoints)
-      ps.fail("stiffness_curve", "expected a sequence of 2 to 16 [penetration_m, force_n] pairs",
-              n.Mark());
+      ps.fail("stiffness_curve", "expected a sequence of 2 to 16 [penetration_m, force_n] pairs", n.Mark());
     for (std::size_t k = 0; k < n.size(); ++k) {
       const std::string field = element("stiffness_curve", k);
-      if (!n[k].IsSequence() || n[k].size() != 2)
-        ps.fail(field, "expected [penetration_m, force_n]", n[k].Mark());
-      p.stiffness.push_back(ps.number(n[k][0], element(field, 0)),
-                            ps.number(n[k][1], element(field, 1)));
+      if (!n[k].IsSequence() || n[k].size() != 2) ps.fail(field, "expected [penetration_m, force_n]", n[k].Mark());
+      p.stiffness.push_back(ps.number(n[k][0], element(field, 0)), ps.number(n[k][1], element(field, 1)));
     }
   }
   p.damping_n_s_m = ps.number(ps.require(root, "", "damping_n_s_m"), "damping_n_s_m");
   p.friction_mu = ps.number(ps.require(root, "", "friction_mu"), "friction_mu");
-  if (root["pad_radius_m"].IsDefined())
-    p.pad_radius_m = ps.number(root["pad_radius_m"], "pad_radius_m");
+  if (root["pad_radius_m"].IsDefined()) p.pad_radius_m = ps.number(root["pad_radius_m"], "pad_radius_m");
   {
     const YAML::Node n = ps.require(root, "", "support_points_m");
     if (!n.IsSequence() || n.size() < 1 || n.size() > kMaxSupportPoints)
       ps.fail("support_points_m", "expected a sequence of 1 to 4 points", n.Mark());
     p.num_support_points = n.size();
-    for (std::size_t k = 0; k < n.size(); ++k)
-      p.support_points_O[k] = ps.vector3(n[k], element("support_points_m", k));
+    for (std::size_t k = 0; k < n.size(); ++k) p.support_points_O[k] = ps.vector3(n[k], element("support_points_m", k));
   }
   if (const YAML::Node n = root["fixed_mass"]; n.IsDefined()) {
     ps.expect_map(n, "fixed_mass", {"mass_kg", "position_m"});
@@ -477,16 +465,14 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
   }
   if (const YAML::Node n = root["sliding_mass"]; n.IsDefined()) {
     const std::string b = "sliding_mass";
-    ps.expect_map(n, b,
-                  {"mass_kg", "axis", "center_m", "half_travel_m", "wall_stiffness_n_m",
-                   "restitution", "damping_n_s_m"});
+    ps.expect_map(
+        n, b, {"mass_kg", "axis", "center_m", "half_travel_m", "wall_stiffness_n_m", "restitution", "damping_n_s_m"});
     SlidingMass s;
     s.mass_kg = ps.number(ps.require(n, b, "mass_kg"), child(b, "mass_kg"));
     s.axis_O = ps.vector3(ps.require(n, b, "axis"), child(b, "axis"));
     s.p_O = ps.vector3(ps.require(n, b, "center_m"), child(b, "center_m"));
     s.half_travel_m = ps.number(ps.require(n, b, "half_travel_m"), child(b, "half_travel_m"));
-    s.wall_stiffness_n_m =
-        ps.number(ps.require(n, b, "wall_stiffness_n_m"), child(b, "wall_stiffness_n_m"));
+    s.wall_stiffness_n_m = ps.number(ps.require(n, b, "wall_stiffness_n_m"), child(b, "wall_stiffness_n_m"));
     s.restitution = ps.number(ps.require(n, b, "restitution"), child(b, "restitution"));
     s.damping_n_s_m = ps.number(ps.require(n, b, "damping_n_s_m"), child(b, "damping_n_s_m"));
     p.sliding_mass = s;
@@ -495,9 +481,7 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
   return p;
 }
 
-ObjectParams load_object_file(const std::string& path) {
-  return parse_object_yaml(yaml::read_file(path), path);
-}
+ObjectParams load_object_file(const std::string& path) { return parse_object_yaml(yaml::read_file(path), path); }
 
 std::string object_to_yaml(const ObjectParams& p) {
   std::string s;

@@ -153,14 +153,13 @@ std::string format_rotation(const Matrix3d& R) {
       return "rpy_deg: " + format_list({text[0], text[1], text[2]});
   }
   const Eigen::Quaterniond q = Eigen::Quaterniond(R).normalized();
-  return "quaternion_wxyz: " + format_list({format_number(q.w()), format_number(q.x()),
-                                            format_number(q.y()), format_number(q.z())});
+  return "quaternion_wxyz: " +
+         format_list({format_number(q.w()), format_number(q.x()), format_number(q.y()), format_number(q.z())});
 }
 
 std::string format_pose(const Transform& X) {
-  return "{position: " +
-         format_list({format_metres(X.p.x()), format_metres(X.p.y()), format_metres(X.p.z())}) +
-         ", " + format_rotation(X.R) + "}";
+  return "{position: " + format_list({format_metres(X.p.x()), format_metres(X.p.y()), format_metres(X.p.z())}) + ", " +
+         format_rotation(X.R) + "}";
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -224,8 +223,8 @@ std::array<Transform, kNumArms> pose_pair(const Parser& p, const YAML::Node& nod
   std::array<Transform, kNumArms> out{};
   for (Arm arm : kArms) {
     const char* side = control::arm_name(arm);
-    out[static_cast<std::size_t>(control::arm_index(arm))] =
-        pose(p, p.require(node, path, side), child(path, side), rotation_key);
+    out[static_cast<std::size_t>(control::arm_index(arm))] = pose(p, p.require(node, path, side), child(path, side),
+                                                                  rotation_key);
   }
   return out;
 }
@@ -246,8 +245,7 @@ RobotModelParams parse_robot_yaml(const std::string& text, const std::string& fi
     p.fail("joints", "expected a sequence of 15 joints, got " + describe(joints), joints.Mark());
   if (joints.size() != static_cast<std::size_t>(kNumJoints))
     p.fail("joints",
-           "expected 15 joints (torso, left s l e u r b t, right s l e u r b t), got " +
-               std::to_string(joints.size()),
+           "expected 15 joints (torso, left s l e u r b t, right s l e u r b t), got " + std::to_string(joints.size()),
            joints.Mark());
   for (std::size_t i = 0; i < joints.size(); ++i) {
     const YAML::Node j = joints[i];
@@ -302,10 +300,10 @@ RobotModelParams parse_robot_yaml(const std::string& text, const std::string& fi
     // Say the numbers in the file's units where control's message has none.
     if (field.rfind("home_deg[", 0) == 0) {
       const auto i = static_cast<std::size_t>(std::stoi(field.substr(9)));
-      reason += " (home_deg[" + std::to_string(i) + "] = " + format_number(home[i]) +
-                ", limits_deg of joints[" + std::to_string(i) + "] = " +
-                format_list({format_rad_as_deg(params.joints[i].lower_rad),
-                             format_rad_as_deg(params.joints[i].upper_rad)}) +
+      reason += " (home_deg[" + std::to_string(i) + "] = " + format_number(home[i]) + ", limits_deg of joints[" +
+                std::to_string(i) + "] = " +
+                format_list(
+                    {format_rad_as_deg(params.joints[i].lower_rad), format_rad_as_deg(params.joints[i].upper_rad)}) +
                 ")";
     }
     p.fail(field, reason, p.mark_of(field));
@@ -313,9 +311,7 @@ RobotModelParams parse_robot_yaml(const std::string& text, const std::string& fi
   return params;
 }
 
-RobotModelParams load_robot_file(const std::string& path) {
-  return parse_robot_yaml(read_file(path), path);
-}
+RobotModelParams load_robot_file(const std::string& path) { return parse_robot_yaml(read_file(path), path); }
 
 std::string robot_to_yaml(const RobotModelParams& params) {
   std::ostringstream out;
@@ -330,8 +326,7 @@ std::string robot_to_yaml(const RobotModelParams& params) {
     out << "  - name: " << joint_name.c_str() << "\n";
     out << "    axis: " << format_vector(j.h_B) << "\n";
     out << "    point: " << format_vector(j.p_B) << "\n";
-    out << "    limits_deg: " << format_list({format_rad_as_deg(j.lower_rad), format_rad_as_deg(j.upper_rad)})
-        << "\n";
+    out << "    limits_deg: " << format_list({format_rad_as_deg(j.lower_rad), format_rad_as_deg(j.upper_rad)}) << "\n";
     out << "    velocity_limit_deg_s: " << format_rad_as_deg(j.velocity_max_rad_s) << "\n";
   }
   out << "home_deg: [";
@@ -350,14 +345,12 @@ std::string robot_to_yaml(const RobotModelParams& params) {
   out << "camera_intrinsics:  # pinhole [px], pixel centres at integers; distortion k1 k2 p1 p2 k3 (OpenCV)\n";
   for (Arm arm : kArms) {
     const control::CameraIntrinsics& K = params.camera_intrinsics[static_cast<std::size_t>(control::arm_index(arm))];
-    out << "  " << control::arm_name(arm) << ": {image_px: "
-        << format_list({format_number(K.width_px), format_number(K.height_px)})
+    out << "  " << control::arm_name(arm)
+        << ": {image_px: " << format_list({format_number(K.width_px), format_number(K.height_px)})
         << ", focal_px: " << format_list({format_number(K.fx_px), format_number(K.fy_px)})
-        << ", principal_px: " << format_list({format_number(K.cx_px), format_number(K.cy_px)})
-        << ", distortion: "
-        << format_list({format_number(K.distortion[0]), format_number(K.distortion[1]),
-                        format_number(K.distortion[2]), format_number(K.distortion[3]),
-                        format_number(K.distortion[4])})
+        << ", principal_px: " << format_list({format_number(K.cx_px), format_number(K.cy_px)}) << ", distortion: "
+        << format_list({format_number(K.distortion[0]), format_number(K.distortion[1]), format_number(K.distortion[2]),
+                        format_number(K.distortion[3]), format_number(K.distortion[4])})
         << "}\n";
   }
   return out.str();
@@ -370,8 +363,6 @@ TargetPair parse_target_yaml(const std::string& text, const std::string& file_na
   return TargetPair{pose_pair(p, root, "", rotation_key)};
 }
 
-TargetPair load_target_file(const std::string& path) {
-  return parse_target_yaml(read_file(path), path);
-}
+TargetPair load_target_file(const std::string& path) { return parse_target_yaml(read_file(path), path); }
 
 }  // namespace dualarm::config

@@ -47,7 +47,11 @@ TagSpec tag(const Parser& ps, const YAML::Node& node, const std::string& path) {
 
 std::string tag_to_yaml(const TagSpec& t) {
   std::string s = "{id: ";
-  s.append(std::to_string(t.id)).append(", size_m: ").append(format_number(t.size_m)).append(", center_m: ").append(format_vector2(t.p_PG_P));
+  s.append(std::to_string(t.id))
+      .append(", size_m: ")
+      .append(format_number(t.size_m))
+      .append(", center_m: ")
+      .append(format_vector2(t.p_PG_P));
   if (t.yaw_rad != 0.0) s.append(", yaw_deg: ").append(format_number(t.yaw_rad * 180.0 / M_PI));
   s.append("}");
   return s;
@@ -80,7 +84,8 @@ TagLayout default_tag_layout(const ObjectParams& object, int first_id, double ta
     const int id0 = first_id + 10 * static_cast<int>(c);
     plane.target = TagSpec{id0, target_size_m, Eigen::Vector2d::Zero(), 0.0};
     const std::array<Eigen::Vector2d, 4> at{Eigen::Vector2d(-offset_m, offset_m), Eigen::Vector2d(offset_m, offset_m),
-                                            Eigen::Vector2d(offset_m, -offset_m), Eigen::Vector2d(-offset_m, -offset_m)};
+                                            Eigen::Vector2d(offset_m, -offset_m),
+                                            Eigen::Vector2d(-offset_m, -offset_m)};
     for (std::size_t k = 0; k < 4; ++k)
       plane.support.push_back(TagSpec{id0 + 1 + static_cast<int>(k), support_size_m, at[k], 0.0});
     const double half = offset_m + 0.04;  // the supports and their margins, plus ~2 cm of paper
@@ -113,7 +118,8 @@ std::optional<control::ConfigError> validate(const TagLayout& layout) {
     for (std::size_t k = 0; k < p.num_tags(); ++k) {
       const TagSpec& t = p.tag(k);
       const std::string tb = k == 0 ? child(base, "target") : element(child(base, "support"), k - 1);
-      if (!(t.size_m > 0.0) || !std::isfinite(t.size_m)) return control::ConfigError{child(tb, "size_m"), "must be > 0"};
+      if (!(t.size_m > 0.0) || !std::isfinite(t.size_m))
+        return control::ConfigError{child(tb, "size_m"), "must be > 0"};
       if (t.id < 0) return control::ConfigError{child(tb, "id"), "must be >= 0"};
       if (std::find(ids.begin(), ids.end(), t.id) != ids.end())
         return control::ConfigError{child(tb, "id"), "id " + std::to_string(t.id) + " used twice"};
@@ -122,7 +128,8 @@ std::optional<control::ConfigError> validate(const TagLayout& layout) {
       const double r = 0.5 * kPrintedOverTagSize * t.size_m * std::sqrt(2.0);
       if (std::abs(t.p_PG_P.x()) + r > p.half_extent_m.x() + 1e-12 ||
           std::abs(t.p_PG_P.y()) + r > p.half_extent_m.y() + 1e-12)
-        return control::ConfigError{child(tb, "center_m"), "the tag and its margin must lie on the sheet (half_extent_m)"};
+        return control::ConfigError{child(tb, "center_m"),
+                                    "the tag and its margin must lie on the sheet (half_extent_m)"};
       for (std::size_t j = 0; j < k; ++j) {
         const TagSpec& o = p.tag(j);
         const double ro = 0.5 * kPrintedOverTagSize * o.size_m * std::sqrt(2.0);
@@ -147,7 +154,8 @@ TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file
   for (std::size_t i = 0; i < planes.size(); ++i) {
     const std::string base = element("planes", i);
     const YAML::Node n = planes[i];
-    ps.expect_map(n, base, {"name", "contact", "origin_m", "normal", "up", "half_extent_m", "albedo", "target", "support"});
+    ps.expect_map(n, base,
+                  {"name", "contact", "origin_m", "normal", "up", "half_extent_m", "albedo", "target", "support"});
     TagPlane p;
     p.name = ps.text(ps.require(n, base, "name"), child(base, "name"));
     if (n["contact"]) {
@@ -178,9 +186,7 @@ TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file
   return layout;
 }
 
-TagLayout load_tag_layout_file(const std::string& path) {
-  return parse_tag_layout_yaml(yaml::read_file(path), path);
-}
+TagLayout load_tag_layout_file(const std::string& path) { return parse_tag_layout_yaml(yaml::read_file(path), path); }
 
 std::string tag_layout_to_yaml(const TagLayout& layout) {
   std::string s;

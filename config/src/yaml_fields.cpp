@@ -57,9 +57,8 @@ bool parse_double(std::string_view s, double& out) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   static constexpr std::pair<std::string_view, double> kSpecial[] = {
-      {".inf", inf},   {".Inf", inf},   {".INF", inf},   {"+.inf", inf}, {"+.Inf", inf},
-      {"+.INF", inf},  {"-.inf", -inf}, {"-.Inf", -inf}, {"-.INF", -inf}, {".nan", nan},
-      {".NaN", nan},   {".NAN", nan}};
+      {".inf", inf},   {".Inf", inf},   {".INF", inf},   {"+.inf", inf}, {"+.Inf", inf}, {"+.INF", inf},
+      {"-.inf", -inf}, {"-.Inf", -inf}, {"-.INF", -inf}, {".nan", nan},  {".NaN", nan},  {".NAN", nan}};
   for (const auto& [text, value] : kSpecial) {
     if (s == text) {
       out = value;
@@ -97,16 +96,13 @@ std::string child(const std::string& path, std::string_view key) {
   return path.empty() ? std::string(key) : path + "." + std::string(key);
 }
 
-std::string element(const std::string& path, std::size_t i) {
-  return path + "[" + std::to_string(i) + "]";
-}
+std::string element(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
 std::string describe(const YAML::Node& node) {
   switch (node.Type()) {
     case YAML::NodeType::Null: return "nothing (empty value)";
     case YAML::NodeType::Scalar:
-      return (node.Tag() == "!" ? "the quoted string \"" : "'") + node.Scalar() +
-             (node.Tag() == "!" ? "\"" : "'");
+      return (node.Tag() == "!" ? "the quoted string \"" : "'") + node.Scalar() + (node.Tag() == "!" ? "\"" : "'");
     case YAML::NodeType::Sequence: return "a sequence";
     case YAML::NodeType::Map: return "a mapping";
     case YAML::NodeType::Undefined: break;
@@ -117,10 +113,8 @@ std::string describe(const YAML::Node& node) {
 std::string read_file(const std::string& path) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status))
-    throw ConfigLoadError(path, "", "cannot open file (no such file)");
-  if (std::filesystem::is_directory(status))
-    throw ConfigLoadError(path, "", "cannot open file (it is a directory)");
+  if (ec || !std::filesystem::exists(status)) throw ConfigLoadError(path, "", "cannot open file (no such file)");
+  if (std::filesystem::is_directory(status)) throw ConfigLoadError(path, "", "cannot open file (it is a directory)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigLoadError(path, "", "cannot open file (permission denied or unreadable)");
   std::ostringstream text;
@@ -180,10 +174,10 @@ YAML::Node Parser::require(const YAML::Node& map, const std::string& path, std::
   const YAML::Node value = map[std::string(key)];
   if (!value.IsDefined()) {
     const YAML::Mark mark = map.Mark();
-    throw ConfigLoadError(file_, child(path, key),
-                          mark.is_null() ? std::string("missing field")
-                                         : "missing field (in the mapping that starts at line " +
-                                               std::to_string(mark.line + 1) + ")");
+    throw ConfigLoadError(
+        file_, child(path, key),
+        mark.is_null() ? std::string("missing field")
+                       : "missing field (in the mapping that starts at line " + std::to_string(mark.line + 1) + ")");
   }
   return value;
 }
@@ -293,8 +287,7 @@ control::Vector3d Parser::vector3_setting(const YAML::Node& node, const std::str
   if (!present(node)) return def;
   if (!node.IsSequence() || node.size() != 3) fail(field, "expected three numbers [x, y, z]");
   control::Vector3d v;
-  for (std::size_t i = 0; i < 3; ++i)
-    v[static_cast<Eigen::Index>(i)] = number_setting(node[i], element(field, i), 0.0);
+  for (std::size_t i = 0; i < 3; ++i) v[static_cast<Eigen::Index>(i)] = number_setting(node[i], element(field, i), 0.0);
   return v;
 }
 

@@ -42,8 +42,7 @@ std::optional<ConfigError> validate(const SqueezeParams& p) {
   if (!finite(p.setpoint_n) || p.setpoint_n <= 0.0) return ConfigError{"squeeze.setpoint_n", "must be positive"};
   if (!finite(p.upper_offset_n) || p.upper_offset_n <= 0.0)
     return ConfigError{"squeeze.upper_offset_n", "must be positive (eta1_d > eta_d)"};
-  if (!finite(p.zeta_f) || p.zeta_f < 0.0 || p.zeta_f >= 1.0)
-    return ConfigError{"squeeze.zeta_f", "must be in [0, 1)"};
+  if (!finite(p.zeta_f) || p.zeta_f < 0.0 || p.zeta_f >= 1.0) return ConfigError{"squeeze.zeta_f", "must be in [0, 1)"};
   if (!finite(p.gain_m_s_n) || p.gain_m_s_n < 0.0) return ConfigError{"squeeze.gain_m_s_n", "must be non-negative"};
   if (!finite(p.dead_zone_n) || p.dead_zone_n < 0.0) return ConfigError{"squeeze.dead_zone_n", "must be non-negative"};
   if (!finite(p.max_speed_m_s) || p.max_speed_m_s <= 0.0)

@@ -76,9 +76,7 @@ std::optional<ConfigError> validate(const GraspMonitorParams& p) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   auto in_open01 = [](double v) { return std::isfinite(v) && v > 0.0 && v < 1.0; };
   auto in_half_open01 = [](double v) { return std::isfinite(v) && v > 0.0 && v <= 1.0; };
-  auto err = [](const char* field, const char* msg) {
-    return ConfigError{std::string("grasp_monitor.") + field, msg};
-  };
+  auto err = [](const char* field, const char* msg) { return ConfigError{std::string("grasp_monitor.") + field, msg}; };
   if (!positive(p.period_s)) return err("period_s", "must be positive [s]");
   if (p.filter_samples < 1 || p.filter_samples > kMaxFilterSamples)
     return err("filter_samples", "must be in 1..4 [samples]");
@@ -105,7 +103,8 @@ std::optional<ConfigError> validate(const GraspMonitorParams& p) {
   if (p.slip_cycles < 1) return err("slip_cycles", "must be >= 1 [cycles]");
   if (!positive(p.gravity_m_s2)) return err("gravity_m_s2", "must be positive [m/s^2]");
   if (!positive(p.balance_deficit_n)) return err("balance_deficit_n", "must be positive [N]");
-  if (!std::isfinite(p.balance_deficit_fraction) || p.balance_deficit_fraction < 0.0 || p.balance_deficit_fraction >= 1.0)
+  if (!std::isfinite(p.balance_deficit_fraction) || p.balance_deficit_fraction < 0.0 ||
+      p.balance_deficit_fraction >= 1.0)
     return err("balance_deficit_fraction", "must be in [0, 1)");
   if (p.balance_accel_cycles < 1 || p.balance_accel_cycles > kMaxAccelCycles)
     return err("balance_accel_cycles", "must be in 1..16 [cycles]");
@@ -119,8 +118,7 @@ std::optional<ConfigError> validate(const GraspMonitorParams& p) {
   if (!positive(p.regulation_settle_s)) return err("regulation_settle_s", "must be positive [s]");
   if (!positive(p.ft_stale_s) || p.ft_stale_s < p.period_s)
     return err("ft_stale_s", "must be finite and >= period_s [s]");
-  if (p.crush_limit_n <= p.contact_lost_n)
-    return err("crush_limit_n", "must be greater than contact_lost_n [N]");
+  if (p.crush_limit_n <= p.contact_lost_n) return err("crush_limit_n", "must be greater than contact_lost_n [N]");
   return std::nullopt;
 }
 
@@ -282,7 +280,7 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
   }
   const int i2 = (pos_next_ + pos_len - 1) % pos_len;  // newest
   const int i1 = (pos_next_ + pos_len - 1 - span) % pos_len;
-  const int i0 = pos_next_ % pos_len;                  // oldest, valid once the ring is full
+  const int i0 = pos_next_ % pos_len;  // oldest, valid once the ring is full
   const double dt_a = std::max(pos_t_hist_[uz(i2)] - pos_t_hist_[uz(i1)], 1e-6);
   const double dt_b = std::max(pos_t_hist_[uz(i1)] - pos_t_hist_[uz(i0)], 1e-6);
   const Vector3d v_O = (pos_hist_[uz(i2)] - pos_hist_[uz(i1)]) / dt_a;
@@ -315,8 +313,7 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
               static_cast<int>(std::ceil(p.balance_settle_s / p.period_s - 1e-9))))
       balance_armed_ = true;
     const double rise = 1.0 - std::exp(-p.period_s / p.balance_ref_rise_time_constant_s);
-    if (!balance_armed_ || w_c > self_weight_n_)
-      self_weight_n_ += rise * (w_c - self_weight_n_);
+    if (!balance_armed_ || w_c > self_weight_n_) self_weight_n_ += rise * (w_c - self_weight_n_);
     else if (d_e < 0.5 * threshold)
       self_weight_n_ += (1.0 - std::exp(-p.period_s / p.balance_ref_time_constant_s)) * (w_c - self_weight_n_);
     slip_inertial = count(balance_armed_ && d_e > threshold, inertial_count_, p.slip_cycles);
@@ -354,11 +351,11 @@ void GraspMonitor::update(const GraspMonitorInput& in) noexcept {
 
   if (slip_squeeze || slip_ratio || slip_deficit || slip_motion || slip_inertial) {
     if (!faults_[GraspFault::kSlip]) {
-      faults_.slip_cause = slip_squeeze    ? SlipCause::kSqueezeLoss
-                           : slip_ratio    ? SlipCause::kFrictionRatio
-                           : slip_deficit  ? SlipCause::kSupportDeficit
-                           : slip_motion   ? SlipCause::kRelativeMotion
-                                           : SlipCause::kInertialDeficit;
+      faults_.slip_cause = slip_squeeze   ? SlipCause::kSqueezeLoss
+                           : slip_ratio   ? SlipCause::kFrictionRatio
+                           : slip_deficit ? SlipCause::kSupportDeficit
+                           : slip_motion  ? SlipCause::kRelativeMotion
+                                          : SlipCause::kInertialDeficit;
     }
     latch(GraspFault::kSlip, t);
   }

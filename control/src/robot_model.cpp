@@ -38,8 +38,7 @@ std::optional<ConfigError> validate(const RobotModelParams& params) {
     if (!finite(j.p_B)) return ConfigError{f + ".point", "point has a non-finite entry"};
     if (!std::isfinite(j.lower_rad) || !std::isfinite(j.upper_rad))
       return ConfigError{f + ".limits", "position limits must be finite"};
-    if (!(j.lower_rad < j.upper_rad))
-      return ConfigError{f + ".limits", "lower limit must be below upper limit"};
+    if (!(j.lower_rad < j.upper_rad)) return ConfigError{f + ".limits", "lower limit must be below upper limit"};
     if (!std::isfinite(j.velocity_max_rad_s) || !(j.velocity_max_rad_s > 0.0))
       return ConfigError{f + ".velocity_limit", "velocity limit must be positive and finite"};
     const double q = params.q_home[i];
@@ -75,7 +74,13 @@ RobotModelParams sda10_params() {
   const double y_elbow = y_shoulder + upper, y_wrist = y_elbow + fore, y_flange = y_wrist + wrist_flange;
   const Vector3d ex = Vector3d::UnitX(), ey = Vector3d::UnitY(), ez = Vector3d::UnitZ();
 
-  struct Axis { const char* name; Vector3d h; double y; double limit_deg; double vel_deg_s; };
+  struct Axis {
+    const char* name;
+    Vector3d h;
+    double y;
+    double limit_deg;
+    double vel_deg_s;
+  };
   // Left arm axes at q = 0 (Yaskawa convention, motoman_sda10f_support): S +y, L -z, E +y,
   // U +z, R -y, B +z, T +y.
   const std::array<Axis, kArmJoints> left{{
@@ -118,7 +123,7 @@ RobotModelParams sda10_params() {
   // Flange frames at q = 0: z out of the flange along the arm, x forward.
   P.X_BF0[0].R = Eigen::AngleAxisd(-std::numbers::pi / 2, ex).toRotationMatrix();  // z_F = +y
   P.X_BF0[0].p = Vector3d(x, y_flange, z);
-  P.X_BF0[1].R = Eigen::AngleAxisd(std::numbers::pi / 2, ex).toRotationMatrix();   // z_F = -y
+  P.X_BF0[1].R = Eigen::AngleAxisd(std::numbers::pi / 2, ex).toRotationMatrix();  // z_F = -y
   P.X_BF0[1].p = Vector3d(x, -y_flange, z);
 
   // Tool: ATI Mini45 (15.7 mm) on an adapter plate, plus the rubber contact pad: the pad's centre
@@ -126,8 +131,7 @@ RobotModelParams sda10_params() {
   for (auto& X : P.X_FT) X = Transform{Matrix3d::Identity(), Vector3d(0.0, 0.0, 0.075)};
   // Camera on the side of the wrist, 70 mm off the flange axis along x_F, looking along z_F and
   // tilted 10 degrees toward the axis so that the pad and what lies in front of it are in view.
-  for (auto& X : P.X_FC)
-    X = Transform{Eigen::AngleAxisd(-deg(10.0), ey).toRotationMatrix(), Vector3d(0.07, 0.0, 0.0)};
+  for (auto& X : P.X_FC) X = Transform{Eigen::AngleAxisd(-deg(10.0), ey).toRotationMatrix(), Vector3d(0.07, 0.0, 0.0)};
 
   // Home: elbows bent 88 degrees and below the shoulders, pads facing each other across the body's
   // mid-plane (pad normals -y / +y within 1e-3), 0.40 m apart, 0.55 m in front of the torso axis,
@@ -136,8 +140,7 @@ RobotModelParams sda10_params() {
   P.q_home.setZero();
   const std::array<double, kArmJoints> home_deg{24.3, 27.6, -0.5, -87.7, -0.3, -64.7, 113.8};
   for (Arm arm : kArms)
-    for (int j = 0; j < kArmJoints; ++j)
-      P.q_home[joint_index(arm, j + 1)] = deg(home_deg[static_cast<std::size_t>(j)]);
+    for (int j = 0; j < kArmJoints; ++j) P.q_home[joint_index(arm, j + 1)] = deg(home_deg[static_cast<std::size_t>(j)]);
   return P;
 }
 

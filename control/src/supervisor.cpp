@@ -83,8 +83,7 @@ MissionState Supervisor::on_event(MissionState s, OperatorEvent e) noexcept {
     case S::kReleased:
       if (e == E::kKick) return S::kExit;
       break;
-    default:
-      break;
+    default: break;
   }
   return s;
 }
@@ -94,12 +93,12 @@ Reaction Supervisor::reaction_of(BreakCause c) noexcept {
     case BreakCause::kNone: return Reaction::kNone;
     case BreakCause::kObjectNotFound: return Reaction::kHoldPosition;  // nothing held: stay clear
     case BreakCause::kGraspFailed: return Reaction::kHoldPosition;
-    case BreakCause::kSlip: return Reaction::kHoldKeepSqueeze;        // stop moving, keep holding
-    case BreakCause::kCrush: return Reaction::kEaseSqueeze;           // stop moving, squeeze less
+    case BreakCause::kSlip: return Reaction::kHoldKeepSqueeze;  // stop moving, keep holding
+    case BreakCause::kCrush: return Reaction::kEaseSqueeze;     // stop moving, squeeze less
     case BreakCause::kContactLost: return Reaction::kHoldPosition;
-    case BreakCause::kSensorFault: return Reaction::kHoldPosition;    // no force feedback: hold poses
+    case BreakCause::kSensorFault: return Reaction::kHoldPosition;  // no force feedback: hold poses
     case BreakCause::kForceRegulation: return Reaction::kHoldPosition;
-    case BreakCause::kRobotLinkLost: return Reaction::kStop;          // nothing can be commanded
+    case BreakCause::kRobotLinkLost: return Reaction::kStop;  // nothing can be commanded
     case BreakCause::kTargetNotReached: return Reaction::kHoldKeepSqueeze;
     case BreakCause::kControlFault: return Reaction::kStop;
     case BreakCause::kRobotMeasurementInvalid: return Reaction::kStop;  // the robot's state is unknown
@@ -142,11 +141,14 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
     // Contact lost before slip: a pad that touches nothing must not keep the squeeze law (the slip
     // reaction), which would close it on air (found by the whole scenario: an object taken away
     // while held trips both rules in the same cycle).
-    else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.contact_lost) c = BreakCause::kContactLost;
+    else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.contact_lost)
+      c = BreakCause::kContactLost;
     else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.slip) c = BreakCause::kSlip;
-    else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.force_regulation) c = BreakCause::kForceRegulation;
+    else if (holding && state_ != S::kApproach && state_ != S::kRelease && in.force_regulation)
+      c = BreakCause::kForceRegulation;
     // 2. Timeouts of the states that move on their own.
-    else if (state_ == S::kLocate && in.t_s - entered_s_ > params_.locate_timeout_s && !in.aligned) c = BreakCause::kObjectNotFound;
+    else if (state_ == S::kLocate && in.t_s - entered_s_ > params_.locate_timeout_s && !in.aligned)
+      c = BreakCause::kObjectNotFound;
     else if (state_ == S::kApproach && !in.in_contact &&
              (in.approach_exhausted || in.t_s - entered_s_ > params_.approach_timeout_s))
       c = BreakCause::kGraspFailed;
@@ -163,12 +165,24 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
   if (!out.changed && !terminal) {
     S next = state_;
     switch (state_) {
-      case S::kLocate: if (in.aligned) next = S::kApproach; break;
-      case S::kApproach: if (in.in_contact) next = S::kSqueeze; break;
-      case S::kSqueeze: if (in.squeeze_settled) next = S::kLift; break;
-      case S::kLift: if (in.lifted) next = S::kHome; break;
-      case S::kHome: if (in.at_target) next = S::kReady; break;
-      case S::kRelease: if (in.at_target) next = S::kReleased; break;
+      case S::kLocate:
+        if (in.aligned) next = S::kApproach;
+        break;
+      case S::kApproach:
+        if (in.in_contact) next = S::kSqueeze;
+        break;
+      case S::kSqueeze:
+        if (in.squeeze_settled) next = S::kLift;
+        break;
+      case S::kLift:
+        if (in.lifted) next = S::kHome;
+        break;
+      case S::kHome:
+        if (in.at_target) next = S::kReady;
+        break;
+      case S::kRelease:
+        if (in.at_target) next = S::kReleased;
+        break;
       case S::kTeleop:
         // Tracking lost: hold where the object is (pause), never release.
         if (!in.operator_tracked) next = S::kPause;

@@ -22,9 +22,9 @@ std::optional<ConfigError> validate(const TaskControlParams& p, const DualArmMod
   if (!positive(p.joint_velocity_limit_rad_s))
     return ConfigError{"control.joint_velocity_limit_rad_s", "must be positive"};
   if (p.joint_velocity_limit_rad_s > model.velocity_max_rad_s().maxCoeff())
-    return ConfigError{"control.joint_velocity_limit_rad_s",
-                       "exceeds every joint's own velocity limit (max " +
-                           std::to_string(model.velocity_max_rad_s().maxCoeff()) + " rad/s)"};
+    return ConfigError{"control.joint_velocity_limit_rad_s", "exceeds every joint's own velocity limit (max " +
+                                                                 std::to_string(model.velocity_max_rad_s().maxCoeff()) +
+                                                                 " rad/s)"};
   if (!nonneg(p.joint_limit_margin_rad)) return ConfigError{"control.joint_limit_margin_rad", "must be non-negative"};
   if (!nonneg(p.gamma_q_1_s)) return ConfigError{"control.gamma_q_1_s", "must be non-negative"};
   if (!nonneg(p.gamma_p_1_s)) return ConfigError{"control.gamma_p_1_s", "must be non-negative"};
@@ -85,16 +85,14 @@ TaskSpaceController::TaskSpaceController(const DualArmModel& model, const TaskCo
     error_max_.segment<3>(r).setConstant(params.error_max_rotation);
     error_max_.segment<3>(r + 3).setConstant(params.error_max_position_m);
   }
-  joint_velocity_limit_ =
-      model.velocity_max_rad_s().cwiseMin(Vector15d::Constant(params.joint_velocity_limit_rad_s));
+  joint_velocity_limit_ = model.velocity_max_rad_s().cwiseMin(Vector15d::Constant(params.joint_velocity_limit_rad_s));
   Ja_.setZero();
   A_.setIdentity();
   v_min_.setConstant(1.0 / std::sqrt(double{kTaskDim}));
 }
 
-Status TaskSpaceController::step(const KinematicsData& kin, const Vector15d& q_cmd,
-                                 const KinematicsData& kin_cmd, const TaskTarget& target,
-                                 TaskControlOutput& out) noexcept {
+Status TaskSpaceController::step(const KinematicsData& kin, const Vector15d& q_cmd, const KinematicsData& kin_cmd,
+                                 const TaskTarget& target, TaskControlOutput& out) noexcept {
   out.dq_rad.setZero();
   out.qdot_rad_s.setZero();
   out.position_limited = false;
@@ -124,9 +122,9 @@ Status TaskSpaceController::step(const KinematicsData& kin, const Vector15d& q_c
   return solve(kin, q_cmd, kin_cmd, Ja_, rhs, out);
 }
 
-Status TaskSpaceController::solve(const KinematicsData& kin, const Vector15d& q_cmd,
-                                  const KinematicsData& kin_cmd, const Matrix12x15d& Ja,
-                                  const Vector12d& rhs_in, TaskControlOutput& out, bool closed_chain) noexcept {
+Status TaskSpaceController::solve(const KinematicsData& kin, const Vector15d& q_cmd, const KinematicsData& kin_cmd,
+                                  const Matrix12x15d& Ja, const Vector12d& rhs_in, TaskControlOutput& out,
+                                  bool closed_chain) noexcept {
   out.dq_rad.setZero();
   out.qdot_rad_s.setZero();
   out.position_limited = false;
@@ -181,8 +179,7 @@ Status TaskSpaceController::solve(const KinematicsData& kin, const Vector15d& q_
     if (closed_chain) {
       if (params_.closed_chain_limits == ClosedChainLimits::kCoupled)
         grad = coupled_joint_potential(grad, kin_cmd.J, kin_cmd.X_BT);
-      else
-        grad -= Ja_.transpose() * llt_.solve(Ja_ * grad);
+      else grad -= Ja_.transpose() * llt_.solve(Ja_ * grad);
     }
     qdot -= params_.gamma_q_1_s * grad;
   }
@@ -236,8 +233,8 @@ Status TaskSpaceController::solve(const KinematicsData& kin, const Vector15d& q_
       lo = hi = (lo_room > 0.0) ? std::min(vdt, lo_room) : std::max(-vdt, hi_room);
     }
     const double clipped = std::clamp(dq[i], lo, hi);
-    const bool by_position = (clipped == lo && lo == lo_room) || (clipped == hi && hi == hi_room) ||
-                             lo_room > 0.0 || hi_room < 0.0;
+    const bool by_position = (clipped == lo && lo == lo_room) || (clipped == hi && hi == hi_room) || lo_room > 0.0 ||
+                             hi_room < 0.0;
     if (clipped != dq[i] && by_position) out.position_limited = true;
     dq[i] = clipped;
   }

@@ -18,8 +18,9 @@ std::optional<ConfigError> validate(const VisualServoParams& p) {
   if (!finite_nonneg(p.object_min_m)) return ConfigError{"servo.object_min_m", "must be >= 0"};
   if (!finite_nonneg(p.object_margin_m)) return ConfigError{"servo.object_margin_m", "must be >= 0"};
   if (p.object_min_m + p.object_margin_m >= p.standoff_m)
-    return ConfigError{"servo.object_min_m", "object_min_m + object_margin_m must stay below standoff_m "
-                                             "(else the object potential fights the alignment)"};
+    return ConfigError{"servo.object_min_m",
+                       "object_min_m + object_margin_m must stay below standoff_m "
+                       "(else the object potential fights the alignment)"};
   if (!finite_nonneg(p.gamma_object_1_s)) return ConfigError{"servo.gamma_object_1_s", "must be >= 0"};
   if (!p.body_axis_B.allFinite()) return ConfigError{"servo.body_axis_B", "must be finite"};
   if (!finite_nonneg(p.body_radius_m)) return ConfigError{"servo.body_radius_m", "must be >= 0"};
@@ -98,8 +99,9 @@ Vector3d fov_angular_velocity(const Transform& X_BC, const Vector3d& p_BG, const
 }
 
 void servo_rhs(const KinematicsData& kin, const Transform& X_BO_estimate, const ServoObject& object,
-               const VisualServoParams& params, const std::array<Eigen::Vector2d, kNumArms>& half_fov, const Vector12d& gains,
-               const Vector12d& error_limits, Matrix12x15d& Ja, Vector12d& rhs, ServoTerms& terms) noexcept {
+               const VisualServoParams& params, const std::array<Eigen::Vector2d, kNumArms>& half_fov,
+               const Vector12d& gains, const Vector12d& error_limits, Matrix12x15d& Ja, Vector12d& rhs,
+               ServoTerms& terms) noexcept {
   terms.desired = desired_tool_poses(X_BO_estimate, object, params.standoff_m);
   terms.object_active = terms.body_active = terms.fov_active = false;
   Ja = kin.J;
@@ -146,8 +148,7 @@ Transform two_plane_object_pose(const Transform& X_BO_roll, const Vector3d& p_BP
                                 const Vector3d& p_OP0, const Vector3d& p_OP1) noexcept {
   const Vector3d d_B = p_BP1 - p_BP0;
   const Vector3d d_roll = X_BO_roll.R * (p_OP1 - p_OP0);
-  if (!d_B.allFinite() || !d_roll.allFinite() || !X_BO_roll.R.allFinite() || d_B.norm() < 1e-3 ||
-      d_roll.norm() < 1e-3)
+  if (!d_B.allFinite() || !d_roll.allFinite() || !X_BO_roll.R.allFinite() || d_B.norm() < 1e-3 || d_roll.norm() < 1e-3)
     return X_BO_roll;
   const Eigen::Quaterniond q_align = Eigen::Quaterniond::FromTwoVectors(d_roll, d_B);
   Transform X;

@@ -75,7 +75,8 @@ CanFrame AtiCanFtPort::startup_query(const CanFrame& request, AtiCanOpcode answe
   for (std::uint32_t attempt = 0; attempt < options_.startup_retries; ++attempt) {
     const CanIoStatus sent = bus_.send(request);
     if (sent == CanIoStatus::kError || sent == CanIoStatus::kRejected)
-      startup_fail("sending '" + what + "' failed: " + to_string(sent) + ", errno " + std::to_string(bus_.last_errno()));
+      startup_fail("sending '" + what + "' failed: " + to_string(sent) + ", errno " +
+                   std::to_string(bus_.last_errno()));
     const auto deadline = std::chrono::steady_clock::now() + options_.startup_timeout;
     while (std::chrono::steady_clock::now() < deadline) {
       if (!bus_.wait_readable(deadline - std::chrono::steady_clock::now())) continue;
@@ -111,7 +112,8 @@ void AtiCanFtPort::startup_matrix_row(std::uint8_t row, AtiCanCalibrationReader&
     if (attempt > 0) startup_drain();
     const CanIoStatus sent = bus_.send(req);
     if (sent == CanIoStatus::kError || sent == CanIoStatus::kRejected)
-      startup_fail("sending '" + what + "' failed: " + to_string(sent) + ", errno " + std::to_string(bus_.last_errno()));
+      startup_fail("sending '" + what + "' failed: " + to_string(sent) + ", errno " +
+                   std::to_string(bus_.last_errno()));
     const auto deadline = std::chrono::steady_clock::now() + options_.startup_timeout;
     while (have != 7U && std::chrono::steady_clock::now() < deadline) {
       if (!bus_.wait_readable(deadline - std::chrono::steady_clock::now())) continue;

@@ -42,8 +42,7 @@ bool usable_counts_per_unit(double c) noexcept {
 }
 }  // namespace
 
-RdtStatus rdt_to_measurement(const RdtRecord& record, const RdtScale& scale,
-                             control::FtMeasurement& out) noexcept {
+RdtStatus rdt_to_measurement(const RdtRecord& record, const RdtScale& scale, control::FtMeasurement& out) noexcept {
   if (!usable_counts_per_unit(scale.counts_per_force) || !usable_counts_per_unit(scale.counts_per_torque))
     return RdtStatus::kBadScale;
   for (int i = 0; i < 3; ++i) {
@@ -63,7 +62,8 @@ void encode_rdt_record(const RdtRecord& record, std::array<std::uint8_t, kRdtRec
   for (std::size_t i = 0; i < 6; ++i) store_be32(p + 12 + 4 * i, static_cast<std::uint32_t>(record.counts[i]));
 }
 
-RdtStatus decode_rdt_request(std::span<const std::uint8_t> in, RdtCommand& command, std::uint32_t& sample_count) noexcept {
+RdtStatus decode_rdt_request(std::span<const std::uint8_t> in, RdtCommand& command,
+                             std::uint32_t& sample_count) noexcept {
   if (in.size() != kRdtRequestSize) return RdtStatus::kBadLength;
   if (load_be16(in.data()) != kRdtRequestHeader) return RdtStatus::kBadCommand;
   const std::uint16_t c = load_be16(in.data() + 2);

@@ -104,10 +104,14 @@ CanIoStatus CanBus::receive(CanRxFrame& out) noexcept {
 
 std::array<std::uint32_t, 8> ati_can_answer_ids(std::uint8_t base) noexcept {
   using Op = AtiCanOpcode;
-  return {ati_can_id(base, Op::kReadSg),          ati_can_id(base, Op::kReadSgSecond),
-          ati_can_id(base, Op::kReadMatrix),      ati_can_id(base, Op::kMatrixColumns23),
-          ati_can_id(base, Op::kMatrixColumns45), ati_can_id(base, Op::kReadSerial),
-          ati_can_id(base, Op::kReadCountsPerUnit), ati_can_id(base, Op::kReadFirmware)};
+  return {ati_can_id(base, Op::kReadSg),
+          ati_can_id(base, Op::kReadSgSecond),
+          ati_can_id(base, Op::kReadMatrix),
+          ati_can_id(base, Op::kMatrixColumns23),
+          ati_can_id(base, Op::kMatrixColumns45),
+          ati_can_id(base, Op::kReadSerial),
+          ati_can_id(base, Op::kReadCountsPerUnit),
+          ati_can_id(base, Op::kReadFirmware)};
 }
 
 std::int64_t can_monotonic_ns() noexcept {

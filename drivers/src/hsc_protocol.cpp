@@ -38,9 +38,7 @@ void write_header(std::uint8_t* p, HscMessageType type) noexcept {
   store_le16(p + 10, 0);
 }
 
-void write_crc(std::uint8_t* p, std::size_t size) noexcept {
-  store_le32(p + size - 4, crc32_iso_hdlc({p, size - 4}));
-}
+void write_crc(std::uint8_t* p, std::size_t size) noexcept { store_le32(p + size - 4, crc32_iso_hdlc({p, size - 4})); }
 
 // Header and checksum; on kOk `type` is the (known) message type and in.size() its exact size.
 HscStatus check_frame(std::span<const std::uint8_t> in, HscMessageType& type) noexcept {
@@ -110,9 +108,7 @@ HscStatus encode_state(const HscState& state, std::span<std::uint8_t> out) noexc
   return HscStatus::kOk;
 }
 
-HscStatus peek_type(std::span<const std::uint8_t> in, HscMessageType& type) noexcept {
-  return check_frame(in, type);
-}
+HscStatus peek_type(std::span<const std::uint8_t> in, HscMessageType& type) noexcept { return check_frame(in, type); }
 
 HscStatus decode_command(std::span<const std::uint8_t> in, HscCommand& out) noexcept {
   HscMessageType type{};

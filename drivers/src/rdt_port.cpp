@@ -7,8 +7,7 @@ namespace dualarm::drivers {
 
 using control::LinkStatus;
 
-RdtFtPort::RdtFtPort(const RdtPortConfig& config)
-    : config_(config), socket_(config.local), tracker_(config.tracker) {
+RdtFtPort::RdtFtPort(const RdtPortConfig& config) : config_(config), socket_(config.local), tracker_(config.tracker) {
   if (!(config.scale.counts_per_force > 0.0 && config.scale.counts_per_torque > 0.0))
     throw std::invalid_argument("RDT sensor " + to_string(config.sensor) + ": counts per unit must be > 0");
 }

@@ -17,15 +17,15 @@ SkeletonLinkConfig validated(const SkeletonLinkConfig& c) {
   if (c.max_age_ns <= 0) throw std::invalid_argument(where + "max_age_ns must be > 0");
   if (c.max_datagrams_per_read < 1) throw std::invalid_argument(where + "max_datagrams_per_read must be >= 1");
   if (c.offset_window < 1 || c.offset_window > kSkeletonMaxOffsetWindow)
-    throw std::invalid_argument(where + "offset_window must be in [1, " + std::to_string(kSkeletonMaxOffsetWindow) + "]");
+    throw std::invalid_argument(where + "offset_window must be in [1, " + std::to_string(kSkeletonMaxOffsetWindow) +
+                                "]");
   return c;
 }
 
 }  // namespace
 
 UdpSkeletonSource::UdpSkeletonSource(const SkeletonLinkConfig& config)
-    : config_(validated(config)), socket_(config.local, config.rcvbuf_bytes),
-      last_accept_local_ns_(monotonic_ns()) {}
+    : config_(validated(config)), socket_(config.local, config.rcvbuf_bytes), last_accept_local_ns_(monotonic_ns()) {}
 
 void UdpSkeletonSource::add_offset_sample(std::int64_t sample_ns) noexcept {
   window_[static_cast<std::size_t>(window_next_)] = sample_ns;

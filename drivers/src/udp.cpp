@@ -95,7 +95,8 @@ UdpSocket::~UdpSocket() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-UdpSocket::UdpSocket(UdpSocket&& other) noexcept : fd_(other.fd_), local_(other.local_), last_errno_(other.last_errno_) {
+UdpSocket::UdpSocket(UdpSocket&& other) noexcept
+    : fd_(other.fd_), local_(other.local_), last_errno_(other.last_errno_) {
   other.fd_ = -1;
 }
 

@@ -54,8 +54,8 @@ CycleResult ControlCycle::step(const CycleClock& clock, bool log_compute_time) n
   control::Vector15d dq = control::Vector15d::Zero();
   if (core_.ok()) {
     core_.update_kinematics();
-    res.control_status =
-        controller_.step(core_.kinematics(), core_.q_cmd(), core_.commanded_kinematics(), target_, out_);
+    res.control_status = controller_.step(core_.kinematics(), core_.q_cmd(), core_.commanded_kinematics(), target_,
+                                          out_);
     if (res.control_status == Status::kOk) {
       dq = out_.dq_rad;
     } else {
@@ -79,8 +79,9 @@ CycleResult ControlCycle::step(const CycleClock& clock, bool log_compute_time) n
   if (core_.logging()) {
     std::uint32_t flags = core_.flags();
     if (!core_.ok()) flags |= kFlagFault;
-    fill_motion_row(core_.row(), cycles_ - 1, clock, res, core_.measurement(), core_.q_cmd(), dq, out_, flags,
-                    log_compute_time ? static_cast<double>(compute_ns) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
+    fill_motion_row(
+        core_.row(), cycles_ - 1, clock, res, core_.measurement(), core_.q_cmd(), dq, out_, flags,
+        log_compute_time ? static_cast<double>(compute_ns) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
     core_.push_row();
   }
   return res;

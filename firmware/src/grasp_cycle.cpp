@@ -10,8 +10,8 @@ using control::kArms;
 using control::LinkStatus;
 using control::Status;
 using control::Transform;
-using control::Vector3d;
 using control::Vector12d;
+using control::Vector3d;
 
 const char* to_string(GraspPhase p) noexcept {
   switch (p) {
@@ -134,7 +134,8 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
       target.X_BT = phase_ == GraspPhase::kHold ? X_hold_ : X_release_;
       st = controller_.step(kin_, q_cmd_, kin_cmd_, target, out_);
       if (phase_ == GraspPhase::kRelease)
-        res.release_error_m = std::max((kin_.X_BT[0].p - X_release_[0].p).norm(), (kin_.X_BT[1].p - X_release_[1].p).norm());
+        res.release_error_m = std::max((kin_.X_BT[0].p - X_release_[0].p).norm(),
+                                       (kin_.X_BT[1].p - X_release_[1].p).norm());
     } else {
       Vector12d e = Vector12d::Zero();
       Vector12d v = Vector12d::Zero();  // desired task velocity added to -K e
@@ -179,8 +180,8 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
         // The error from the measured tools, the rigid map (lever arms here, the Jacobian below)
         // at the commanded configuration, where the robot will execute this increment.
         const control::Transform X_BO_cmd = control::estimate_object_pose(kin_cmd_.X_BT, offsets_);
-        const control::ObjectTaskRhs task = control::rigid_object_task_rhs(
-            X_BO_hat_, X_BO_d_, kin_cmd_.X_BT, X_BO_cmd.p, K[0], K[3], e_max_O);
+        const control::ObjectTaskRhs task = control::rigid_object_task_rhs(X_BO_hat_, X_BO_d_, kin_cmd_.X_BT,
+                                                                           X_BO_cmd.p, K[0], K[3], e_max_O);
         e = task.error;
         const Vector12d e_c = control::correction_error(kin_.X_BT, offsets_, X_BO_hat_, h_LR);
         res.squeeze = control::squeeze_velocities(options_.squeeze, res.setpoints, F_B[0], F_B[1], h_LR);
@@ -198,10 +199,11 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
       for (Arm arm : kArms) {
         const auto a = static_cast<std::size_t>(control::arm_index(arm));
         const int r = control::task_row(arm);
-        Ja.block<3, control::kNumJoints>(r, 0) =
-            control::vector_quaternion_jacobian(eps_arm[a], eta_arm[a]) * J.block<3, control::kNumJoints>(r, 0);
+        Ja.block<3, control::kNumJoints>(r, 0) = control::vector_quaternion_jacobian(eps_arm[a], eta_arm[a]) *
+                                                 J.block<3, control::kNumJoints>(r, 0);
       }
-      rhs = phase_ == GraspPhase::kGrasp ? grasp_rhs_ : Vector12d(K.cwiseProduct(e.cwiseMax(-e_max).cwiseMin(e_max)) - v);
+      rhs = phase_ == GraspPhase::kGrasp ? grasp_rhs_
+                                         : Vector12d(K.cwiseProduct(e.cwiseMax(-e_max).cwiseMin(e_max)) - v);
       out_.error = e;
       st = controller_.solve(kin_, q_cmd_, kin_cmd_, Ja, rhs, out_, phase_ == GraspPhase::kGrasp);
     }
@@ -261,8 +263,9 @@ GraspCycleResult GraspCycle::step(const CycleClock& clock, bool log_compute_time
     TelemetryRow& row_ = core_.row();
     std::uint32_t flags = core_.flags();
     if (!core_.ok()) flags |= kFlagFault;
-    fill_motion_row(row_, cycles_ - 1, clock, res.base, meas_, core_.q_cmd(), dq, out_, flags,
-                    log_compute_time ? static_cast<double>(compute_ns) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
+    fill_motion_row(
+        row_, cycles_ - 1, clock, res.base, meas_, core_.q_cmd(), dq, out_, flags,
+        log_compute_time ? static_cast<double>(compute_ns) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
     row_.grasp_phase = static_cast<std::uint8_t>(phase_);
     std::uint32_t bits = 0;
     for (std::size_t i = 0; i < control::kNumGraspFaults; ++i)

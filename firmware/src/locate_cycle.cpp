@@ -55,9 +55,9 @@ void LocateCycle::use(const vision::VisionResult& r) noexcept {
     const Transform X_BO_plane = X_BP * X_OP_[i].inverse();  // vision::object_in_base()
     // Both contact planes seen: their centres fix the rotation across the squeeze axis.
     const bool both = num_planes_ >= 2 && plane_seen_[0] && plane_seen_[1];
-    filter_.update(both ? control::two_plane_object_pose(X_BO_plane, p_BP_latest_[0], p_BP_latest_[1], X_OP_[0].p,
-                                                         X_OP_[1].p)
-                        : X_BO_plane);
+    filter_.update(
+        both ? control::two_plane_object_pose(X_BO_plane, p_BP_latest_[0], p_BP_latest_[1], X_OP_[0].p, X_OP_[1].p)
+             : X_BO_plane);
     ++measurements_;
   }
 }
@@ -87,8 +87,7 @@ LocateCycleResult LocateCycle::step(const CycleClock& clock, vision::ResultQueue
     res.have_estimate = filter_.valid();
     if (t_first_ns_ < 0) t_first_ns_ = t_ns;
     bool control_ran = false;
-    if (!filter_.valid() && search_.enabled &&
-        static_cast<double>(t_ns - t_first_ns_) * 1e-9 >= search_.delay_s) {
+    if (!filter_.valid() && search_.enabled && static_cast<double>(t_ns - t_first_ns_) * 1e-9 >= search_.delay_s) {
       // 3a. Search: the next offset's poses, reached and held for dwell_s, then the one after.
       res.searching = true;
       bool there = true;
@@ -140,9 +139,9 @@ LocateCycleResult LocateCycle::step(const CycleClock& clock, vision::ResultQueue
     std::uint32_t flags = core_.flags();
     if (!core_.ok()) flags |= kFlagFault;
     TelemetryRow& row = core_.row();
-    fill_motion_row(row, annotated_ ? ann_cycle_ : cycles_ - 1, clock, base, core_.measurement(), core_.q_cmd(), dq,
-                    out_, flags,
-                    log_compute_time ? static_cast<double>(compute_ns) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
+    fill_motion_row(
+        row, annotated_ ? ann_cycle_ : cycles_ - 1, clock, base, core_.measurement(), core_.q_cmd(), dq, out_, flags,
+        log_compute_time ? static_cast<double>(compute_ns) * 1e-3 : std::numeric_limits<double>::quiet_NaN());
     if (annotated_) row.sup_state = ann_state_;
     core_.push_row();
   }

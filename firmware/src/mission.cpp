@@ -193,7 +193,8 @@ MissionStep MissionCycle::step(const CycleClock& clock, vision::ResultQueue& lef
       // Nothing to locate: hold (no vision reaches the queues), then approach the known pose.
       in.aligned = t - sup_.entered_s() >= p_.known_object_wait_s;
     } else if (locate_.filter().valid()) {
-      const control::TaskTarget target = control::desired_tool_poses(locate_.filter().estimate(), object_, servo_.standoff_m);
+      const control::TaskTarget target = control::desired_tool_poses(locate_.filter().estimate(), object_,
+                                                                     servo_.standoff_m);
       bool within = true;
       for (Arm arm : kArms) {
         const Transform& X = locate_.kinematics().X_BT[idx(arm)];
@@ -230,8 +231,8 @@ MissionStep MissionCycle::step(const CycleClock& clock, vision::ResultQueue& lef
     grasp_.annotate(cycles_, static_cast<std::uint8_t>(s), X_cmd_);
     ms.grasp = grasp_.step(clock, log_compute_time);
     const GraspCycleResult& g = ms.grasp;
-    const bool at_target =
-        goal_reached && g.object_position_error_m <= p_.at_target_m && g.object_rotation_error_rad <= p_.at_target_rad;
+    const bool at_target = goal_reached && g.object_position_error_m <= p_.at_target_m &&
+                           g.object_rotation_error_rad <= p_.at_target_rad;
     at_goal_ = at_target;
     switch (s) {
       case MissionState::kApproach:

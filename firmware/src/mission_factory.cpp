@@ -38,7 +38,8 @@ GraspCycleOptions grasp_cycle_options(const GraspCycleOptions& base, const confi
     copt.monitor.slip_cycles = std::max(copt.monitor.slip_cycles, 6);
   }
   // Keep the squeeze loop's gain below the dead time's bound whatever the object's stiffness.
-  copt.squeeze.gain_m_s_n = config::squeeze_gain_m_s_n(settings, object, copt.squeeze.setpoint_n, copt.squeeze.gain_m_s_n);
+  copt.squeeze.gain_m_s_n = config::squeeze_gain_m_s_n(settings, object, copt.squeeze.setpoint_n,
+                                                       copt.squeeze.gain_m_s_n);
   copt.cycle.control.period_s = period_s;
   copt.monitor.period_s = period_s;
   return copt;
@@ -70,8 +71,8 @@ Mission make_mission(const control::DualArmModel& model, const config::ObjectPar
   m.params.table_z_m = o.table_z_m.value_or(X_default.p.z());
   // An object whose pose is known needs no tags: without a layout it gets the default one (the
   // locate phase, which would read it, is skipped).
-  const control::TagLayout& tags =
-      layout.planes.empty() && o.mission.X_BO_known ? default_layout_storage(object, m) : layout;
+  const control::TagLayout& tags = layout.planes.empty() && o.mission.X_BO_known ? default_layout_storage(object, m)
+                                                                                 : layout;
   m.servo_object = servo_object(model, object, tags);
   m.cycle = std::make_unique<MissionCycle>(model, *devices.robot, *devices.ft, tags, m.servo_object, o.servo, m.grasp,
                                            devices.cameras, m.params, ring, o.gate);

@@ -20,9 +20,7 @@ namespace {
 
 std::string errno_text(int error) { return std::system_category().message(error); }
 
-StepResult ok(RealtimeStep step, std::string detail) {
-  return StepResult{step, StepStatus::kOk, 0, std::move(detail)};
-}
+StepResult ok(RealtimeStep step, std::string detail) { return StepResult{step, StepStatus::kOk, 0, std::move(detail)}; }
 
 StepResult failed(RealtimeStep step, int error, const std::string& what) {
   return StepResult{step, StepStatus::kFailed, error, errno_text(error) + " (" + what + ")"};
@@ -45,8 +43,7 @@ StepResult skipped(RealtimeStep step, std::string why) {
 
 }  // namespace
 
-CpuDmaLatencyHold::CpuDmaLatencyHold(CpuDmaLatencyHold&& other) noexcept
-    : fd_(std::exchange(other.fd_, -1)) {}
+CpuDmaLatencyHold::CpuDmaLatencyHold(CpuDmaLatencyHold&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
 
 CpuDmaLatencyHold& CpuDmaLatencyHold::operator=(CpuDmaLatencyHold&& other) noexcept {
   if (this != &other) {
@@ -74,9 +71,7 @@ bool RealtimeReport::any_failed() const noexcept {
   return false;
 }
 
-bool RealtimeReport::refused() const noexcept {
-  return policy == RealtimePolicy::kEnforce && any_failed();
-}
+bool RealtimeReport::refused() const noexcept { return policy == RealtimePolicy::kEnforce && any_failed(); }
 
 std::string RealtimeReport::first_failure() const {
   for (const StepResult& s : steps) {

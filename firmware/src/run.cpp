@@ -92,10 +92,11 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
 
   // Robot model and object.
   std::unique_ptr<control::DualArmModel> model;
-  const std::string model_name = "robot model (" + (cfg.robot_model.empty() ? std::string("built-in SDA10") : cfg.robot_model) + ")";
+  const std::string model_name = "robot model (" +
+                                 (cfg.robot_model.empty() ? std::string("built-in SDA10") : cfg.robot_model) + ")";
   try {
     model = std::make_unique<control::DualArmModel>(cfg.robot_model.empty() ? control::sda10_params()
-                                                                                : config::load_robot_file(cfg.robot_model));
+                                                                            : config::load_robot_file(cfg.robot_model));
   } catch (const std::exception& e) {
     step.refuse(model_name, e.what());
     return r;
@@ -105,8 +106,10 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   control::TagLayout layout;
   const std::string object_name = "object (" + (cfg.object.file.empty() ? cfg.object.name : cfg.object.file) + ")";
   try {
-    object = cfg.object.file.empty() ? config::built_in_object(cfg.object.name) : config::load_object_file(cfg.object.file);
-    layout = cfg.object.tags.empty() ? config::built_in_tag_layout(cfg.object.name) : config::load_tag_layout_file(cfg.object.tags);
+    object = cfg.object.file.empty() ? config::built_in_object(cfg.object.name)
+                                     : config::load_object_file(cfg.object.file);
+    layout = cfg.object.tags.empty() ? config::built_in_tag_layout(cfg.object.name)
+                                     : config::load_tag_layout_file(cfg.object.tags);
   } catch (const std::exception& e) {
     step.refuse(object_name, e.what());
     return r;
@@ -196,8 +199,10 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
       const auto timeout_ns = static_cast<std::int64_t>(std::llround(o.camera_timeout_s * 1e9));
       const control::CameraStatus st = cameras[a]->grab(frame, timeout_ns);
       if (st != control::CameraStatus::kOk) {
-        step.refuse(name, st == control::CameraStatus::kNoFrame ? "no frame within " + duration_text(static_cast<int>(std::lround(o.camera_timeout_s * 1e3)))
-                                                                : std::string("grab error"));
+        step.refuse(name,
+                    st == control::CameraStatus::kNoFrame
+                        ? "no frame within " + duration_text(static_cast<int>(std::lround(o.camera_timeout_s * 1e3)))
+                        : std::string("grab error"));
         return r;
       }
     } catch (const std::exception& e) {
@@ -210,7 +215,8 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   // Skeleton stream: bind; no operator yet is only a warning.
   std::unique_ptr<drivers::UdpSkeletonSource> skeleton;
   {
-    const std::string name = "skeleton (UDP " + cfg.skeleton.bind + ":" + std::to_string(cfg.skeleton.port) + " from " + cfg.skeleton.source + ")";
+    const std::string name = "skeleton (UDP " + cfg.skeleton.bind + ":" + std::to_string(cfg.skeleton.port) + " from " +
+                             cfg.skeleton.source + ")";
     try {
       drivers::SkeletonLinkConfig sc;
       sc.local = drivers::parse_udp_endpoint(cfg.skeleton.bind, cfg.skeleton.port, "skeleton.bind");
@@ -350,10 +356,11 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     ro.period_s = static_cast<double>(kPeriodNs) * 1e-9;
     ro.stop = o.stop;
     r.cycles = run_realtime(ro, *timing, [&](const CycleClock& clock) noexcept {
-      const MissionStep ms =
-          cycle->step(clock, pipelines[0]->results(), pipelines[1]->results(), op_pipeline->commands(), true);
+      const MissionStep ms = cycle->step(clock, pipelines[0]->results(), pipelines[1]->results(),
+                                         op_pipeline->commands(), true);
       if (ms.sup.changed && n_transitions < transitions.size())
-        transitions[n_transitions++] = Transition{clock.t_s, ms.sup.previous, ms.sup.state, ms.sup.accepted, ms.sup.cause};
+        transitions[n_transitions++] = Transition{clock.t_s, ms.sup.previous, ms.sup.state, ms.sup.accepted,
+                                                  ms.sup.cause};
       const MissionState s = ms.sup.state;
       const bool broke = s == MissionState::kSafeHold || s == MissionState::kStopped;
       if (broke && !flushed && logger && cfg.log.flush_on_fault) {
@@ -401,12 +408,13 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
     r.wake_max_us = static_cast<double>(timing->wake.max_ns()) * 1e-3;
     r.wake_budget_p99_us = cfg.realtime.wake_budget_p99_us;
     r.wake_budget_max_us = cfg.realtime.wake_budget_max_us;
-    r.wake_within_budget = r.missed_deadlines == 0 && r.wake_p99_us <= r.wake_budget_p99_us && r.wake_max_us <= r.wake_budget_max_us;
+    r.wake_within_budget = r.missed_deadlines == 0 && r.wake_p99_us <= r.wake_budget_p99_us &&
+                           r.wake_max_us <= r.wake_budget_max_us;
     for (std::size_t i = 0; i < n_transitions; ++i) {
       const Transition& t = transitions[i];
       char buf[256];
-      std::snprintf(buf, sizeof buf, "t = %7.2f s  %s -> %s%s%s", t.t_s, control::to_string(t.from), control::to_string(t.to),
-                    t.event != control::OperatorEvent::kNone ? "  gesture " : "",
+      std::snprintf(buf, sizeof buf, "t = %7.2f s  %s -> %s%s%s", t.t_s, control::to_string(t.from),
+                    control::to_string(t.to), t.event != control::OperatorEvent::kNone ? "  gesture " : "",
                     t.event != control::OperatorEvent::kNone ? control::to_string(t.event) : "");
       r.transitions.emplace_back(buf);
     }
@@ -434,8 +442,11 @@ std::string run_report_json(const RunReport& r) {
     j["telemetry_dropped"] = r.telemetry_dropped;
     j["compute_p50_us"] = r.compute_p50_us;
     j["compute_p99_us"] = r.compute_p99_us;
-    j["wake_latency_us"] = {{"p50", r.wake_p50_us}, {"p99", r.wake_p99_us}, {"max", r.wake_max_us},
-                            {"budget_p99", r.wake_budget_p99_us}, {"budget_max", r.wake_budget_max_us},
+    j["wake_latency_us"] = {{"p50", r.wake_p50_us},
+                            {"p99", r.wake_p99_us},
+                            {"max", r.wake_max_us},
+                            {"budget_p99", r.wake_budget_p99_us},
+                            {"budget_max", r.wake_budget_max_us},
                             {"within_budget", r.wake_within_budget}};
     j["link_stale_periods"] = r.link_stale_periods;
     j["link_lost_states"] = r.link_lost_states;
@@ -447,26 +458,33 @@ std::string run_report_json(const RunReport& r) {
 std::string run_report_text(const RunReport& r) {
   std::string s;
   if (!r.cycled) {
-    s.append("dualarm run: ").append(r.refused.empty() ? "start-up checks passed" : "refused by " + r.refused).append("\n");
+    s.append("dualarm run: ")
+        .append(r.refused.empty() ? "start-up checks passed" : "refused by " + r.refused)
+        .append("\n");
     return s;
   }
   char buf[512];
-  std::snprintf(buf, sizeof buf, "dualarm run: final state %s (cause %s, reaction %s), stopped by %s\n", r.final_state.c_str(),
-                r.cause.c_str(), r.reaction.c_str(), r.stopped_by.c_str());
+  std::snprintf(buf, sizeof buf, "dualarm run: final state %s (cause %s, reaction %s), stopped by %s\n",
+                r.final_state.c_str(), r.cause.c_str(), r.reaction.c_str(), r.stopped_by.c_str());
   s.append(buf);
   for (const auto& t : r.transitions) s.append("  ").append(t).append("\n");
   std::snprintf(buf, sizeof buf,
-                "  cycles %llu, missed deadlines %llu (late %llu), compute p50 %.1f us p99 %.1f us; telemetry rows %llu (dropped %llu); "
+                "  cycles %llu, missed deadlines %llu (late %llu), compute p50 %.1f us p99 %.1f us; telemetry rows "
+                "%llu (dropped %llu); "
                 "robot link: %llu periods without a new state, %llu states lost; wall time %.1f s\n",
                 static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.missed_deadlines),
-                static_cast<unsigned long long>(r.late_cycles), r.compute_p50_us,
-                r.compute_p99_us, static_cast<unsigned long long>(r.telemetry_written),
-                static_cast<unsigned long long>(r.telemetry_dropped), static_cast<unsigned long long>(r.link_stale_periods),
+                static_cast<unsigned long long>(r.late_cycles), r.compute_p50_us, r.compute_p99_us,
+                static_cast<unsigned long long>(r.telemetry_written),
+                static_cast<unsigned long long>(r.telemetry_dropped),
+                static_cast<unsigned long long>(r.link_stale_periods),
                 static_cast<unsigned long long>(r.link_lost_states), r.wall_time_s);
   s.append(buf);
-  std::snprintf(buf, sizeof buf, "  wake latency p50 %.0f us, p99 %.0f us, max %.0f us (budget p99 <= %.0f us, max <= %.0f us, no miss): %s\n",
-                r.wake_p50_us, r.wake_p99_us, r.wake_max_us, r.wake_budget_p99_us, r.wake_budget_max_us,
-                r.wake_within_budget ? "within budget" : "OVER BUDGET (this host is not fit to drive the robot: dualarm doctor, docs/realtime.md)");
+  std::snprintf(
+      buf, sizeof buf,
+      "  wake latency p50 %.0f us, p99 %.0f us, max %.0f us (budget p99 <= %.0f us, max <= %.0f us, no miss): %s\n",
+      r.wake_p50_us, r.wake_p99_us, r.wake_max_us, r.wake_budget_p99_us, r.wake_budget_max_us,
+      r.wake_within_budget ? "within budget"
+                           : "OVER BUDGET (this host is not fit to drive the robot: dualarm doctor, docs/realtime.md)");
   s.append(buf);
   return s;
 }

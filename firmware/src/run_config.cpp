@@ -46,10 +46,12 @@ control::Matrix3d rpy_deg_to_R(const control::Vector3d& rpy_deg) {
 }
 
 void parse_teleop(const Parser& p, const YAML::Node& n, vision::TeleopParams& t) {
-  p.expect_optional_map(n, "teleop", {"R_BK", "rpy_BK_deg", "scale", "max_speed_m_s", "max_rate_rad_s", "max_rotation_rad",
-                       "box_min_m", "box_max_m", "width_gate_m"});
+  p.expect_optional_map(n, "teleop",
+                        {"R_BK", "rpy_BK_deg", "scale", "max_speed_m_s", "max_rate_rad_s", "max_rotation_rad",
+                         "box_min_m", "box_max_m", "width_gate_m"});
   if (!Parser::present(n)) return;
-  if (Parser::present(n["R_BK"]) && Parser::present(n["rpy_BK_deg"])) p.fail("teleop.R_BK", "give R_BK or rpy_BK_deg, not both");
+  if (Parser::present(n["R_BK"]) && Parser::present(n["rpy_BK_deg"]))
+    p.fail("teleop.R_BK", "give R_BK or rpy_BK_deg, not both");
   if (Parser::present(n["R_BK"])) {
     const YAML::Node m = n["R_BK"];
     if (!m.IsSequence() || m.size() != 3) p.fail("teleop.R_BK", "expected a 3x3 matrix (three rows of three numbers)");
@@ -58,20 +60,23 @@ void parse_teleop(const Parser& p, const YAML::Node& n, vision::TeleopParams& t)
       const std::string f = "teleop.R_BK[" + std::to_string(r) + "]";
       if (!m[r].IsSequence() || m[r].size() != 3) p.fail(f, "expected a row of three numbers");
       for (std::size_t c = 0; c < 3; ++c)
-        R(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = p.number_setting(m[r][c], f + "[" + std::to_string(c) + "]", 0.0);
+        R(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = p.number_setting(
+            m[r][c], f + "[" + std::to_string(c) + "]", 0.0);
     }
     if ((R * R.transpose() - control::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0.0)
       p.fail("teleop.R_BK", "not a rotation (R R^T = I, det R = +1, to 1e-6)");
     t.R_BK = R;
   }
-  if (Parser::present(n["rpy_BK_deg"])) t.R_BK = rpy_deg_to_R(p.vector3_setting(n["rpy_BK_deg"], "teleop.rpy_BK_deg", {}));
+  if (Parser::present(n["rpy_BK_deg"]))
+    t.R_BK = rpy_deg_to_R(p.vector3_setting(n["rpy_BK_deg"], "teleop.rpy_BK_deg", {}));
   t.scale = p.number_setting(n["scale"], "teleop.scale", t.scale, true);
   t.max_speed_m_s = p.number_setting(n["max_speed_m_s"], "teleop.max_speed_m_s", t.max_speed_m_s, true);
   t.max_rate_rad_s = p.number_setting(n["max_rate_rad_s"], "teleop.max_rate_rad_s", t.max_rate_rad_s, true);
   t.max_rotation_rad = p.number_setting(n["max_rotation_rad"], "teleop.max_rotation_rad", t.max_rotation_rad, true);
   t.box_min_m = p.vector3_setting(n["box_min_m"], "teleop.box_min_m", t.box_min_m);
   t.box_max_m = p.vector3_setting(n["box_max_m"], "teleop.box_max_m", t.box_max_m);
-  if ((t.box_min_m.array() >= t.box_max_m.array()).any()) p.fail("teleop.box_max_m", "must be above box_min_m in every axis");
+  if ((t.box_min_m.array() >= t.box_max_m.array()).any())
+    p.fail("teleop.box_max_m", "must be above box_min_m in every axis");
   t.width_gate_m = p.number_setting(n["width_gate_m"], "teleop.width_gate_m", t.width_gate_m, true);
 }
 
@@ -81,7 +86,8 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
   const Parser p(file_name, base_dir);
   YAML::Node root = p.load(text);  // not const: root["absent"] must stay a usable (undefined) node
   if (!root.IsMap()) p.fail("", "expected a mapping of sections (robot, ft, cameras, ...)");
-  p.expect_optional_map(root, "", {"robot", "ft", "cameras", "skeleton", "object", "realtime", "log", "supervisor", "teleop"});
+  p.expect_optional_map(root, "",
+                        {"robot", "ft", "cameras", "skeleton", "object", "realtime", "log", "supervisor", "teleop"});
   for (const char* required : {"robot", "ft", "cameras", "skeleton", "object"})
     if (!Parser::present(root[required])) p.fail(required, "required section");
 
@@ -98,19 +104,25 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
     if (!Parser::present(h)) p.fail("robot.hsc", "required");
     p.expect_optional_map(h, "robot.hsc", {"address", "local_port", "link_timeout_ms", "loss_cycles", "interface"});
     c.hsc.address = endpoint(p, h["address"], "robot.hsc.address", true, 0);
-    c.hsc.local_port = static_cast<std::uint16_t>(p.integer_setting(h["local_port"], "robot.hsc.local_port", 0, 65535, 0));
-    c.hsc.link_timeout_ms = static_cast<int>(p.integer_setting(h["link_timeout_ms"], "robot.hsc.link_timeout_ms", 1, 60000, 2000));
+    c.hsc.local_port = static_cast<std::uint16_t>(
+        p.integer_setting(h["local_port"], "robot.hsc.local_port", 0, 65535, 0));
+    c.hsc.link_timeout_ms = static_cast<int>(
+        p.integer_setting(h["link_timeout_ms"], "robot.hsc.link_timeout_ms", 1, 60000, 2000));
     c.hsc.interface_name = p.text_setting(h["interface"], "robot.hsc.interface", false);
-    c.hsc.loss_cycles = static_cast<std::uint32_t>(p.integer_setting(h["loss_cycles"], "robot.hsc.loss_cycles", 2, 1000, 20));
+    c.hsc.loss_cycles = static_cast<std::uint32_t>(
+        p.integer_setting(h["loss_cycles"], "robot.hsc.loss_cycles", 2, 1000, 20));
   }
 
   // ft
   const YAML::Node ft = root["ft"];
-  p.expect_optional_map(ft, "ft", {"transport", "left", "right", "counts_per_force", "counts_per_torque", "timeout_ms"});
+  p.expect_optional_map(ft, "ft",
+                        {"transport", "left", "right", "counts_per_force", "counts_per_torque", "timeout_ms"});
   c.ft.transport = p.text_setting(ft["transport"], "ft.transport", false, "rdt");
-  if (c.ft.transport != "rdt" && c.ft.transport != "can") p.fail("ft.transport", "'" + c.ft.transport + "': rdt or can");
+  if (c.ft.transport != "rdt" && c.ft.transport != "can")
+    p.fail("ft.transport", "'" + c.ft.transport + "': rdt or can");
   c.ft.counts_per_force = p.number_setting(ft["counts_per_force"], "ft.counts_per_force", c.ft.counts_per_force, true);
-  c.ft.counts_per_torque = p.number_setting(ft["counts_per_torque"], "ft.counts_per_torque", c.ft.counts_per_torque, true);
+  c.ft.counts_per_torque = p.number_setting(ft["counts_per_torque"], "ft.counts_per_torque", c.ft.counts_per_torque,
+                                            true);
   c.ft.timeout_ms = static_cast<int>(p.integer_setting(ft["timeout_ms"], "ft.timeout_ms", 1, 60000, 1000));
   for (std::size_t a = 0; a < 2; ++a) {
     const std::string side = a == 0 ? "left" : "right";
@@ -173,18 +185,23 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
   c.object.name = p.text_setting(ob["name"], "object.name", false);
   c.object.file = p.path_setting(ob["file"], "object.file", false);
   c.object.tags = p.path_setting(ob["tags"], "object.tags", false);
-  if (c.object.name.empty() == c.object.file.empty()) p.fail("object", "give exactly one of name (a built-in object) or file");
-  if (!c.object.file.empty() && c.object.tags.empty()) p.fail("object.tags", "required with object.file (its tag layout)");
+  if (c.object.name.empty() == c.object.file.empty())
+    p.fail("object", "give exactly one of name (a built-in object) or file");
+  if (!c.object.file.empty() && c.object.tags.empty())
+    p.fail("object.tags", "required with object.file (its tag layout)");
 
   // realtime
   const YAML::Node rt = root["realtime"];
-  p.expect_optional_map(rt, "realtime", {"priority", "cpu", "enforce", "lock_memory", "wake_budget_p99_us", "wake_budget_max_us"});
+  p.expect_optional_map(rt, "realtime",
+                        {"priority", "cpu", "enforce", "lock_memory", "wake_budget_p99_us", "wake_budget_max_us"});
   c.realtime.priority = static_cast<int>(p.integer_setting(rt["priority"], "realtime.priority", 1, 99, 80));
   c.realtime.cpu = static_cast<int>(p.integer_setting(rt["cpu"], "realtime.cpu", -1, 1023, -1));
   c.realtime.enforce = p.bool_setting(rt["enforce"], "realtime.enforce", true);
   c.realtime.lock_memory = p.bool_setting(rt["lock_memory"], "realtime.lock_memory", true);
-  c.realtime.wake_budget_p99_us = p.number_setting(rt["wake_budget_p99_us"], "realtime.wake_budget_p99_us", 100.0, true);
-  c.realtime.wake_budget_max_us = p.number_setting(rt["wake_budget_max_us"], "realtime.wake_budget_max_us", 500.0, true);
+  c.realtime.wake_budget_p99_us = p.number_setting(rt["wake_budget_p99_us"], "realtime.wake_budget_p99_us", 100.0,
+                                                   true);
+  c.realtime.wake_budget_max_us = p.number_setting(rt["wake_budget_max_us"], "realtime.wake_budget_max_us", 500.0,
+                                                   true);
   for (const auto& [v, f] : {std::pair{c.realtime.wake_budget_p99_us, "realtime.wake_budget_p99_us"},
                              std::pair{c.realtime.wake_budget_max_us, "realtime.wake_budget_max_us"}})
     if (v >= 2000.0) p.fail(f, "must be below the 2000 us cycle period (a wake that late is a missed deadline)");
@@ -199,11 +216,16 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
 
   // supervisor
   const YAML::Node su = root["supervisor"];
-  p.expect_optional_map(su, "supervisor", {"locate_timeout_s", "approach_timeout_s", "motion_timeout_s", "ease_fraction"});
-  c.supervisor.locate_timeout_s = p.number_setting(su["locate_timeout_s"], "supervisor.locate_timeout_s", c.supervisor.locate_timeout_s, true);
-  c.supervisor.approach_timeout_s = p.number_setting(su["approach_timeout_s"], "supervisor.approach_timeout_s", c.supervisor.approach_timeout_s, true);
-  c.supervisor.motion_timeout_s = p.number_setting(su["motion_timeout_s"], "supervisor.motion_timeout_s", c.supervisor.motion_timeout_s, true);
-  c.supervisor.ease_fraction = p.number_setting(su["ease_fraction"], "supervisor.ease_fraction", c.supervisor.ease_fraction, true);
+  p.expect_optional_map(su, "supervisor",
+                        {"locate_timeout_s", "approach_timeout_s", "motion_timeout_s", "ease_fraction"});
+  c.supervisor.locate_timeout_s = p.number_setting(su["locate_timeout_s"], "supervisor.locate_timeout_s",
+                                                   c.supervisor.locate_timeout_s, true);
+  c.supervisor.approach_timeout_s = p.number_setting(su["approach_timeout_s"], "supervisor.approach_timeout_s",
+                                                     c.supervisor.approach_timeout_s, true);
+  c.supervisor.motion_timeout_s = p.number_setting(su["motion_timeout_s"], "supervisor.motion_timeout_s",
+                                                   c.supervisor.motion_timeout_s, true);
+  c.supervisor.ease_fraction = p.number_setting(su["ease_fraction"], "supervisor.ease_fraction",
+                                                c.supervisor.ease_fraction, true);
   if (c.supervisor.ease_fraction > 1.0) p.fail("supervisor.ease_fraction", "must be in (0, 1]");
 
   parse_teleop(p, root["teleop"], c.teleop);

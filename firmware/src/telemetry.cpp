@@ -62,8 +62,7 @@ void write_csv_row(std::FILE* out, const TelemetryRow& r) {
 
 TelemetryLogger::TelemetryLogger(TelemetryRing& ring, const std::string& path) : ring_(ring), path_(path) {
   file_ = std::fopen(path.c_str(), "w");
-  if (file_ == nullptr)
-    throw std::runtime_error(path + ": cannot open the log for writing: " + std::strerror(errno));
+  if (file_ == nullptr) throw std::runtime_error(path + ": cannot open the log for writing: " + std::strerror(errno));
   std::fprintf(file_, "%s\n", csv_header().c_str());
   thread_ = std::thread([this] { run(); });
 }

@@ -24,9 +24,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Uniform in [-1, 1) from the top 53 bits (identical on every platform for a given seed).
-double uniform_pm1(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * 0x1.0p-52 - 1.0;
-}
+double uniform_pm1(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-52 - 1.0; }
 
 }  // namespace
 

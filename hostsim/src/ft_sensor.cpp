@@ -66,14 +66,12 @@ std::int64_t FtSensorModel::sample_time_ns(std::int64_t k) const noexcept {
   return std::llround(static_cast<double>(k) * 1e9 / params_.sample_rate_hz);
 }
 
-Vector6d FtSensorModel::ideal_wrench_S(const Vector6d& wrench_on_pad_B,
-                                       const Transform& X_BS) const noexcept {
+Vector6d FtSensorModel::ideal_wrench_S(const Vector6d& wrench_on_pad_B, const Transform& X_BS) const noexcept {
   const Matrix3d R_SB = X_BS.R.transpose();
   const Vector3d f_S = R_SB * wrench_on_pad_B.tail<3>();
   const Vector3d g_S = params_.tool_mass_kg * (R_SB * params_.gravity_B);
   Vector6d w;
-  w.head<3>() = R_SB * wrench_on_pad_B.head<3>() + params_.X_ST.p.cross(f_S) +
-                params_.p_SCm_S.cross(g_S);
+  w.head<3>() = R_SB * wrench_on_pad_B.head<3>() + params_.X_ST.p.cross(f_S) + params_.p_SCm_S.cross(g_S);
   w.tail<3>() = f_S + g_S;
   return w;
 }
@@ -93,22 +91,19 @@ double FtSensorModel::standard_normal() noexcept {
   return radius * std::cos(angle);
 }
 
-void FtSensorModel::update(const Vector6d& wrench_on_pad_B, const Transform& X_BS,
-                           std::int64_t t_ns) noexcept {
+void FtSensorModel::update(const Vector6d& wrench_on_pad_B, const Transform& X_BS, std::int64_t t_ns) noexcept {
   if (stale_ || t_ns < 0) return;
   if (!wrench_on_pad_B.allFinite() || !X_BS.R.allFinite() || !X_BS.p.allFinite()) return;
   // The latest sample instant k with t_k <= t.
-  auto k = static_cast<std::int64_t>(std::floor(static_cast<double>(t_ns) * 1e-9 *
-                                                params_.sample_rate_hz));
+  auto k = static_cast<std::int64_t>(std::floor(static_cast<double>(t_ns) * 1e-9 * params_.sample_rate_hz));
   while (sample_time_ns(k + 1) <= t_ns) ++k;
   while (k > 0 && sample_time_ns(k) > t_ns) --k;
   if (k <= last_k_) return;  // zero-order hold
   last_k_ = k;
 
   const Vector6d ideal = ideal_wrench_S(wrench_on_pad_B, X_BS);
-  const std::array<double, 6> range{params_.range_torque_nm, params_.range_torque_nm,
-                                    params_.range_torque_nm, params_.range_force_xy_n,
-                                    params_.range_force_xy_n, params_.range_force_z_n};
+  const std::array<double, 6> range{params_.range_torque_nm,  params_.range_torque_nm,  params_.range_torque_nm,
+                                    params_.range_force_xy_n, params_.range_force_xy_n, params_.range_force_z_n};
   bool saturated = false;
   Vector6d y;
   for (int i = 0; i < 6; ++i) {

@@ -119,17 +119,11 @@ void RigidObjectPhysics::set_state(const Transform& X_BO, const Vector6d& V_BO) 
   L_B_ = I_B() * V_BO.head<3>();
 }
 
-Matrix3d RigidObjectPhysics::I_B() const noexcept {
-  return R_BO_ * body_.I_Cm_O * R_BO_.transpose();
-}
+Matrix3d RigidObjectPhysics::I_B() const noexcept { return R_BO_ * body_.I_Cm_O * R_BO_.transpose(); }
 
-Vector3d RigidObjectPhysics::omega_B() const noexcept {
-  return R_BO_ * (I_inv_O_ * (R_BO_.transpose() * L_B_));
-}
+Vector3d RigidObjectPhysics::omega_B() const noexcept { return R_BO_ * (I_inv_O_ * (R_BO_.transpose() * L_B_)); }
 
-Transform RigidObjectPhysics::X_BO() const noexcept {
-  return {R_BO_, p_BCm_ - R_BO_ * body_.p_OCm_O};
-}
+Transform RigidObjectPhysics::X_BO() const noexcept { return {R_BO_, p_BCm_ - R_BO_ * body_.p_OCm_O}; }
 
 Vector6d RigidObjectPhysics::V_BO() const noexcept {
   Vector6d V;
@@ -179,8 +173,8 @@ double RigidObjectPhysics::mechanical_energy_j() const noexcept {
   return e;
 }
 
-void RigidObjectPhysics::step(const std::array<Transform, 2>& X_BT,
-                              const std::array<Vector6d, 2>& V_BT, double dt) noexcept {
+void RigidObjectPhysics::step(const std::array<Transform, 2>& X_BT, const std::array<Vector6d, 2>& V_BT,
+                              double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return;
   if (!have_prev_pads_) {
     X_BT_prev_ = X_BT;
@@ -206,8 +200,8 @@ void RigidObjectPhysics::step(const std::array<Transform, 2>& X_BT,
   X_BT_prev_ = X_BT;
 }
 
-void RigidObjectPhysics::substep(const std::array<Transform, 2>& X_BT,
-                                 const std::array<Vector6d, 2>& V_BT, double h) noexcept {
+void RigidObjectPhysics::substep(const std::array<Transform, 2>& X_BT, const std::array<Vector6d, 2>& V_BT,
+                                 double h) noexcept {
   const Vector3d w = omega_B();
   const double M = body_.mass_kg;
   Vector3d F = M * params_.gravity_B;
@@ -218,8 +212,8 @@ void RigidObjectPhysics::substep(const std::array<Transform, 2>& X_BT,
     F += f_ext_B_;
     tau += (p - p_BCm_).cross(f_ext_B_);
   }
-  for (int i = 0; i < 2; ++i) pad_contact(i, X_BT[static_cast<std::size_t>(i)],
-                                          V_BT[static_cast<std::size_t>(i)], w, h, F, tau);
+  for (int i = 0; i < 2; ++i)
+    pad_contact(i, X_BT[static_cast<std::size_t>(i)], V_BT[static_cast<std::size_t>(i)], w, h, F, tau);
   if (params_.support_enabled) support_contacts(w, h, F, tau);
 
   const Matrix3d I = I_B();
@@ -283,9 +277,8 @@ void RigidObjectPhysics::substep(const std::array<Transform, 2>& X_BT,
   }
 }
 
-void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6d& V_BT,
-                                     const Vector3d& w, double h, Vector3d& F_B,
-                                     Vector3d& tau_B) noexcept {
+void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6d& V_BT, const Vector3d& w, double h,
+                                     Vector3d& F_B, Vector3d& tau_B) noexcept {
   const auto iu = static_cast<std::size_t>(i);
   ContactState& cs = contacts_[iu];
   Vector6d& wrench = wrench_pad_B_[iu];
@@ -321,8 +314,7 @@ void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6
   const double d_dot = -v_rel.dot(n);
 
   // Normal: curve plus damping, never pulling.
-  const double F_n =
-      std::max(0.0, stiffness_scale_ * object_.stiffness.force_n(d) + object_.damping_n_s_m * d_dot);
+  const double F_n = std::max(0.0, stiffness_scale_ * object_.stiffness.force_n(d) + object_.damping_n_s_m * d_dot);
 
   // Tangential bristle, re-projected on the current tangent plane.
   const Vector3d v_t = v_rel - v_rel.dot(n) * n;
@@ -358,8 +350,7 @@ void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6
   // pressure centre reaches half the radius.
   const double k_n = stiffness_scale_ * object_.stiffness.stiffness_n_m(d);
   const Vector3d w_perp = w_rel - w_n * n;
-  Vector3d M_tilt = k_n * r_pad * r_pad / 4.0 * z_T.cross(-n) -
-                    object_.damping_n_s_m * r_pad * r_pad / 4.0 * w_perp;
+  Vector3d M_tilt = k_n * r_pad * r_pad / 4.0 * z_T.cross(-n) - object_.damping_n_s_m * r_pad * r_pad / 4.0 * w_perp;
   clamp_norm(M_tilt, F_n * r_pad / 2.0);
 
   const Vector3d F_pad = F_n * n + F_t;
@@ -377,14 +368,12 @@ void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6
   cs.slipping = slipping;
 }
 
-void RigidObjectPhysics::support_contacts(const Vector3d& w, double h, Vector3d& F_B,
-                                          Vector3d& tau_B) noexcept {
+void RigidObjectPhysics::support_contacts(const Vector3d& w, double h, Vector3d& F_B, Vector3d& tau_B) noexcept {
   const Transform X = X_BO();
   const double k = params_.support_stiffness_n_m;
   const double k_t = params_.support_tangential_stiffness_n_m;
   const double c_t = 2.0 * params_.support_damping_ratio *
-                     std::sqrt(k_t * total_mass_kg() /
-                               static_cast<double>(object_.num_support_points));
+                     std::sqrt(k_t * total_mass_kg() / static_cast<double>(object_.num_support_points));
   int touching = 0;
   for (std::size_t j = 0; j < object_.num_support_points; ++j) {
     const Vector3d p = X * object_.support_points_O[j];
@@ -407,8 +396,7 @@ void RigidObjectPhysics::support_contacts(const Vector3d& w, double h, Vector3d&
     F_B += f;
     tau_B += (p - p_BCm_).cross(f);
   }
-  tau_B -= params_.support_rolling_damping_n_m_s * touching /
-           static_cast<double>(object_.num_support_points) * w;
+  tau_B -= params_.support_rolling_damping_n_m_s * touching / static_cast<double>(object_.num_support_points) * w;
 }
 
 }  // namespace dualarm::hostsim

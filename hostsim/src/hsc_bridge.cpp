@@ -61,7 +61,8 @@ void HscBridge::on_command(const drivers::HscCommand& cmd, const drivers::UdpEnd
     ++counters_.overflows;
   }
   const int tail = (fifo_head_ + fifo_size_) % static_cast<int>(fifo_.size());
-  for (int j = 0; j < drivers::kHscJoints; ++j) fifo_[static_cast<std::size_t>(tail)][j] = cmd.dq_rad[static_cast<std::size_t>(j)];
+  for (int j = 0; j < drivers::kHscJoints; ++j)
+    fifo_[static_cast<std::size_t>(tail)][j] = cmd.dq_rad[static_cast<std::size_t>(j)];
   ++fifo_size_;
 }
 

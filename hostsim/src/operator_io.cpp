@@ -154,7 +154,9 @@ void write_skeleton_recording(const std::string& path, const SkeletonRecording& 
     throw std::invalid_argument(path + ": recording has " + std::to_string(rec.frames.size()) + " frames but " +
                                 std::to_string(rec.t_available_ns.size()) + " times");
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "w"));
-  if (!f) throw std::runtime_error(path + ": cannot write the file (" + std::error_code(errno, std::generic_category()).message() + ")");
+  if (!f)
+    throw std::runtime_error(path + ": cannot write the file (" +
+                             std::error_code(errno, std::generic_category()).message() + ")");
   std::FILE* fp = f.get();
   std::fprintf(fp, "%s\n# start_ns=%lld\n# timeout_ns=%lld\n", kRecordingMagic.data(),
                static_cast<long long>(rec.start_ns), static_cast<long long>(rec.timeout_ns));
@@ -194,7 +196,8 @@ SkeletonRecording load_skeleton_recording(const std::string& path) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line_no == 1) {
-      if (line != kRecordingMagic) fail(1, "not a dualarm skeleton recording (expected \"# dualarm skeleton recording v1\")");
+      if (line != kRecordingMagic)
+        fail(1, "not a dualarm skeleton recording (expected \"# dualarm skeleton recording v1\")");
       header = true;
       continue;
     }

@@ -20,8 +20,8 @@ void RdtServer::tick(const control::FtMeasurement* m) noexcept {
     ++counters_.requests;
     drivers::RdtCommand cmd{};
     std::uint32_t count = 0;
-    if (io != drivers::UdpIo::kOk ||
-        drivers::decode_rdt_request(std::span<const std::uint8_t>(rx_.data(), n), cmd, count) != drivers::RdtStatus::kOk) {
+    if (io != drivers::UdpIo::kOk || drivers::decode_rdt_request(std::span<const std::uint8_t>(rx_.data(), n), cmd,
+                                                                 count) != drivers::RdtStatus::kOk) {
       ++counters_.bad_requests;
       continue;
     }

@@ -36,11 +36,21 @@ struct FamilyBitmaps {
 FamilyBitmaps load_family(const std::string& name, const control::TagLayout& layout) {
   apriltag_family_t* (*create)() = nullptr;
   void (*destroy)(apriltag_family_t*) = nullptr;
-  if (name == "tag36h11") { create = tag36h11_create; destroy = tag36h11_destroy; }
-  else if (name == "tag25h9") { create = tag25h9_create; destroy = tag25h9_destroy; }
-  else if (name == "tag16h5") { create = tag16h5_create; destroy = tag16h5_destroy; }
-  else if (name == "tagStandard41h12") { create = tagStandard41h12_create; destroy = tagStandard41h12_destroy; }
-  else throw std::invalid_argument("SimulatedCamera: family '" + name + "' is not rendered (tag36h11, tag25h9, tag16h5, tagStandard41h12)");
+  if (name == "tag36h11") {
+    create = tag36h11_create;
+    destroy = tag36h11_destroy;
+  } else if (name == "tag25h9") {
+    create = tag25h9_create;
+    destroy = tag25h9_destroy;
+  } else if (name == "tag16h5") {
+    create = tag16h5_create;
+    destroy = tag16h5_destroy;
+  } else if (name == "tagStandard41h12") {
+    create = tagStandard41h12_create;
+    destroy = tagStandard41h12_destroy;
+  } else
+    throw std::invalid_argument("SimulatedCamera: family '" + name +
+                                "' is not rendered (tag36h11, tag25h9, tag16h5, tagStandard41h12)");
   apriltag_family_t* fam = create();
   FamilyBitmaps out;
   out.total_width = fam->total_width;
@@ -111,9 +121,9 @@ struct PlaneView {
 struct TagRaster {
   double px = 0.0, py = 0.0;  // centre on the plane [m]
   bool yawed = false;
-  double c = 1.0, s = 0.0;    // cos, sin of the yaw
-  double cell = 0.0;          // edge of one bit cell [m]
-  double bound = 0.0;         // |lx| or |ly| beyond this: outside the tag's total_width cells [m]
+  double c = 1.0, s = 0.0;             // cos, sin of the yaw
+  double cell = 0.0;                   // edge of one bit cell [m]
+  double bound = 0.0;                  // |lx| or |ly| beyond this: outside the tag's total_width cells [m]
   const std::uint8_t* bits = nullptr;  // total_width^2, row 0 on top
 };
 
@@ -413,11 +423,13 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
         std::vector<PlanePoint>& above = im.line_above[pi];
         std::vector<PlanePoint>& below = im.line_below[pi];
         if (v == view.v0) {
-          for (int cu = view.u0; cu <= view.u1 + 1; ++cu) above[static_cast<std::size_t>(cu)] = corner_on_plane(view, cu, v);
+          for (int cu = view.u0; cu <= view.u1 + 1; ++cu)
+            above[static_cast<std::size_t>(cu)] = corner_on_plane(view, cu, v);
         } else {
           above.swap(below);
         }
-        for (int cu = view.u0; cu <= view.u1 + 1; ++cu) below[static_cast<std::size_t>(cu)] = corner_on_plane(view, cu, v + 1);
+        for (int cu = view.u0; cu <= view.u1 + 1; ++cu)
+          below[static_cast<std::size_t>(cu)] = corner_on_plane(view, cu, v + 1);
       }
     }
     for (int u = 0; u < W; ++u) {
@@ -430,14 +442,17 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
         }
       }
       if (covering == 0) {
-        im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(effects_.background);
+        im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(
+            effects_.background);
         continue;
       }
       double acc = 0.0;
       double uniform = 0.0;
-      if (S >= 2 && whole_pixel_shortcut_ && covering == 1 && whole_pixel(only, u, im.line_above[only], im.line_below[only], uniform)) {
+      if (S >= 2 && whole_pixel_shortcut_ && covering == 1 &&
+          whole_pixel(only, u, im.line_above[only], im.line_below[only], uniform)) {
         for (int k = 0; k < S * S; ++k) acc += uniform;
-        im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(acc * inv_S * inv_S);
+        im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(acc * inv_S *
+                                                                                                         inv_S);
         continue;
       }
       Eigen::Vector2d r00, r10, r01, r11;
@@ -475,7 +490,8 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
           acc += value;
         }
       }
-      im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(acc * inv_S * inv_S);
+      im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = static_cast<float>(acc * inv_S *
+                                                                                                       inv_S);
     }
   }
 
@@ -487,7 +503,8 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
         float s = 0.0F;
         for (int k = -r; k <= r; ++k) {
           const int uu = std::clamp(u + k, 0, W - 1);
-          s += im.kernel[static_cast<std::size_t>(k + r)] * im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(uu)];
+          s += im.kernel[static_cast<std::size_t>(k + r)] *
+               im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(uu)];
         }
         im.scratch[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = s;
       }
@@ -496,7 +513,8 @@ bool SimulatedCamera::render(const Transform& X_CO, std::uint32_t sequence, cont
         float s = 0.0F;
         for (int k = -r; k <= r; ++k) {
           const int vv = std::clamp(v + k, 0, H - 1);
-          s += im.kernel[static_cast<std::size_t>(k + r)] * im.scratch[static_cast<std::size_t>(vv) * Wz + static_cast<std::size_t>(u)];
+          s += im.kernel[static_cast<std::size_t>(k + r)] *
+               im.scratch[static_cast<std::size_t>(vv) * Wz + static_cast<std::size_t>(u)];
         }
         im.radiance[static_cast<std::size_t>(v) * Wz + static_cast<std::size_t>(u)] = s;
       }
@@ -530,7 +548,8 @@ void SimulatedCamera::set_scene(const Transform& X_CO, std::int64_t t_ns) noexce
   const std::uint64_t s = scene_seq_.load(std::memory_order_relaxed);
   scene_seq_.store(s + 1, std::memory_order_relaxed);  // odd: writing
   std::atomic_thread_fence(std::memory_order_release);
-  for (int i = 0; i < 9; ++i) scene_X_[static_cast<std::size_t>(i)].store(X_CO.R(i % 3, i / 3), std::memory_order_relaxed);
+  for (int i = 0; i < 9; ++i)
+    scene_X_[static_cast<std::size_t>(i)].store(X_CO.R(i % 3, i / 3), std::memory_order_relaxed);
   for (int i = 0; i < 3; ++i) scene_X_[static_cast<std::size_t>(9 + i)].store(X_CO.p[i], std::memory_order_relaxed);
   scene_t_ns_.store(t_ns, std::memory_order_relaxed);
   scene_seq_.store(s + 2, std::memory_order_release);
@@ -545,7 +564,8 @@ control::CameraStatus SimulatedCamera::grab(control::GrayFrame& out, std::int64_
     s0 = scene_seq_.load(std::memory_order_acquire);
     if (s0 == 0) return control::CameraStatus::kNoFrame;
     if ((s0 & 1U) != 0) continue;
-    for (int i = 0; i < 9; ++i) X_CO.R(i % 3, i / 3) = scene_X_[static_cast<std::size_t>(i)].load(std::memory_order_relaxed);
+    for (int i = 0; i < 9; ++i)
+      X_CO.R(i % 3, i / 3) = scene_X_[static_cast<std::size_t>(i)].load(std::memory_order_relaxed);
     for (int i = 0; i < 3; ++i) X_CO.p[i] = scene_X_[static_cast<std::size_t>(9 + i)].load(std::memory_order_relaxed);
     t_ns = scene_t_ns_.load(std::memory_order_relaxed);
     std::atomic_thread_fence(std::memory_order_acquire);

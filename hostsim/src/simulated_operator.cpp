@@ -49,10 +49,10 @@ struct Body {
   double H;
   double hip_half() const { return 0.055 * H; }
   double shoulder_half() const { return 0.1295 * H; }
-  double shoulder_up() const { return 0.288 * H; }   // 0.818 H - 0.530 H
-  double neck_up() const { return 0.320 * H; }       // 0.850 H - 0.530 H
-  double head_up() const { return 0.400 * H; }       // 0.930 H - 0.530 H
-  double ankle_down() const { return 0.491 * H; }    // 0.530 H - 0.039 H
+  double shoulder_up() const { return 0.288 * H; }  // 0.818 H - 0.530 H
+  double neck_up() const { return 0.320 * H; }      // 0.850 H - 0.530 H
+  double head_up() const { return 0.400 * H; }      // 0.930 H - 0.530 H
+  double ankle_down() const { return 0.491 * H; }   // 0.530 H - 0.039 H
   double upper_arm() const { return 0.186 * H; }
   double forearm() const { return 0.146 * H; }
   double wrist_hand() const { return 0.045 * H; }
@@ -217,13 +217,10 @@ struct Evaluator {
         hands_of(hold_at(st, h0, tau), p);
         p.d_ankle_l_K = p.d_ankle_r_K = Vector3d::Zero();
         break;
-      case OperatorAction::kWalk:
-        p.p_KP_K = from.p_KP_K + min_jerk(tau) * st.translation_m;
-        break;
+      case OperatorAction::kWalk: p.p_KP_K = from.p_KP_K + min_jerk(tau) * st.translation_m; break;
       case OperatorAction::kHold:
       case OperatorAction::kLost:
-      case OperatorAction::kLowConfidence:
-        break;
+      case OperatorAction::kLowConfidence: break;
     }
     return p;
   }
@@ -278,13 +275,11 @@ void validate(const OperatorScript& s) {
       case OperatorAction::kKickLeft:
         check_range(step_field(i, "amplitude_m"), st.amplitude_m, 0.0, 0.8 * body.ankle_down(), true);
         break;
-      case OperatorAction::kHandsTogether:
-        check_range(step_field(i, "gap_m"), st.gap_m, 0.0, 0.6, false);
-        break;
+      case OperatorAction::kHandsTogether: check_range(step_field(i, "gap_m"), st.gap_m, 0.0, 0.6, false); break;
       case OperatorAction::kHandsApart: {
         // The widest the hands reach at shoulder height, apart_forward() in front.
-        const double max_w = 2.0 * (body.shoulder_half() +
-                                    std::sqrt(std::pow(0.98 * body.arm_reach(), 2) - std::pow(body.apart_forward(), 2)));
+        const double max_w = 2.0 * (body.shoulder_half() + std::sqrt(std::pow(0.98 * body.arm_reach(), 2) -
+                                                                     std::pow(body.apart_forward(), 2)));
         check_range(step_field(i, "width_m"), st.width_m, 0.0, max_w, true);
         break;
       }
@@ -307,7 +302,10 @@ void validate(const OperatorScript& s) {
 
 SimulatedOperator::SimulatedOperator(OperatorScript script, std::optional<std::uint64_t> seed, std::int64_t t0_ns,
                                      std::int64_t timeout_ns)
-    : script_(std::move(script)), seed_(seed.value_or(script_.seed)), t0_ns_(t0_ns), timeout_ns_(timeout_ns),
+    : script_(std::move(script)),
+      seed_(seed.value_or(script_.seed)),
+      t0_ns_(t0_ns),
+      timeout_ns_(timeout_ns),
       now_ns_(t0_ns) {
   validate(script_);
   if (timeout_ns_ <= 0) invalid("timeout_ns", "must be > 0");
@@ -496,8 +494,7 @@ LinkStatus SimulatedOperator::read(SkeletonFrame& out) noexcept {
     last_returned_ = latest;
     return LinkStatus::kOk;
   }
-  const std::int64_t t_last =
-      latest >= 0 ? capture_time_ns(static_cast<std::uint32_t>(latest)) + latency_ns_ : t0_ns_;
+  const std::int64_t t_last = latest >= 0 ? capture_time_ns(static_cast<std::uint32_t>(latest)) + latency_ns_ : t0_ns_;
   return now_ns_ - t_last > timeout_ns_ ? LinkStatus::kLost : LinkStatus::kNoData;
 }
 

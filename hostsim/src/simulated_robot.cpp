@@ -37,23 +37,20 @@ std::optional<ConfigError> validate(const PlantParams& p) {
     return ConfigError{"dead_time_min_s", "must be finite and in [0, 1] s"};
   if (!std::isfinite(p.dead_time_max_s) || p.dead_time_max_s < 0.0 || p.dead_time_max_s > 1.0)
     return ConfigError{"dead_time_max_s", "must be finite and in [0, 1] s"};
-  if (p.dead_time_max_s < p.dead_time_min_s)
-    return ConfigError{"dead_time_max_s", "must be >= dead_time_min_s"};
-  if (p.dead_time_mode != DeadTimeMode::kConstant &&
-      p.dead_time_mode != DeadTimeMode::kConfiguration)
+  if (p.dead_time_max_s < p.dead_time_min_s) return ConfigError{"dead_time_max_s", "must be >= dead_time_min_s"};
+  if (p.dead_time_mode != DeadTimeMode::kConstant && p.dead_time_mode != DeadTimeMode::kConfiguration)
     return ConfigError{"dead_time_mode", "must be kConstant or kConfiguration"};
   if (!std::isfinite(p.time_constant_s) || !(p.time_constant_s > 0.0))
     return ConfigError{"time_constant_s", "must be finite and > 0 s"};
   if (!std::isfinite(p.noise_std_rad) || p.noise_std_rad < 0.0)
     return ConfigError{"noise_std_rad", "must be finite and >= 0 rad"};
   if (required_entries(p) > static_cast<double>(kMaxQueueCapacity))
-    return ConfigError{"period_s", "dead_time_max_s / period_s needs more than " +
-                                       std::to_string(kMaxQueueCapacity) + " queue entries"};
+    return ConfigError{"period_s", "dead_time_max_s / period_s needs more than " + std::to_string(kMaxQueueCapacity) +
+                                       " queue entries"};
   return std::nullopt;
 }
 
-SimulatedRobot::SimulatedRobot(const control::DualArmModel& model, const PlantParams& params,
-                               const Vector15d& q0_rad)
+SimulatedRobot::SimulatedRobot(const control::DualArmModel& model, const PlantParams& params, const Vector15d& q0_rad)
     : model_(model), params_(params), rng_(params.seed) {
   if (auto e = validate(params)) throw std::invalid_argument(e->field + ": " + e->message);
   if (!q0_rad.allFinite()) throw std::invalid_argument("q0_rad: has a non-finite entry");
@@ -85,8 +82,7 @@ double SimulatedRobot::dead_time_at(const Vector15d& q_rad) noexcept {
   control::forward_kinematics(model_, q_rad, kin_);
   double s = 0.0;
   for (control::Arm arm : control::kArms) {
-    s += shoulder_wrist_distance(kin_, arm) /
-         reach_max_m_[static_cast<std::size_t>(control::arm_index(arm))];
+    s += shoulder_wrist_distance(kin_, arm) / reach_max_m_[static_cast<std::size_t>(control::arm_index(arm))];
   }
   s = std::clamp(s / static_cast<double>(control::kNumArms), 0.0, 1.0);
   return params_.dead_time_min_s + (params_.dead_time_max_s - params_.dead_time_min_s) * s;
@@ -128,8 +124,7 @@ void SimulatedRobot::advance() noexcept {
     --queue_size_;
   }
   for (int i = 0; i < control::kNumJoints; ++i) {
-    const double step =
-        std::clamp(alpha_ * (r_[i] - q_true_[i]), -step_max_rad_[i], step_max_rad_[i]);
+    const double step = std::clamp(alpha_ * (r_[i] - q_true_[i]), -step_max_rad_[i], step_max_rad_[i]);
     q_true_[i] += step;
   }
   dead_time_s_ = dead_time_at(q_true_);
@@ -141,8 +136,7 @@ void SimulatedRobot::draw_measurement() noexcept {
     q_measured_ = q_true_;
     return;
   }
-  for (int i = 0; i < control::kNumJoints; ++i)
-    q_measured_[i] = q_true_[i] + params_.noise_std_rad * standard_normal();
+  for (int i = 0; i < control::kNumJoints; ++i) q_measured_[i] = q_true_[i] + params_.noise_std_rad * standard_normal();
 }
 
 double SimulatedRobot::standard_normal() noexcept {

@@ -10,7 +10,8 @@ namespace {
 const SkeletonServerConfig& validated(const SkeletonServerConfig& c) {
   if (drivers::skeleton_joint_count(c.joint_set) == 0)
     throw std::invalid_argument("skeleton stream server: unknown joint set");
-  if (c.max_frames_per_poll < 1) throw std::invalid_argument("skeleton stream server: max_frames_per_poll must be >= 1");
+  if (c.max_frames_per_poll < 1)
+    throw std::invalid_argument("skeleton stream server: max_frames_per_poll must be >= 1");
   if (c.destination.port == 0) throw std::invalid_argument("skeleton stream server: the destination needs a port");
   return c;
 }

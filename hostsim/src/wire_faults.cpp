@@ -5,8 +5,8 @@
 
 namespace dualarm::hostsim {
 
-void WirePipe::enqueue(drivers::UdpSocket* socket, std::span<const std::uint8_t> bytes,
-                       const drivers::UdpEndpoint& to, std::uint64_t due, std::uint64_t order_boost) noexcept {
+void WirePipe::enqueue(drivers::UdpSocket* socket, std::span<const std::uint8_t> bytes, const drivers::UdpEndpoint& to,
+                       std::uint64_t due, std::uint64_t order_boost) noexcept {
   for (Slot& s : slots_) {
     if (s.used) continue;
     s.used = true;

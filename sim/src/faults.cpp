@@ -9,10 +9,11 @@
 namespace dualarm::sim {
 
 namespace {
-constexpr std::array<std::string_view, 7> kWorldKinds{"slip", "crush", "ft-stale", "ft-bias", "robot-silent", "object-gone", "ft-nan"};
-constexpr std::array<std::string_view, 9> kWireKinds{"wire-loss",  "wire-delay", "wire-reorder",
+constexpr std::array<std::string_view, 7> kWorldKinds{"slip",         "crush",       "ft-stale", "ft-bias",
+                                                      "robot-silent", "object-gone", "ft-nan"};
+constexpr std::array<std::string_view, 9> kWireKinds{"wire-loss",      "wire-delay",   "wire-reorder",
                                                      "wire-duplicate", "wire-corrupt", "wire-spoof",
-                                                     "rdt-stop",   "can-stop",   "hsc-stop"};
+                                                     "rdt-stop",       "can-stop",     "hsc-stop"};
 }  // namespace
 
 bool is_wire_fault(const std::string& kind) noexcept {
@@ -29,9 +30,11 @@ InjectedFault parse_fault(const std::string& text) {
   bool known = is_wire_fault(f.kind);
   for (std::string_view k : kWorldKinds) known = known || k == f.kind;
   if (!known)
-    throw std::invalid_argument("--fault '" + text +
-                                "': kind must be slip, crush, ft-stale, ft-bias, object-gone, robot-silent or ft-nan (lockstep), or (with --wire) wire-loss, "
-                                "wire-delay, wire-reorder, wire-duplicate, wire-corrupt, wire-spoof, rdt-stop, can-stop, hsc-stop");
+    throw std::invalid_argument(
+        "--fault '" + text +
+        "': kind must be slip, crush, ft-stale, ft-bias, object-gone, robot-silent or ft-nan (lockstep), or (with "
+        "--wire) wire-loss, "
+        "wire-delay, wire-reorder, wire-duplicate, wire-corrupt, wire-spoof, rdt-stop, can-stop, hsc-stop");
   char* end = nullptr;
   const std::string t = text.substr(at + 1);
   f.t_s = std::strtod(t.c_str(), &end);

@@ -74,8 +74,7 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
       // and the cycle (the RDT and CAN drivers drop such samples), so the cycle itself must keep
       // them from the robot.
       world.sensor(Arm::kLeft).set_bias(control::Vector6d::Constant(std::numeric_limits<double>::quiet_NaN()));
-    }
-    else if (it->kind == "ft-bias") {
+    } else if (it->kind == "ft-bias") {
       control::Vector6d b = control::Vector6d::Zero();
       b[5] = 15.0;
       world.sensor(Arm::kLeft).set_bias(b);
@@ -83,7 +82,6 @@ void apply_due_world_faults(hostsim::GraspWorld& world, std::vector<InjectedFaul
     it = pending.erase(it);
   }
 }
-
 
 std::vector<ObjectWaypoint> setpoints_waypoints(const Transform& X_lift) {
   const Vector3d ex = Vector3d::UnitX(), ez = Vector3d::UnitZ();
@@ -124,7 +122,8 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     if (o.wire && f.kind == "robot-silent")
       throw std::invalid_argument("--fault robot-silent is the lockstep fault; with --wire use hsc-stop");
     if (o.wire && f.kind == "ft-nan")
-      throw std::invalid_argument("--fault ft-nan is a lockstep fault (over the wire the drivers drop non-finite samples)");
+      throw std::invalid_argument(
+          "--fault ft-nan is a lockstep fault (over the wire the drivers drop non-finite samples)");
   }
   const auto apply_world_faults = [&world](std::vector<InjectedFault>& list, double t) {
     apply_due_world_faults(world, list, t);
@@ -160,7 +159,8 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   MissionDevices devices;
   devices.robot = rig ? &rig->link() : static_cast<control::RobotLink*>(&world);
   devices.ft = rig ? &rig->ft() : static_cast<control::FtSource*>(&world);
-  for (Arm arm : kArms) devices.ft_mounts[static_cast<std::size_t>(control::arm_index(arm))] = {world.X_FS(arm), world.tool_load(arm)};
+  for (Arm arm : kArms)
+    devices.ft_mounts[static_cast<std::size_t>(control::arm_index(arm))] = {world.X_FS(arm), world.tool_load(arm)};
   devices.cameras = {model.camera_intrinsics(Arm::kLeft), model.camera_intrinsics(Arm::kRight)};
 
   auto ring = std::make_unique<TelemetryRing>();
@@ -169,7 +169,8 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   Mission mission = make_mission(model, o.object, control::TagLayout{}, mo, devices, logger ? ring.get() : nullptr);
   MissionCycle& cycle = *mission.cycle;
   const auto start = [&] {
-    if (!cycle.initialize()) throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
+    if (!cycle.initialize())
+      throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
   };
   if (!rig) start();
 
@@ -248,9 +249,11 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
       }
     }
     if (o.progress != nullptr && t + 1e-9 >= next_progress) {
-      std::fprintf(o.progress, "[sim %s] t = %5.1f s  %-8s squeeze L %6.2f N R %6.2f N (set %5.1f / %5.1f)  object error %6.2f mm\n",
-                   o.scenario.c_str(), t, control::to_string(state), ms.grasp.squeeze.f_L_n, ms.grasp.squeeze.f_R_n,
-                   ms.grasp.setpoints.f_L_n, ms.grasp.setpoints.f_R_n, ms.grasp.object_position_error_m * 1e3);
+      std::fprintf(
+          o.progress,
+          "[sim %s] t = %5.1f s  %-8s squeeze L %6.2f N R %6.2f N (set %5.1f / %5.1f)  object error %6.2f mm\n",
+          o.scenario.c_str(), t, control::to_string(state), ms.grasp.squeeze.f_L_n, ms.grasp.squeeze.f_R_n,
+          ms.grasp.setpoints.f_L_n, ms.grasp.setpoints.f_R_n, ms.grasp.object_position_error_m * 1e3);
       next_progress += 1.0;
     }
     // A loop break ends the run 0.2 s later (so the log shows the aftermath).

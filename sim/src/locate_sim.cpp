@@ -81,8 +81,7 @@ control::Vector15d observation_pose(const control::DualArmModel& model, double b
   return q;
 }
 
-Transform random_placement(const control::DualArmModel& model, const config::ObjectParams& object,
-                           std::uint64_t seed) {
+Transform random_placement(const control::DualArmModel& model, const config::ObjectParams& object, std::uint64_t seed) {
   SplitMix rng{seed * 0x2545F4914F6CDD1DULL + 17};
   const Transform X0 = default_placement(model, object);
   const Vector3d shift(rng.uniform(-0.06, 0.06), rng.uniform(-0.02, 0.02), rng.uniform(-0.05, 0.05));
@@ -119,8 +118,8 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, control::kNumArms> cameras;
   std::array<std::unique_ptr<vision::CameraPipeline>, control::kNumArms> pipelines;
   for (Arm arm : kArms) {
-    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects, o.seed * 2 + idx(arm),
-                                                                   publish_hz * 1.01);
+    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects,
+                                                                   o.seed * 2 + idx(arm), publish_hz * 1.01);
     vision::PipelineParams pp;
     pp.arm = arm;
     pp.idle_sleep_ns = 200'000;

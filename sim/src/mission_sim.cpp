@@ -53,7 +53,8 @@ vision::VisionResult ground_truth_result(const hostsim::SimulatedCamera& camera,
   r.num_planes = std::min(layout.planes.size(), vision::kMaxPlanes);
   std::array<int, vision::kMaxPlanes> seen{};
   for (const hostsim::TagTruth& t : camera.truth(X_CO)) {
-    if (!t.facing || !t.in_image || t.plane_index < 0 || static_cast<std::size_t>(t.plane_index) >= r.num_planes) continue;
+    if (!t.facing || !t.in_image || t.plane_index < 0 || static_cast<std::size_t>(t.plane_index) >= r.num_planes)
+      continue;
     const auto pi = static_cast<std::size_t>(t.plane_index);
     ++seen[pi];
     ++r.num_detections;
@@ -88,7 +89,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
 
   std::vector<InjectedFault> pending;
   for (const auto& f : o.faults) {
-    if (is_wire_fault(f.kind)) throw std::invalid_argument("--fault " + f.kind + ": wire faults need --wire (not in the full scenario)");
+    if (is_wire_fault(f.kind))
+      throw std::invalid_argument("--fault " + f.kind + ": wire faults need --wire (not in the full scenario)");
     pending.push_back(f);
   }
   const auto apply_world_faults = [&world, &pending](double t) { apply_due_world_faults(world, pending, t); };
@@ -102,7 +104,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   std::array<std::unique_ptr<hostsim::SimulatedCamera>, control::kNumArms> cameras;
   std::array<std::unique_ptr<vision::CameraPipeline>, control::kNumArms> pipelines;
   for (Arm arm : kArms) {
-    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects, o.seed * 2 + idx(arm), publish_hz * 1.01);
+    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects,
+                                                                   o.seed * 2 + idx(arm), publish_hz * 1.01);
     vision::PipelineParams pp;
     pp.arm = arm;
     pp.idle_sleep_ns = 200'000;
@@ -148,7 +151,7 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   const double dt = wp.plant.period_s;
   const auto max_cycles = static_cast<std::uint64_t>(std::ceil(o.max_time_s / dt));
   std::uint64_t published = 0, submitted = 0;
-  std::int64_t op_t0_ns = -1;      // simulation time at which the operator's script starts
+  std::int64_t op_t0_ns = -1;  // simulation time at which the operator's script starts
   std::int64_t next_tick_ns = 0;
   double end_at = -1.0, next_progress = 0.0;
   double sq_sum = 0.0, sq_max = 0.0, tr_sum = 0.0, tr_max = 0.0, tr_rsum = 0.0, tr_rmax = 0.0;
@@ -158,7 +161,6 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   double estimate_err = -1.0;
   const double first_fault_t = o.faults.empty() ? -1.0 : o.faults.front().t_s;
   control::KinematicsData kin_true;
-
 
   control::SkeletonFrame frame;
 
@@ -183,18 +185,20 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
       for (Arm arm : kArms) {
         const Transform X_CO = kin_true.X_BC[idx(arm)].inverse() * world.physics().X_BO();
         if (o.ground_truth_vision)
-          (void)delay[idx(arm)].push(ground_truth_result(*cameras[idx(arm)], arm, X_CO, t_ns, static_cast<std::uint32_t>(published)));
-        else
-          cameras[idx(arm)]->set_scene(X_CO, t_ns);
+          (void)delay[idx(arm)].push(
+              ground_truth_result(*cameras[idx(arm)], arm, X_CO, t_ns, static_cast<std::uint32_t>(published)));
+        else cameras[idx(arm)]->set_scene(X_CO, t_ns);
       }
       for (Arm arm : kArms) {
         if (!pipelines[idx(arm)]) continue;  // ground-truth vision: pushed above
         vision::CameraPipeline& p = *pipelines[idx(arm)];
-        wait_for([&] {
-          const vision::PipelineStats st = p.stats();
-          if (st.grab_errors > 0) throw std::runtime_error("mission: camera grab error");
-          return st.pushed + st.queue_full >= published;
-        }, "a vision pipeline");
+        wait_for(
+            [&] {
+              const vision::PipelineStats st = p.stats();
+              if (st.grab_errors > 0) throw std::runtime_error("mission: camera grab error");
+              return st.pushed + st.queue_full >= published;
+            },
+            "a vision pipeline");
         vision::VisionResult r;
         while (p.results().try_pop(r)) (void)delay[idx(arm)].push(r);
       }
@@ -223,8 +227,6 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     }
     op_delay.deliver(t_ns, op_latency_ns, op_to_cycle);
 
-
-
     cycle->set_truth(world.physics().X_BO());
     const MissionStep ms = cycle->step(clock, to_cycle[0], to_cycle[1], op_to_cycle, false);
     if (ms.sup.changed) {
@@ -244,8 +246,9 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     }
     // Statistics: squeeze while carried, tracking while teleoperated.
     const MissionState now = ms.sup.state;
-    if (ms.grasp_cycle && !plan_done && (now == MissionState::kLift || now == MissionState::kHome || now == MissionState::kReady ||
-                           now == MissionState::kTeleop || now == MissionState::kPause)) {
+    if (ms.grasp_cycle && !plan_done &&
+        (now == MissionState::kLift || now == MissionState::kHome || now == MissionState::kReady ||
+         now == MissionState::kTeleop || now == MissionState::kPause)) {
       for (double e : {ms.grasp.squeeze.e_L_n, ms.grasp.squeeze.e_R_n}) {
         sq_sum += e * e;
         sq_max = std::max(sq_max, std::abs(e));
@@ -280,10 +283,12 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
       if (plan_done) {
         end_at = t;
         if (o.progress != nullptr)
-          std::fprintf(o.progress, "[sim] t = %6.2f s  pick: %s\n", t,
-                       pick_plan.timed_out() ? "a waypoint was not reached within 60 s" : "every waypoint reached and held");
+          std::fprintf(
+              o.progress, "[sim] t = %6.2f s  pick: %s\n", t,
+              pick_plan.timed_out() ? "a waypoint was not reached within 60 s" : "every waypoint reached and held");
       } else if (pick_plan.next() != before && o.progress != nullptr) {
-        std::fprintf(o.progress, "[sim] t = %6.2f s  pick: waypoint %zu of %zu\n", t, pick_plan.next() + 1, pick_plan.size());
+        std::fprintf(o.progress, "[sim] t = %6.2f s  pick: waypoint %zu of %zu\n", t, pick_plan.next() + 1,
+                     pick_plan.size());
       }
     }
     if (cycle->supervisor().finished() && end_at < 0.0) end_at = t + o.linger_s;
@@ -308,9 +313,9 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   s.cause = control::to_string(sup.cause());
   s.reaction = control::to_string(sup.reaction());
   s.time_in_state_s = sup.time_in_state_s();
-  s.status = sup.state() == MissionState::kExit || (plan_done && !pick_plan.timed_out()) ? "completed"
+  s.status = sup.state() == MissionState::kExit || (plan_done && !pick_plan.timed_out())         ? "completed"
              : (sup.state() == MissionState::kSafeHold || sup.state() == MissionState::kStopped) ? "loop_break"
-                                                                                                : "incomplete";
+                                                                                                 : "incomplete";
   s.gestures_ignored = sup.ignored_events();
   s.gestures = op_pipeline->recognizer().counters().recognised;
   for (std::size_t i = 0; i < control::kNumGraspFaults; ++i) {
@@ -325,7 +330,8 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
     if (first_fault_t >= 0.0 && fault_t0 >= 0.0) f.detected_after_ms = (f.t_s - fault_t0 - first_fault_t) * 1e3;
     s.faults.push_back(f);
   }
-  if (cycle->grasp().fault() != CycleFault::kNone) s.faults.push_back({to_string(cycle->grasp().fault()), "", -1.0, -1.0});
+  if (cycle->grasp().fault() != CycleFault::kNone)
+    s.faults.push_back({to_string(cycle->grasp().fault()), "", -1.0, -1.0});
   if (sq_n > 0) {
     s.squeeze_error_rms_n = std::sqrt(sq_sum / static_cast<double>(sq_n));
     s.squeeze_error_max_n = sq_max;

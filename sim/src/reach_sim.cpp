@@ -22,10 +22,9 @@ control::TaskTarget default_target(const control::DualArmModel& model) {
   for (Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(control::arm_index(arm));
     const double side = arm == Arm::kLeft ? 1.0 : -1.0;
-    const control::Matrix3d turn =
-        (Eigen::AngleAxisd(side * 0.15, control::Vector3d::UnitZ()) *
-         Eigen::AngleAxisd(0.1, control::Vector3d::UnitY()))
-            .toRotationMatrix();
+    const control::Matrix3d turn = (Eigen::AngleAxisd(side * 0.15, control::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(0.1, control::Vector3d::UnitY()))
+                                       .toRotationMatrix();
     target.X_BT[a].R = turn * kin.X_BT[a].R;
     target.X_BT[a].p = kin.X_BT[a].p + control::Vector3d(0.06, side * 0.03, 0.10);
   }
@@ -60,10 +59,11 @@ struct ConvergenceTracker {
       in_tol_since = -1.0;
     }
     if (progress != nullptr && t + 1e-9 >= next_progress_s) {
-      std::fprintf(progress,
-                   "[sim] t = %5.1f s  position error L %7.2f mm  R %7.2f mm  rotation error L %6.4f rad  R %6.4f rad%s\n",
-                   t, r.pos_err_m[0] * 1e3, r.pos_err_m[1] * 1e3, r.rot_err_rad[0], r.rot_err_rad[1],
-                   ok ? "  (within tolerance)" : "");
+      std::fprintf(
+          progress,
+          "[sim] t = %5.1f s  position error L %7.2f mm  R %7.2f mm  rotation error L %6.4f rad  R %6.4f rad%s\n", t,
+          r.pos_err_m[0] * 1e3, r.pos_err_m[1] * 1e3, r.rot_err_rad[0], r.rot_err_rad[1],
+          ok ? "  (within tolerance)" : "");
       next_progress_s += 1.0;
     }
     if (r.fault != CycleFault::kNone) return false;
@@ -97,7 +97,8 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
                  logger ? ring.get() : nullptr);
   ControlCycle cycle(core, cycle_options.control);
   const auto start = [&] {
-    if (!core.initialize()) throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
+    if (!core.initialize())
+      throw std::runtime_error(rig ? "the robot link gave no measurement" : "the simulated robot gave no measurement");
     cycle.start();
     cycle.set_target(options.target);
   };
@@ -106,11 +107,10 @@ SimSummary run_sim(const control::DualArmModel& model, const SimOptions& options
   if (!rig) start();
 
   ConvergenceTracker tracker{options.plant.period_s, options.tolerance_position_m, options.tolerance_rotation_rad,
-                             options.settle_s, options.max_duration_s, options.progress};
+                             options.settle_s,       options.max_duration_s,       options.progress};
   const bool log_compute = realtime;
   const auto step = [&](const CycleClock& clock) noexcept { return tracker(cycle, cycle.step(clock, log_compute)); };
-  const auto max_cycles =
-      static_cast<std::uint64_t>(std::ceil(options.max_duration_s / options.plant.period_s)) + 1;
+  const auto max_cycles = static_cast<std::uint64_t>(std::ceil(options.max_duration_s / options.plant.period_s)) + 1;
 
   SimSummary s;
   s.realtime = realtime;

@@ -77,7 +77,11 @@ void WireRig::tick(std::uint64_t n) {
     else if (k == "wire-delay") apply([](auto& c, bool) { c.delay_ticks = 15; });
     else if (k == "wire-reorder") apply([](auto& c, bool) { c.reorder = 0.1; });
     else if (k == "wire-duplicate") apply([](auto& c, bool) { c.duplicate = 0.1; });
-    else if (k == "wire-corrupt") apply([](auto& c, bool rdt) { c.corrupt = 0.05; c.truncate_on_corrupt = rdt; });
+    else if (k == "wire-corrupt")
+      apply([](auto& c, bool rdt) {
+        c.corrupt = 0.05;
+        c.truncate_on_corrupt = rdt;
+      });
     else if (k == "wire-spoof") apply([](auto& c, bool) { c.spoof = true; });
     else if (k == "can-stop" && can_servers_[0]) {
       can_servers_[0]->faults().silent = true;
@@ -151,28 +155,30 @@ WireSummary WireRig::summary() const {
 
 std::string describe(const WireSummary& w) {
   char buf[1024];
-  std::snprintf(buf, sizeof buf,
-                "  wire: HSC sent %llu, states accepted %llu, foreign %llu, malformed %llu, duplicates %llu, old %llu, "
-                "lost %llu, missed cycles %llu; round trip mean %.0f us, max %.0f us; longest gap between commands "
-                "%.1f ms, between states %.1f ms\n"
-                "        bridge applied %llu, underruns %llu, overflows %llu, foreign %llu, malformed %llu, timeouts %llu; "
-                "simulator ticks %llu (late %llu)\n",
-                static_cast<unsigned long long>(w.link.sent), static_cast<unsigned long long>(w.link.accepted),
-                static_cast<unsigned long long>(w.link.foreign), static_cast<unsigned long long>(w.link.malformed),
-                static_cast<unsigned long long>(w.link.duplicates), static_cast<unsigned long long>(w.link.old),
-                static_cast<unsigned long long>(w.link.lost), static_cast<unsigned long long>(w.link.missed_cycles),
-                w.round_trip.mean_us(), w.round_trip.max_us, static_cast<double>(w.link.max_send_gap_ns) * 1e-6,
-                static_cast<double>(w.link.max_state_gap_ns) * 1e-6, static_cast<unsigned long long>(w.bridge.applied),
-                static_cast<unsigned long long>(w.bridge.underruns), static_cast<unsigned long long>(w.bridge.overflows),
-                static_cast<unsigned long long>(w.bridge.foreign), static_cast<unsigned long long>(w.bridge.malformed),
-                static_cast<unsigned long long>(w.bridge.timeouts), static_cast<unsigned long long>(w.simulator_ticks),
-                static_cast<unsigned long long>(w.simulator_late_ticks));
+  std::snprintf(
+      buf, sizeof buf,
+      "  wire: HSC sent %llu, states accepted %llu, foreign %llu, malformed %llu, duplicates %llu, old %llu, "
+      "lost %llu, missed cycles %llu; round trip mean %.0f us, max %.0f us; longest gap between commands "
+      "%.1f ms, between states %.1f ms\n"
+      "        bridge applied %llu, underruns %llu, overflows %llu, foreign %llu, malformed %llu, timeouts %llu; "
+      "simulator ticks %llu (late %llu)\n",
+      static_cast<unsigned long long>(w.link.sent), static_cast<unsigned long long>(w.link.accepted),
+      static_cast<unsigned long long>(w.link.foreign), static_cast<unsigned long long>(w.link.malformed),
+      static_cast<unsigned long long>(w.link.duplicates), static_cast<unsigned long long>(w.link.old),
+      static_cast<unsigned long long>(w.link.lost), static_cast<unsigned long long>(w.link.missed_cycles),
+      w.round_trip.mean_us(), w.round_trip.max_us, static_cast<double>(w.link.max_send_gap_ns) * 1e-6,
+      static_cast<double>(w.link.max_state_gap_ns) * 1e-6, static_cast<unsigned long long>(w.bridge.applied),
+      static_cast<unsigned long long>(w.bridge.underruns), static_cast<unsigned long long>(w.bridge.overflows),
+      static_cast<unsigned long long>(w.bridge.foreign), static_cast<unsigned long long>(w.bridge.malformed),
+      static_cast<unsigned long long>(w.bridge.timeouts), static_cast<unsigned long long>(w.simulator_ticks),
+      static_cast<unsigned long long>(w.simulator_late_ticks));
   std::string s = buf;
   if (w.has_ft) {
     for (std::size_t a = 0; a < control::kNumArms; ++a) {
       const auto& f = w.ft[a];
       std::snprintf(buf, sizeof buf,
-                    "        F/T %s: received %llu, lost %llu, out of order %llu, malformed %llu, foreign %llu, stale cycles %llu\n",
+                    "        F/T %s: received %llu, lost %llu, out of order %llu, malformed %llu, foreign %llu, stale "
+                    "cycles %llu\n",
                     a == 0 ? "left " : "right", static_cast<unsigned long long>(f.received),
                     static_cast<unsigned long long>(f.lost), static_cast<unsigned long long>(f.out_of_order),
                     static_cast<unsigned long long>(f.malformed), static_cast<unsigned long long>(f.foreign),

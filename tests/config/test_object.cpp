@@ -110,8 +110,8 @@ TEST(Objects, ConfigFilesEqualTheBuiltIns) {
   EXPECT_TRUE(example.fixed_mass.has_value());
   EXPECT_TRUE(example.sliding_mass.has_value());
   // Round trip of every form through the writer.
-  for (const ObjectParams& p : {with_plate(built_in_object("plastic_tub")),
-                                with_loose_ball(built_in_object("plastic_bucket"))})
+  for (const ObjectParams& p :
+       {with_plate(built_in_object("plastic_tub")), with_loose_ball(built_in_object("plastic_bucket"))})
     EXPECT_TRUE(parse_object_yaml(object_to_yaml(p), "mem.yaml") == p);
 }
 
@@ -170,12 +170,9 @@ TEST_P(ObjectFileRejects, NamingTheField) {
 INSTANTIATE_TEST_SUITE_P(
     EveryField, ObjectFileRejects,
     ::testing::Values(
-        BadField{"name: test_box", "name: \"\"", "name"},
-        BadField{"mass_kg: 0.5", "mass_kg: -0.5", "mass_kg"},
-        BadField{"mass_kg: 0.5", "mass_kg: \"0.5\"", "mass_kg"},
-        BadField{"mass_kg: 0.5", "mass_kg: .nan", "mass_kg"},
-        BadField{"com_m: [0, 0, 0]", "com_m: [0, 0]", "com_m"},
-        BadField{"xx: 0.01", "xx: -0.01", "inertia_kg_m2"},
+        BadField{"name: test_box", "name: \"\"", "name"}, BadField{"mass_kg: 0.5", "mass_kg: -0.5", "mass_kg"},
+        BadField{"mass_kg: 0.5", "mass_kg: \"0.5\"", "mass_kg"}, BadField{"mass_kg: 0.5", "mass_kg: .nan", "mass_kg"},
+        BadField{"com_m: [0, 0, 0]", "com_m: [0, 0]", "com_m"}, BadField{"xx: 0.01", "xx: -0.01", "inertia_kg_m2"},
         BadField{"xx: 0.01", "xx: 0.05", "inertia_kg_m2"},  // triangle inequality
         BadField{"xy: 0, ", "", "inertia_kg_m2.xy"},
         BadField{"normal: [0, 1, 0]", "normal: [0, 2, 0]", "contacts.left.normal"},
@@ -194,8 +191,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{"  axis: [0, 1, 0]", "  axis: [0, 0, 0]", "sliding_mass.axis"},
         BadField{"  mass_kg: 0.9", "  mass_kg: 0", "sliding_mass.mass_kg"},
         BadField{"  half_travel_m: 0.05", "  half_travel_m: -1", "sliding_mass.half_travel_m"},
-        BadField{"wall_stiffness_n_m: 20000", "wall_stiffness_n_m: 0",
-                 "sliding_mass.wall_stiffness_n_m"},
+        BadField{"wall_stiffness_n_m: 20000", "wall_stiffness_n_m: 0", "sliding_mass.wall_stiffness_n_m"},
         BadField{"restitution: 0.3", "restitution: 1.5", "sliding_mass.restitution"},
         BadField{"  damping_n_s_m: 0.5", "  damping_n_s_m: -0.5", "sliding_mass.damping_n_s_m"},
         BadField{"friction_mu: 0.7", "friction_mu: 0.7\ncolour: red", "colour"},

@@ -29,15 +29,12 @@ using control::RobotModelParams;
 using control::Transform;
 using control::Vector3d;
 
-std::string source_path(const std::string& relative) {
-  return std::string(DUALARM_SOURCE_DIR) + "/" + relative;
-}
+std::string source_path(const std::string& relative) { return std::string(DUALARM_SOURCE_DIR) + "/" + relative; }
 
 double deg(double d) { return d * std::numbers::pi / 180.0; }
 
 Matrix3d rpy(double roll_deg, double pitch_deg, double yaw_deg) {
-  return (Eigen::AngleAxisd(deg(yaw_deg), Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(deg(pitch_deg), Vector3d::UnitY()) *
+  return (Eigen::AngleAxisd(deg(yaw_deg), Vector3d::UnitZ()) * Eigen::AngleAxisd(deg(pitch_deg), Vector3d::UnitY()) *
           Eigen::AngleAxisd(deg(roll_deg), Vector3d::UnitX()))
       .toRotationMatrix();
 }
@@ -46,8 +43,7 @@ double max_abs(const Eigen::MatrixXd& m) { return m.cwiseAbs().maxCoeff(); }
 
 // Every number of a and b within tol_scalar (points, limits, velocities, home, positions) and
 // tol_rotation (rotation matrix entries); names equal.
-void expect_params_near(const RobotModelParams& a, const RobotModelParams& b, double tol_scalar,
-                        double tol_rotation) {
+void expect_params_near(const RobotModelParams& a, const RobotModelParams& b, double tol_scalar, double tol_rotation) {
   EXPECT_EQ(a.name, b.name);
   for (std::size_t i = 0; i < a.joints.size(); ++i) {
     SCOPED_TRACE("joint " + std::to_string(i));
@@ -98,8 +94,10 @@ TEST(RobotYaml, BuiltInIsWrittenWithPlainNumbers) {
   const std::string text = robot_to_yaml(control::sda10_params());
   EXPECT_NE(text.find("limits_deg: [-170, 170]"), std::string::npos) << text;
   EXPECT_NE(text.find("velocity_limit_deg_s: 130"), std::string::npos) << text;
-  EXPECT_NE(text.find("home_deg: [0, 24.3, 27.6, -0.5, -87.7, -0.3, -64.7, 113.8, 24.3, 27.6, -0.5, -87.7, -0.3, -64.7, 113.8]"),
-            std::string::npos)
+  EXPECT_NE(
+      text.find(
+          "home_deg: [0, 24.3, 27.6, -0.5, -87.7, -0.3, -64.7, 113.8, 24.3, 27.6, -0.5, -87.7, -0.3, -64.7, 113.8]"),
+      std::string::npos)
       << text;
   EXPECT_NE(text.find("rpy_deg: [-90, 0, 0]"), std::string::npos) << text;
   EXPECT_EQ(text.find("e+"), std::string::npos) << text;
@@ -117,8 +115,7 @@ Matrix3d random_rotation(std::mt19937_64& rng) {
 TEST(RobotYaml, RandomModelsRoundTrip) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const std::vector<std::string> names = {"plain", "with: colon", "# hash", "'quote\"", "", "0.5",
-                                          "trailing space "};
+  const std::vector<std::string> names = {"plain", "with: colon", "# hash", "'quote\"", "", "0.5", "trailing space "};
   for (int trial = 0; trial < 200; ++trial) {
     SCOPED_TRACE("trial " + std::to_string(trial));
     RobotModelParams p = control::sda10_params();
@@ -189,7 +186,7 @@ struct Edit {
   std::string anchor;  ///< search for `from` after the first occurrence of this ("" = start)
   std::string from;    ///< text to replace ("" = the whole document)
   std::string to;
-  std::string until;   ///< if set, replace from `from` up to (not including) this
+  std::string until;  ///< if set, replace from `from` up to (not including) this
 };
 
 struct BadCase {
@@ -229,94 +226,126 @@ const std::vector<BadCase> kBadRobotCases = {
     {"EmptyDocument", {"", "", "", ""}, "", "mapping"},
     // Missing fields.
     {"MissingTopLevelField", {"", "home_deg: [", "", "flange:"}, "home_deg", "missing"},
-    {"MissingJointField", {kLeftU, "    velocity_limit_deg_s: 170\n", "", ""},
-     "joints[4].velocity_limit_deg_s", "missing"},
-    {"MissingSide", {"tool:", "  right: ", "", "camera:"}, "tool.right", "missing"},
-    {"MissingPosition", {"camera:", "{position: [0.07, 0, 0], ", "{", ""}, "camera.left.position",
+    {"MissingJointField",
+     {kLeftU, "    velocity_limit_deg_s: 170\n", "", ""},
+     "joints[4].velocity_limit_deg_s",
      "missing"},
+    {"MissingSide", {"tool:", "  right: ", "", "camera:"}, "tool.right", "missing"},
+    {"MissingPosition", {"camera:", "{position: [0.07, 0, 0], ", "{", ""}, "camera.left.position", "missing"},
     {"MissingRotation", {"tool:", ", rpy_deg: [0, 0, 0]}", "}", ""}, "tool.left", "rotation"},
     // Wrong types.
     {"NameNotAString", {"", "name: motoman_sda10", "name: [a, b]", ""}, "name", "string"},
-    {"StringInAxis", {kLeftU, "axis: [0, 0, 1]", "axis: [0, zero, 1]", ""}, "joints[4].axis[1]",
+    {"StringInAxis", {kLeftU, "axis: [0, 0, 1]", "axis: [0, zero, 1]", ""}, "joints[4].axis[1]", "number"},
+    {"QuotedNumber",
+     {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: \"170\"", ""},
+     "joints[4].velocity_limit_deg_s",
+     "quoted"},
+    {"MappingWhereNumber",
+     {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: {a: 1}", ""},
+     "joints[4].velocity_limit_deg_s",
      "number"},
-    {"QuotedNumber", {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: \"170\"", ""},
-     "joints[4].velocity_limit_deg_s", "quoted"},
-    {"MappingWhereNumber", {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: {a: 1}", ""},
-     "joints[4].velocity_limit_deg_s", "number"},
     {"EmptyValue", {kLeftU, "point: [0.1, 0.625, 1.2]", "point:", ""}, "joints[4].point", "sequence"},
     {"SequenceWhereMapping",
      {"flange:", "{position: [0.1, 1.14, 1.2], rpy_deg: [-90, 0, 0]}", "[0.1, 1.14, 1.2]", ""},
-     "flange.left", "mapping"},
+     "flange.left",
+     "mapping"},
     {"JointsNotASequence", {"", "joints:", "joints: 15\n", "home_deg:"}, "joints", "sequence"},
     // Wrong sizes.
     {"FourteenJoints", {"", "  - name: right_t\n", "", "home_deg:"}, "joints", "15"},
     {"TwoElementAxis", {kLeftU, "axis: [0, 0, 1]", "axis: [0, 0]", ""}, "joints[4].axis", "3"},
     {"FourteenHome", {"", "home_deg: [0, 24.3, 27.6, ", "home_deg: [0, 27.6, ", ""}, "home_deg", "15"},
-    {"ThreeLimits", {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [-135, 0, 135]", ""},
-     "joints[4].limits_deg", "2"},
-    {"FourRpy", {"flange:", "rpy_deg: [-90, 0, 0]", "rpy_deg: [-90, 0, 0, 0]", ""},
-     "flange.left.rpy_deg", "3"},
-    {"ThreeElementQuaternion", {"tool:", "rpy_deg: [0, 0, 0]", "quaternion_wxyz: [1, 0, 0]", ""},
-     "tool.left.quaternion_wxyz", "4"},
+    {"ThreeLimits", {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [-135, 0, 135]", ""}, "joints[4].limits_deg", "2"},
+    {"FourRpy", {"flange:", "rpy_deg: [-90, 0, 0]", "rpy_deg: [-90, 0, 0, 0]", ""}, "flange.left.rpy_deg", "3"},
+    {"ThreeElementQuaternion",
+     {"tool:", "rpy_deg: [0, 0, 0]", "quaternion_wxyz: [1, 0, 0]", ""},
+     "tool.left.quaternion_wxyz",
+     "4"},
     // Unknown and duplicate keys.
-    {"UnknownJointKey", {kLeftU, "velocity_limit_deg_s:", "velocity_limt_deg_s:", ""},
-     "joints[4].velocity_limt_deg_s", "did you mean 'velocity_limit_deg_s'"},
-    {"UnknownTopLevelKey", {"", "name: motoman_sda10", "name: motoman_sda10\ncolour: blue", ""},
-     "colour", "unknown"},
+    {"UnknownJointKey",
+     {kLeftU, "velocity_limit_deg_s:", "velocity_limt_deg_s:", ""},
+     "joints[4].velocity_limt_deg_s",
+     "did you mean 'velocity_limit_deg_s'"},
+    {"UnknownTopLevelKey", {"", "name: motoman_sda10", "name: motoman_sda10\ncolour: blue", ""}, "colour", "unknown"},
     {"UnknownPoseKey", {"camera:", "rpy_deg:", "rpy:", ""}, "camera.left.rpy", "unknown"},
     {"UnknownSide", {"tool:", "  right:", "  rigth:", ""}, "tool.rigth", "unknown"},
-    {"DuplicateKey", {kLeftU, "    point:", "    axis: [0, 0, 1]\n    point:", ""}, "joints[4].axis",
-     "duplicate"},
+    {"DuplicateKey", {kLeftU, "    point:", "    axis: [0, 0, 1]\n    point:", ""}, "joints[4].axis", "duplicate"},
     // Non-finite numbers.
-    {"NanInPoint", {kLeftU, "point: [0.1, 0.625, 1.2]", "point: [0.1, .nan, 1.2]", ""},
-     "joints[4].point[1]", "finite"},
-    {"InfVelocity", {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: .inf", ""},
-     "joints[4].velocity_limit_deg_s", "finite"},
-    {"InfLimit", {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [-.inf, 135]", ""},
-     "joints[4].limits_deg[0]", "finite"},
-    {"InfHome", {"", "home_deg: [0, 24.3, 27.6, ", "home_deg: [0, 24.3, -.inf, ", ""}, "home_deg[2]", "finite"},
-    {"NanRpy", {"tool:", "rpy_deg: [0, 0, 0]", "rpy_deg: [0, .nan, 0]", ""}, "tool.left.rpy_deg[1]",
+    {"NanInPoint", {kLeftU, "point: [0.1, 0.625, 1.2]", "point: [0.1, .nan, 1.2]", ""}, "joints[4].point[1]", "finite"},
+    {"InfVelocity",
+     {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: .inf", ""},
+     "joints[4].velocity_limit_deg_s",
      "finite"},
-    {"InfPosition", {"  right: {position: [0.1, -1.14", "0.1, -1.14", "-.inf, -1.14", ""},
-     "flange.right.position[0]", "finite"},
+    {"InfLimit",
+     {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [-.inf, 135]", ""},
+     "joints[4].limits_deg[0]",
+     "finite"},
+    {"InfHome", {"", "home_deg: [0, 24.3, 27.6, ", "home_deg: [0, 24.3, -.inf, ", ""}, "home_deg[2]", "finite"},
+    {"NanRpy", {"tool:", "rpy_deg: [0, 0, 0]", "rpy_deg: [0, .nan, 0]", ""}, "tool.left.rpy_deg[1]", "finite"},
+    {"InfPosition",
+     {"  right: {position: [0.1, -1.14", "0.1, -1.14", "-.inf, -1.14", ""},
+     "flange.right.position[0]",
+     "finite"},
     // Semantic checks (control::validate), reported as YAML paths.
     {"NonUnitAxis", {kLeftU, "axis: [0, 0, 1]", "axis: [0, 0, 0.5]", ""}, "joints[4].axis", "unit"},
     {"ZeroAxis", {kLeftU, "axis: [0, 0, 1]", "axis: [0, 0, 0]", ""}, "joints[4].axis", "unit"},
-    {"UnorderedLimits", {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [135, -135]", ""},
-     "joints[4].limits_deg", "below"},
-    {"EqualLimits", {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [-30, -30]", ""},
-     "joints[4].limits_deg", "below"},
-    {"ZeroVelocityLimit", {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: 0", ""},
-     "joints[4].velocity_limit_deg_s", "positive"},
-    {"NegativeVelocityLimit", {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: -170", ""},
-     "joints[4].velocity_limit_deg_s", "positive"},
-    {"HomeOutsideLimits", {"", "home_deg: [0, 24.3, 27.6, ", "home_deg: [0, 24.3, 120, ", ""}, "home_deg[2]",
+    {"UnorderedLimits",
+     {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [135, -135]", ""},
+     "joints[4].limits_deg",
+     "below"},
+    {"EqualLimits", {kLeftU, "limits_deg: [-135, 135]", "limits_deg: [-30, -30]", ""}, "joints[4].limits_deg", "below"},
+    {"ZeroVelocityLimit",
+     {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: 0", ""},
+     "joints[4].velocity_limit_deg_s",
+     "positive"},
+    {"NegativeVelocityLimit",
+     {kLeftU, "velocity_limit_deg_s: 170", "velocity_limit_deg_s: -170", ""},
+     "joints[4].velocity_limit_deg_s",
+     "positive"},
+    {"HomeOutsideLimits",
+     {"", "home_deg: [0, 24.3, 27.6, ", "home_deg: [0, 24.3, 120, ", ""},
+     "home_deg[2]",
      "limits_deg of joints[2] = [-110, 110]"},
-    {"NonUnitQuaternion", {"tool:", "rpy_deg: [0, 0, 0]", "quaternion_wxyz: [1.00001, 0, 0, 0]", ""},
-     "tool.left.quaternion_wxyz", "unit quaternion"},
+    {"NonUnitQuaternion",
+     {"tool:", "rpy_deg: [0, 0, 0]", "quaternion_wxyz: [1.00001, 0, 0, 0]", ""},
+     "tool.left.quaternion_wxyz",
+     "unit quaternion"},
     {"QuaternionJustOutsideTolerance",
      {"camera:", "rpy_deg: [0, -10, 0]", "quaternion_wxyz: [0.999998, 0, 0, 0]", ""},
-     "camera.left.quaternion_wxyz", "unit quaternion"},
+     "camera.left.quaternion_wxyz",
+     "unit quaternion"},
     {"BothRotations",
      {"tool:", "rpy_deg: [0, 0, 0]", "rpy_deg: [0, 0, 0], quaternion_wxyz: [1, 0, 0, 0]", ""},
-     "tool.left", "not both"},
+     "tool.left",
+     "not both"},
     // Camera intrinsics (the writer puts left first).
-    {"IntrinsicsFractionalImage", {"camera_intrinsics:", "image_px: [640, 480]", "image_px: [640.5, 480]", ""},
-     "camera_intrinsics.left.image_px", "whole"},
-    {"IntrinsicsTinyImage", {"camera_intrinsics:", "image_px: [640, 480]", "image_px: [8, 480]", ""},
-     "camera_intrinsics.left.image_px", "16..8192"},
-    {"IntrinsicsZeroFocal", {"camera_intrinsics:", "focal_px: [550, 550]", "focal_px: [0, 550]", ""},
-     "camera_intrinsics.left.focal_px", "positive"},
+    {"IntrinsicsFractionalImage",
+     {"camera_intrinsics:", "image_px: [640, 480]", "image_px: [640.5, 480]", ""},
+     "camera_intrinsics.left.image_px",
+     "whole"},
+    {"IntrinsicsTinyImage",
+     {"camera_intrinsics:", "image_px: [640, 480]", "image_px: [8, 480]", ""},
+     "camera_intrinsics.left.image_px",
+     "16..8192"},
+    {"IntrinsicsZeroFocal",
+     {"camera_intrinsics:", "focal_px: [550, 550]", "focal_px: [0, 550]", ""},
+     "camera_intrinsics.left.focal_px",
+     "positive"},
     {"IntrinsicsPrincipalOutside",
      {"camera_intrinsics:", "principal_px: [319.5, 239.5]", "principal_px: [700, 239.5]", ""},
-     "camera_intrinsics.left.principal_px", "inside"},
+     "camera_intrinsics.left.principal_px",
+     "inside"},
     {"IntrinsicsFourDistortion",
      {"camera_intrinsics:", "distortion: [0, 0, 0, 0, 0]", "distortion: [0, 0, 0, 0]", ""},
-     "camera_intrinsics.left.distortion", "5 numbers"},
-    {"IntrinsicsUnknownKey", {"camera_intrinsics:", "focal_px:", "focal:", ""}, "camera_intrinsics.left.focal",
+     "camera_intrinsics.left.distortion",
+     "5 numbers"},
+    {"IntrinsicsUnknownKey",
+     {"camera_intrinsics:", "focal_px:", "focal:", ""},
+     "camera_intrinsics.left.focal",
      "unknown"},
-    {"IntrinsicsMissingSide", {"camera_intrinsics:", "  right: {", "  centre: {", ""},
-     "camera_intrinsics.centre", "unknown"},
+    {"IntrinsicsMissingSide",
+     {"camera_intrinsics:", "  right: {", "  centre: {", ""},
+     "camera_intrinsics.centre",
+     "unknown"},
 };
 
 // The camera intrinsics are optional: a robot file without them gets the default wrist camera;
@@ -367,15 +396,14 @@ INSTANTIATE_TEST_SUITE_P(EveryRule, BadRobotYaml, ::testing::ValuesIn(kBadRobotC
 TEST(RobotYaml, ErrorsGiveTheLine) {
   const std::string base = robot_to_yaml(control::sda10_params());
   const std::string text = apply(base, {kLeftU, "axis: [0, 0, 1]", "axis: [0, 0, 0.5]", ""});
-  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(
-                                                     text.find("axis: [0, 0, 0.5]")), '\n');
+  const auto line = 1 + std::count(text.begin(),
+                                   text.begin() + static_cast<std::ptrdiff_t>(text.find("axis: [0, 0, 0.5]")), '\n');
   try {
     (void)parse_robot_yaml(text, "robot.yaml");
     FAIL();
   } catch (const ConfigLoadError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "robot.yaml: joints[4].axis: axis is not a unit vector (|h| = 0.500000) (line " +
-                  std::to_string(line) + ")");
+    EXPECT_EQ(std::string(e.what()), "robot.yaml: joints[4].axis: axis is not a unit vector (|h| = 0.500000) (line " +
+                                         std::to_string(line) + ")");
   }
 }
 
@@ -423,13 +451,17 @@ const std::vector<BadCase> kBadTargetCases = {
     {"MissingPosition", {"", "  position: [0.8, 0.2, 1.3]\n", "", ""}, "left.position", "missing"},
     {"MissingRotation", {"", "  rpy_deg: [-90, 0, 180]\n", "", ""}, "left", "rotation"},
     {"TwoElementPosition", {"", "[0.8, 0.2, 1.3]", "[0.8, 0.2]", ""}, "left.position", "3"},
-    {"StringInPosition", {"", "[0.8, -0.2, 1.3]", "[0.8, minus, 1.3]", ""}, "right.position[1]",
-     "number"},
+    {"StringInPosition", {"", "[0.8, -0.2, 1.3]", "[0.8, minus, 1.3]", ""}, "right.position[1]", "number"},
     {"NanInRpy", {"", "[-90, 0, 180]", "[-90, 0, .NaN]", ""}, "left.rpy_deg[2]", "finite"},
-    {"NonUnitQuaternion", {"", "[0, 0, 0.7071067811865476, 0.7071067811865476]", "[0, 0, 0.7, 0.7]", ""},
-     "right.quaternion_wxyz", "unit quaternion"},
-    {"BothRotations", {"", "  rpy_deg: [-90, 0, 180]\n", "  rpy_deg: [-90, 0, 180]\n  quaternion_wxyz: [0, 0, 0.7071067811865476, -0.7071067811865476]\n", ""},
-     "left", "not both"},
+    {"NonUnitQuaternion",
+     {"", "[0, 0, 0.7071067811865476, 0.7071067811865476]", "[0, 0, 0.7, 0.7]", ""},
+     "right.quaternion_wxyz",
+     "unit quaternion"},
+    {"BothRotations",
+     {"", "  rpy_deg: [-90, 0, 180]\n",
+      "  rpy_deg: [-90, 0, 180]\n  quaternion_wxyz: [0, 0, 0.7071067811865476, -0.7071067811865476]\n", ""},
+     "left",
+     "not both"},
 };
 
 class BadTargetYaml : public ::testing::TestWithParam<BadCase> {};
@@ -471,9 +503,7 @@ TEST(Files, MissingFileIsNamed) {
   }
 }
 
-TEST(Files, DirectoryIsRejected) {
-  EXPECT_THROW((void)load_robot_file(source_path("config")), ConfigLoadError);
-}
+TEST(Files, DirectoryIsRejected) { EXPECT_THROW((void)load_robot_file(source_path("config")), ConfigLoadError); }
 
 TEST(Files, ErrorsInAFileNameItsPath) {
   const auto path = (std::filesystem::temp_directory_path() /

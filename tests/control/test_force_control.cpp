@@ -42,8 +42,11 @@ TEST(ForceControl, DeadZoneIsContinuousOddAndUnitSlopeOutside) {
   for (double w : {0.0, 0.3, 2.0}) {
     for (double x = -5.0; x <= 5.0; x += 0.01) {
       EXPECT_DOUBLE_EQ(dead_zone(-x, w), -dead_zone(x, w));
-      if (std::abs(x) <= w) { EXPECT_EQ(dead_zone(x, w), 0.0); }
-      else { EXPECT_NEAR(dead_zone(x, w), x - std::copysign(w, x), 1e-12); }
+      if (std::abs(x) <= w) {
+        EXPECT_EQ(dead_zone(x, w), 0.0);
+      } else {
+        EXPECT_NEAR(dead_zone(x, w), x - std::copysign(w, x), 1e-12);
+      }
     }
     // Continuity at the edges of the zone.
     for (double s : {-1.0, 1.0}) {
@@ -99,7 +102,7 @@ TEST(ForceControl, LoadPartitionRangeContinuityAndOuterValues) {
       EXPECT_GE(a, 0.0);
       EXPECT_LE(a, 1.0);
       EXPECT_LE(std::abs(a - prev), 1e-4 / (2.0 * delta) + 1e-12);  // Lipschitz 1/(2 delta): continuous
-      EXPECT_NEAR(a + load_partition(-x, delta), 1.0, 1e-12);          // symmetric partition
+      EXPECT_NEAR(a + load_partition(-x, delta), 1.0, 1e-12);       // symmetric partition
       prev = a;
     }
   }
@@ -158,8 +161,11 @@ TEST(Squeeze, LowerPadCarriesTheLoadWhenVertical) {
   for (double x : {-0.2, -0.05, 0.05, 0.2}) {
     const Vector3d h = Vector3d(std::sqrt(1.0 - x * x), 0.0, -x);  // h . down = x
     s = squeeze_setpoints(p, h, down, W);
-    if (x > 0.0) { EXPECT_GT(s.f_R_n, s.f_L_n); }
-    else { EXPECT_GT(s.f_L_n, s.f_R_n); }
+    if (x > 0.0) {
+      EXPECT_GT(s.f_R_n, s.f_L_n);
+    } else {
+      EXPECT_GT(s.f_L_n, s.f_R_n);
+    }
   }
 }
 
@@ -199,7 +205,9 @@ TEST(Squeeze, UnderSqueezedPadsMoveInOverSqueezedBackOff) {
     EXPECT_GT(o.v_R_B.dot(c.h), 0.0);
     const double zeta = squeeze_gain_schedule(c.s.f_L_n + e, c.s.f_L_n, c.s.f_L_n + c.p.upper_offset_n, c.p.zeta_f);
     EXPECT_NEAR(o.v_L_B.norm(), zeta * K * (e - dz), 1e-15);
-    if (e >= c.p.upper_offset_n) { EXPECT_EQ(o.zeta_L, c.p.zeta_f); }
+    if (e >= c.p.upper_offset_n) {
+      EXPECT_EQ(o.zeta_L, c.p.zeta_f);
+    }
   }
   // Symmetric errors: backing off above eta1 is zeta_f times as fast as pushing in.
   const double e = 20.0;
@@ -212,8 +220,7 @@ TEST(Squeeze, UnderSqueezedPadsMoveInOverSqueezedBackOff) {
 TEST(Squeeze, ForcesAcrossTheAxisDoNotMoveThePads) {
   const PadCase c = pad_case();
   const Vector3d t = c.h.unitOrthogonal();
-  const SqueezeOutput o =
-      squeeze_velocities(c.p, c.s, c.s.f_L_n * c.h + 7.0 * t, -c.s.f_R_n * c.h - 3.0 * t, c.h);
+  const SqueezeOutput o = squeeze_velocities(c.p, c.s, c.s.f_L_n * c.h + 7.0 * t, -c.s.f_R_n * c.h - 3.0 * t, c.h);
   EXPECT_EQ(o.v_L_B.norm(), 0.0);
   EXPECT_EQ(o.v_R_B.norm(), 0.0);
 }
@@ -309,7 +316,9 @@ TEST(LoadEstimator, ConstantLatchesTheMeanOfTheWindowAfterLift) {
     est.latch();
     // Lifted: the pads carry F_L + F_R = -F_g = -W h_g, split unevenly, plus squeeze and noise.
     for (int i = 0; i < lp.window_samples; ++i) {
-      if (i == lp.window_samples - 1) { EXPECT_FALSE(est.latched()); }
+      if (i == lp.window_samples - 1) {
+        EXPECT_FALSE(est.latched());
+      }
       est.update(20.0 * h - 0.3 * W * hg + noise(), -20.0 * h - 0.7 * W * hg + noise(), hg, 0.002);
     }
     EXPECT_TRUE(est.latched());
@@ -465,9 +474,10 @@ TEST(AppendixB, Eq29RootsAreStableAndMatchTheStateMatrixEigenvalues) {
   // Print the default case for docs/force-control.md.
   Model1D m;
   const auto r = eq29_roots(m);
-  std::printf("[AppendixB] M=%.1f kg k=%.0f N/m c=%.0f Ns/m zeta*Kf=%.1e m/s/N: eq.29 roots %.4f%+.4fi, %.4f%+.4fi;"
-              " state-matrix extra root (squeeze mode) %.4f, and 0\n",
-              m.M, m.k, m.c, m.zK, r[0].real(), r[0].imag(), r[1].real(), r[1].imag(), squeeze_mode_root(m));
+  std::printf(
+      "[AppendixB] M=%.1f kg k=%.0f N/m c=%.0f Ns/m zeta*Kf=%.1e m/s/N: eq.29 roots %.4f%+.4fi, %.4f%+.4fi;"
+      " state-matrix extra root (squeeze mode) %.4f, and 0\n",
+      m.M, m.k, m.c, m.zK, r[0].real(), r[0].imag(), r[1].real(), r[1].imag(), squeeze_mode_root(m));
 }
 
 // RK4 of the 1-D model; returns the decay rate of a signal fitted on its log-envelope.
@@ -519,13 +529,14 @@ TEST(AppendixB, SimulatedErrorsDecayAtTheRootRates) {
   struct Case {
     double k, c, M, zK;
   };
-  for (const Case& cs : {Case{2000.0, 20.0, 2.0, 4e-4}, Case{2000.0, 20.0, 2.0, 4e-3}, Case{500.0, 200.0, 10.0, 1e-3}}) {
+  for (const Case& cs :
+       {Case{2000.0, 20.0, 2.0, 4e-4}, Case{2000.0, 20.0, 2.0, 4e-3}, Case{500.0, 200.0, 10.0, 1e-3}}) {
     Model1D m;
     m.k = cs.k, m.c = cs.c, m.M = cs.M, m.zK = cs.zK;
     const auto r = eq29_roots(m);
     const double s_sq = squeeze_mode_root(m);
     const double s_pi = std::max(r[0].real(), r[1].real());  // slowest root of eq. 29
-    const double s_slow = std::max(s_sq, s_pi);                // slowest nonzero root overall
+    const double s_slow = std::max(s_sq, s_pi);              // slowest nonzero root overall
     const double fastest = std::max(std::abs(std::min(r[0].real(), r[1].real())), std::abs(s_sq));
     const double dt = std::min(1e-4, 0.02 / fastest);
     // Simulate until the slowest mode has decayed by e^-12.
@@ -539,10 +550,11 @@ TEST(AppendixB, SimulatedErrorsDecayAtTheRootRates) {
     const double rate_sq = envelope_rate(tr, tr.e_sum, 0.0, 8.0 / std::abs(s_sq));
     // The left pad's own squeeze error: late in the response, the slowest nonzero root.
     const double rate_L = envelope_rate(tr, tr.e_L, 0.5 * t_end, t_end);
-    std::printf("[AppendixB] k=%.0f c=%.0f M=%.1f zK=%.1e: eq.29 roots %.3f%+.3fi %.3f%+.3fi, squeeze mode %.4f |"
-                " fitted: net-force %.4f (vs %.4f), common squeeze %.4f (vs %.4f), e_L %.4f (vs slowest %.4f)\n",
-                m.k, m.c, m.M, m.zK, r[0].real(), r[0].imag(), r[1].real(), r[1].imag(), s_sq, rate_pi, s_pi,
-                rate_sq, s_sq, rate_L, s_slow);
+    std::printf(
+        "[AppendixB] k=%.0f c=%.0f M=%.1f zK=%.1e: eq.29 roots %.3f%+.3fi %.3f%+.3fi, squeeze mode %.4f |"
+        " fitted: net-force %.4f (vs %.4f), common squeeze %.4f (vs %.4f), e_L %.4f (vs slowest %.4f)\n",
+        m.k, m.c, m.M, m.zK, r[0].real(), r[0].imag(), r[1].real(), r[1].imag(), s_sq, rate_pi, s_pi, rate_sq, s_sq,
+        rate_L, s_slow);
     EXPECT_NEAR(rate_pi, s_pi, 0.1 * std::abs(s_pi));
     EXPECT_NEAR(rate_sq, s_sq, 0.1 * std::abs(s_sq));
     EXPECT_NEAR(rate_L, s_slow, 0.1 * std::abs(s_slow));
@@ -554,18 +566,18 @@ TEST(AppendixB, SimulatedErrorsDecayAtTheRootRates) {
 // library's squeeze_velocities() with the eq. 7 schedule.
 
 struct Fig8Result {
-  double undershoot_n;     // how far the squeeze went below the set-point after the step [N]
-  int sign_changes;        // error crossings from > +dead zone to < -dead zone or back
-  double error_at_1s_n;    // |e| at t = 1 s [N]
-  double iae_late_n_s;     // integral of |e| over [1 s, 6 s] [N s]
-  double settle_s;         // last time |e| > 1 N
+  double undershoot_n;   // how far the squeeze went below the set-point after the step [N]
+  int sign_changes;      // error crossings from > +dead zone to < -dead zone or back
+  double error_at_1s_n;  // |e| at t = 1 s [N]
+  double iae_late_n_s;   // integral of |e| over [1 s, 6 s] [N s]
+  double settle_s;       // last time |e| > 1 N
 };
 
 Fig8Result run_fig8(double zeta_f, bool print_trace, double k = 15000.0, double c = 50.0) {
-  constexpr double kDt = 0.002;           // 500 Hz
-  constexpr int kDelay = 60;              // 120 ms dead time
-  constexpr double kLag = 0.05;           // first-order lag of the pad velocity [s]
-  constexpr int kSub = 10;                // physics sub-steps per cycle
+  constexpr double kDt = 0.002;  // 500 Hz
+  constexpr int kDelay = 60;     // 120 ms dead time
+  constexpr double kLag = 0.05;  // first-order lag of the pad velocity [s]
+  constexpr int kSub = 10;       // physics sub-steps per cycle
   const double M = 2.0, w = 0.05;
   SqueezeParams p;
   p.zeta_f = zeta_f;
@@ -621,9 +633,10 @@ TEST(AppendixB, Fig8ZetaFTrendOnTheDelayedLoop) {
   std::array<Fig8Result, 3> r{};
   for (std::size_t i = 0; i < 3; ++i) {
     r[i] = run_fig8(zf[i], false);
-    std::printf("[Fig8] zeta_f=%.2f: undershoot %.3f N, sign changes %d, |e(1 s)| %.3f N, IAE[1,6] s %.3f N s,"
-                " last |e|>1 N at %.2f s\n",
-                zf[i], r[i].undershoot_n, r[i].sign_changes, r[i].error_at_1s_n, r[i].iae_late_n_s, r[i].settle_s);
+    std::printf(
+        "[Fig8] zeta_f=%.2f: undershoot %.3f N, sign changes %d, |e(1 s)| %.3f N, IAE[1,6] s %.3f N s,"
+        " last |e|>1 N at %.2f s\n",
+        zf[i], r[i].undershoot_n, r[i].sign_changes, r[i].error_at_1s_n, r[i].iae_late_n_s, r[i].settle_s);
   }
   for (std::size_t i = 0; i + 1 < 3; ++i) {
     // Larger zeta_f: backs off faster, so more undershoot / oscillation through the dead time.

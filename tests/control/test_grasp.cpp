@@ -177,7 +177,9 @@ TEST(Grasp, ObjectTaskErrorIsGTransposeOfASmallTwistToFirstOrder) {
         dev = std::max(dev, (e.segment<3>(r + 3) - (X_T.p - X_Td.p)).norm());
       }
       EXPECT_LT(dev, 5.0 * eps * eps) << "eps " << eps;
-      if (prev > 0.0) { EXPECT_LT(dev, prev * 0.05); }  // second-order: 10x smaller eps, ~100x smaller
+      if (prev > 0.0) {
+        EXPECT_LT(dev, prev * 0.05);
+      }  // second-order: 10x smaller eps, ~100x smaller
       prev = dev;
     }
   }
@@ -269,9 +271,13 @@ TEST(Grasp, CoupledJointPotentialMovesTheClosedChainRigidly) {
       EXPECT_EQ((psi - grad).head<1 + kArmJoints>().norm(), 0.0);  // torso and left joints untouched
       EXPECT_GT((psi - grad).segment<kArmJoints>(joint_index(Arm::kRight, 1)).norm(), 0.0);
     }
-    if (which == 1) { EXPECT_LT((t.segment<6>(6) - t0.segment<6>(6)).norm(), 1e-3 * scale); }
+    if (which == 1) {
+      EXPECT_LT((t.segment<6>(6) - t0.segment<6>(6)).norm(), 1e-3 * scale);
+    }
     // Without coupling the chain would be pulled apart.
-    if (which != 2) { EXPECT_GT((t0.segment<6>(6) - transport(t0.segment<6>(0), d)).norm(), 0.1 * scale); }
+    if (which != 2) {
+      EXPECT_GT((t0.segment<6>(6) - transport(t0.segment<6>(0), d)).norm(), 0.1 * scale);
+    }
     // Symmetric under swapping the roles of the arms: linear, and psi(-g) = -psi(g).
     EXPECT_LT((coupled_joint_potential(-grad, kin.J, kin.X_BT) + psi).norm(), 1e-12 * (1.0 + psi.norm()));
   }
@@ -294,8 +300,9 @@ TEST(GraspRigidTask, SaturatedObjectTaskPreservesThePadDistance) {
   for (int trial = 0; trial < 200; ++trial) {
     Transform X_BO{Eigen::AngleAxisd(u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix(),
                    Vector3d(0.5, 0.0, 1.0) + 0.1 * Vector3d(u(rng), u(rng), u(rng))};
-    Transform X_d{Eigen::AngleAxisd(1.5 * u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() * X_BO.R,
-                  X_BO.p + 0.3 * Vector3d(u(rng), u(rng), u(rng))};
+    Transform X_d{
+        Eigen::AngleAxisd(1.5 * u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() * X_BO.R,
+        X_BO.p + 0.3 * Vector3d(u(rng), u(rng), u(rng))};
     std::array<Transform, kNumArms> X_BT;
     X_BT[0].p = X_BO * Vector3d(0.0, 0.18, 0.0);
     X_BT[1].p = X_BO * Vector3d(0.0, -0.18, 0.0);
@@ -303,11 +310,10 @@ TEST(GraspRigidTask, SaturatedObjectTaskPreservesThePadDistance) {
     const Vector3d v_L = -t.rhs.segment<3>(3), v_R = -t.rhs.segment<3>(9);
     const Vector3d d = X_BT[1].p - X_BT[0].p;
     EXPECT_NEAR((v_R - v_L).dot(d), 0.0, 1e-12) << "trial " << trial;
-    EXPECT_EQ((t.rhs.segment<3>(0) - t.rhs.segment<3>(6)).norm(), 0.0);  // one rotation for both
+    EXPECT_EQ((t.rhs.segment<3>(0) - t.rhs.segment<3>(6)).norm(), 0.0);        // one rotation for both
     EXPECT_LE(t.rhs.segment<3>(0).cwiseAbs().maxCoeff(), 1.6 * 0.06 + 1e-15);  // saturated
   }
 }
-
 
 // The same task mapped through another configuration (the commanded one, a dead time ahead of the
 // measured one): the error is still the measured object's, but the motion is rigid about the MAP
@@ -323,13 +329,13 @@ TEST(GraspRigidTask, MappedThroughTheCommandedConfigurationKeepsItsPadDistance) 
   for (int trial = 0; trial < 200; ++trial) {
     const Transform X_BO{Eigen::AngleAxisd(u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix(),
                          Vector3d(0.5, 0.0, 1.0) + 0.1 * Vector3d(u(rng), u(rng), u(rng))};
-    const Transform X_d{Eigen::AngleAxisd(1.5 * u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() *
-                            X_BO.R,
-                        X_BO.p + 0.3 * Vector3d(u(rng), u(rng), u(rng))};
+    const Transform X_d{
+        Eigen::AngleAxisd(1.5 * u(rng), Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() * X_BO.R,
+        X_BO.p + 0.3 * Vector3d(u(rng), u(rng), u(rng))};
     // The commanded object: turned 0.03 rad (a 0.2 s lag at 0.15 rad/s) and shifted 5 mm ahead.
-    const Transform X_BO_cmd{Eigen::AngleAxisd(0.03, Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() *
-                                 X_BO.R,
-                             X_BO.p + 0.005 * Vector3d(u(rng), u(rng), u(rng)).normalized()};
+    const Transform X_BO_cmd{
+        Eigen::AngleAxisd(0.03, Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix() * X_BO.R,
+        X_BO.p + 0.005 * Vector3d(u(rng), u(rng), u(rng)).normalized()};
     std::array<Transform, kNumArms> X_BT, X_BT_cmd;
     X_BT[0].p = X_BO * Vector3d(0.0, 0.18, 0.0);
     X_BT[1].p = X_BO * Vector3d(0.0, -0.18, 0.0);

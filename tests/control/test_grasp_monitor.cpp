@@ -66,14 +66,14 @@ double half_sine(double t, double t0, double width) {
 // squeeze setpoint (the paper's approach "until a pre-specified target contact force is met"), then
 // take the weight off the table in 0.3 s; the weight estimate is then the measured support + 0.1 N.
 struct Grasp {
-  double mass_kg = 1.34;        // Cooler
-  double width_m = 0.320;       // distance between contacts
+  double mass_kg = 1.34;                   // Cooler
+  double width_m = 0.320;                  // distance between contacts
   double c = 20.0 / std::pow(0.002, 1.5);  // f = c x^e: 20 N at 2 mm (highly rigid)
   double e = 1.5;
   double squeeze_n = 20.0;
   double approach_m_s = 0.005;
   double gap_m = 0.003;
-  double tilt_rad = 0.0;        // non-parallel surfaces: both pad normals turned about z by +-tilt
+  double tilt_rad = 0.0;  // non-parallel surfaces: both pad normals turned about z by +-tilt
 
   double W() const { return mass_kg * kG; }
   double force(double x) const { return x > 0.0 ? c * std::pow(x, e) : 0.0; }
@@ -155,7 +155,9 @@ RunResult run(const Story& story, double t_end, std::uint64_t seed, const GraspM
     r.max_ratio = std::max({r.max_ratio, d.slip_ratio[0], d.slip_ratio[1]});
     r.max_deficit = std::max(r.max_deficit, d.support_deficit_n);
     if (d.reference_weight_n > 0.0 && d.inertial_deficit_n != 0.0)
-      r.max_inertial_margin = std::max(r.max_inertial_margin, d.inertial_deficit_n / (params.balance_deficit_n + params.balance_deficit_fraction * d.reference_weight_n));
+      r.max_inertial_margin = std::max(
+          r.max_inertial_margin,
+          d.inertial_deficit_n / (params.balance_deficit_n + params.balance_deficit_fraction * d.reference_weight_n));
     if (w.squeezing) r.min_squeeze = std::min({r.min_squeeze, d.squeeze_filt_n[0], d.squeeze_filt_n[1]});
     r.max_squeeze = std::max({r.max_squeeze, d.squeeze_n[0], d.squeeze_n[1]});
     if (d.stiffness_grasp_n_m > 0.0)
@@ -184,8 +186,8 @@ int latency_cycles(double t_detected, double t_onset) {
 }
 
 void print_latency(const char* name, int cycles, int bound, const std::string& extra = "") {
-  std::printf("[latency] %-28s %2d cycles = %4.1f ms (bound %d cycles = %.0f ms) %s\n", name, cycles,
-              cycles * kT * 1e3, bound, bound * kT * 1e3, extra.c_str());
+  std::printf("[latency] %-28s %2d cycles = %4.1f ms (bound %d cycles = %.0f ms) %s\n", name, cycles, cycles * kT * 1e3,
+              bound, bound * kT * 1e3, extra.c_str());
 }
 
 constexpr std::array<std::uint64_t, 3> kSeeds{1, 22, 333};
@@ -198,11 +200,12 @@ void expect_no_fault(const Story& story, const char* name) {
     const RunResult r = run(story, 60.0, seed);
     EXPECT_FALSE(r.faults.any()) << name << " seed " << seed << ": " << fault_list(r.faults);
     if (seed == kSeeds[0])
-      std::printf("[nominal] %-16s 60 s x %zu seeds: faults none; max slip ratio %.2f (limit %.2f), max "
-                  "support deficit %.2f N (limit %.1f), squeeze %.1f..%.1f N (limits %.1f, %.1f), "
-                  "max k/k_grasp %.2f (limit %.1f), max D_e / threshold %.2f (limit 1)\n",
-                  name, kSeeds.size(), r.max_ratio, 0.9 * 0.8, r.max_deficit, 2.0, r.min_squeeze, r.max_squeeze,
-                  10.0, 60.0, r.max_stiffness_ratio, 3.0, r.max_inertial_margin);
+      std::printf(
+          "[nominal] %-16s 60 s x %zu seeds: faults none; max slip ratio %.2f (limit %.2f), max "
+          "support deficit %.2f N (limit %.1f), squeeze %.1f..%.1f N (limits %.1f, %.1f), "
+          "max k/k_grasp %.2f (limit %.1f), max D_e / threshold %.2f (limit 1)\n",
+          name, kSeeds.size(), r.max_ratio, 0.9 * 0.8, r.max_deficit, 2.0, r.min_squeeze, r.max_squeeze, 10.0, 60.0,
+          r.max_stiffness_ratio, 3.0, r.max_inertial_margin);
   }
 }
 
@@ -227,7 +230,8 @@ TEST(GraspMonitorNominal, RepeatedLiftsCooler) {
         const double tau = std::fmod(t - t0, period);
         double a = 0.0, z = 0.0;
         if (tau < move) a = d * min_jerk_acc(tau / move, move);
-        else if (tau >= 0.5 * period && tau < 0.5 * period + move) a = -d * min_jerk_acc((tau - 0.5 * period) / move, move);
+        else if (tau >= 0.5 * period && tau < 0.5 * period + move)
+          a = -d * min_jerk_acc((tau - 0.5 * period) / move, move);
         if (tau < 0.5 * period) z = d * min_jerk(tau / move);
         else z = d * (1.0 - min_jerk((tau - 0.5 * period) / move));
         w.p_O = -z * w.hg;  // the pads' kinematics see the lift
@@ -252,7 +256,8 @@ TEST(GraspMonitorNominal, RepeatedLiftsCoolerBeforeTheWeightIsLatched) {
         const double tau = std::fmod(t - t0, period);
         double a = 0.0, z = 0.0;
         if (tau < move) a = d * min_jerk_acc(tau / move, move);
-        else if (tau >= 0.5 * period && tau < 0.5 * period + move) a = -d * min_jerk_acc((tau - 0.5 * period) / move, move);
+        else if (tau >= 0.5 * period && tau < 0.5 * period + move)
+          a = -d * min_jerk_acc((tau - 0.5 * period) / move, move);
         if (tau < 0.5 * period) z = d * min_jerk(tau / move);
         else z = d * (1.0 - min_jerk((tau - 0.5 * period) / move));
         w.p_O = -z * w.hg;
@@ -280,7 +285,8 @@ TEST(GraspMonitorNominal, Rotation36DegWithInertialSpikes) {
         if (tau < move) theta = theta_max * min_jerk(tau / move);
         else if (tau < 0.5 * period) theta = theta_max;
         else if (tau < 0.5 * period + move) theta = theta_max * (1.0 - min_jerk((tau - 0.5 * period) / move));
-        for (double ts : {0.0, 0.5 * period}) spike += 5.0 * (half_sine(tau, ts, 0.06) - half_sine(tau, ts + move - 0.06, 0.06));
+        for (double ts : {0.0, 0.5 * period})
+          spike += 5.0 * (half_sine(tau, ts, 0.06) - half_sine(tau, ts + move - 0.06, 0.06));
         w.h = Vector3d(std::cos(theta), 0.0, -std::sin(theta));  // h . h_g = sin(theta): R is lower
         w.n_L = w.h;
         w.n_R = -w.h;
@@ -413,8 +419,10 @@ TEST(GraspMonitorCrush, StiffeningWhileClosingDetected) {
     const double f_at = k1 * x_kink + k2 * v * lat * kT;
     if (seed == kSeeds[0])
       print_latency("crush_stiffness 5mm/s", lat, 30,
-                    "k_grasp " + std::to_string(static_cast<int>(r.last.stiffness_grasp_n_m)) + " N/m, squeeze at "
-                    "detection ~" + std::to_string(static_cast<int>(f_at)) + " N (force limit would need 60 N)");
+                    "k_grasp " + std::to_string(static_cast<int>(r.last.stiffness_grasp_n_m)) +
+                        " N/m, squeeze at "
+                        "detection ~" +
+                        std::to_string(static_cast<int>(f_at)) + " N (force limit would need 60 N)");
   }
 }
 
@@ -439,7 +447,8 @@ TEST(GraspMonitorSlip, FrictionLossWithGrowingSupportDeficit) {
     const RunResult r = run(story, t0 + 0.5, seed, {}, true);
     ASSERT_TRUE(r.faults[GraspFault::kSlip]) << fault_list(r.faults);
     // Both support rules see it; (e), inertia-compensated with a threshold of 0.2 N + 4 % W, first.
-    EXPECT_TRUE(r.faults.slip_cause == SlipCause::kSupportDeficit || r.faults.slip_cause == SlipCause::kInertialDeficit);
+    EXPECT_TRUE(r.faults.slip_cause == SlipCause::kSupportDeficit ||
+                r.faults.slip_cause == SlipCause::kInertialDeficit);
     const int lat = latency_cycles(r.faults.t_detected(GraspFault::kSlip), t_onset);
     EXPECT_GE(lat, 0);
     EXPECT_LE(lat, 10) << seed;
@@ -570,20 +579,20 @@ TEST(GraspMonitorSlip, WedgedSlipWhileTiltedIsSeenBySmallDeficit) {
   const double theta_max = 36.0 * std::numbers::pi / 180.0, t0 = g.t_lifted() + 3.0, mu_low = 0.08;
   const auto make = [=](bool slip) -> Story {
     return [=](double t) {
-    Truth w = g.base(t);
-    if (t < g.t_lifted()) return w;
-    const double theta = theta_max * min_jerk((t - g.t_lifted()) / 2.0);  // turned in 2 s
-    w.h = Vector3d(std::cos(theta), 0.0, -std::sin(theta));
-    w.n_L = w.h;
-    w.n_R = -w.h;
-    const double x = w.h.dot(w.hg), eta_g = g.W() * x;  // right pad below: it takes eta_g
-    w.fLd = g.squeeze_n;
-    w.fRd = g.squeeze_n + eta_g;
-    const Vector3d t_dir = -(w.hg - x * w.h).normalized();  // in the pad plane, up
-    double T = 0.5 * g.W() * std::sqrt(1.0 - x * x);
-    if (slip && t >= t0) T = std::min(T, 0.5 * mu_low * (w.fLd + w.fRd));
-    set_forces(w, w.fLd, w.fRd, T * t_dir, T * t_dir);
-    return w;
+      Truth w = g.base(t);
+      if (t < g.t_lifted()) return w;
+      const double theta = theta_max * min_jerk((t - g.t_lifted()) / 2.0);  // turned in 2 s
+      w.h = Vector3d(std::cos(theta), 0.0, -std::sin(theta));
+      w.n_L = w.h;
+      w.n_R = -w.h;
+      const double x = w.h.dot(w.hg), eta_g = g.W() * x;  // right pad below: it takes eta_g
+      w.fLd = g.squeeze_n;
+      w.fRd = g.squeeze_n + eta_g;
+      const Vector3d t_dir = -(w.hg - x * w.h).normalized();  // in the pad plane, up
+      double T = 0.5 * g.W() * std::sqrt(1.0 - x * x);
+      if (slip && t >= t0) T = std::min(T, 0.5 * mu_low * (w.fLd + w.fRd));
+      set_forces(w, w.fLd, w.fRd, T * t_dir, T * t_dir);
+      return w;
     };
   };
   const Story story = make(true);
@@ -629,7 +638,7 @@ TEST(GraspMonitorRegulation, SustainedSqueezeErrorLatchesForceRegulation) {
     EXPECT_FALSE(r.faults[GraspFault::kSlip]);
     EXPECT_FALSE(r.faults[GraspFault::kCrush]);
     const int lat = latency_cycles(r.faults.t_detected(GraspFault::kForceRegulation), t_cross);
-    EXPECT_GE(lat, 250 - 5);      // regulation_s = 0.5 s = 250 cycles after the error passes 10 N ...
+    EXPECT_GE(lat, 250 - 5);          // regulation_s = 0.5 s = 250 cycles after the error passes 10 N ...
     EXPECT_LE(lat, 250 + 3) << seed;  // ... + the filter's lag
     if (seed == kSeeds[0]) print_latency("force_regulation (+21 N)", lat, 253, "(regulation_s = 0.5 s)");
   }
@@ -847,7 +856,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{"stiffness_rise_ratio", [](GraspMonitorParams& p) { p.stiffness_rise_ratio = 1.0; }},
         BadField{"stiffness_window_m", [](GraspMonitorParams& p) { p.stiffness_window_m = 0.0; }},
         BadField{"stiffness_window_max_s", [](GraspMonitorParams& p) { p.stiffness_window_max_s = -0.1; }},
-        BadField{"stiffness_min_closing_speed_m_s", [](GraspMonitorParams& p) { p.stiffness_min_closing_speed_m_s = 0.0; }},
+        BadField{"stiffness_min_closing_speed_m_s",
+                 [](GraspMonitorParams& p) { p.stiffness_min_closing_speed_m_s = 0.0; }},
         BadField{"stiffness_ref_fraction", [](GraspMonitorParams& p) { p.stiffness_ref_fraction = 1.5; }},
         BadField{"stiffness_segments", [](GraspMonitorParams& p) { p.stiffness_segments = 0; }},
         BadField{"contact_lost_n", [](GraspMonitorParams& p) { p.contact_lost_n = 0.0; }},
@@ -864,7 +874,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{"balance_deficit_fraction", [](GraspMonitorParams& p) { p.balance_deficit_fraction = 1.0; }},
         BadField{"balance_accel_cycles", [](GraspMonitorParams& p) { p.balance_accel_cycles = 17; }},
         BadField{"balance_ref_time_constant_s", [](GraspMonitorParams& p) { p.balance_ref_time_constant_s = 0.0; }},
-        BadField{"balance_ref_rise_time_constant_s", [](GraspMonitorParams& p) { p.balance_ref_rise_time_constant_s = kNaNMonitor; }},
+        BadField{"balance_ref_rise_time_constant_s",
+                 [](GraspMonitorParams& p) { p.balance_ref_rise_time_constant_s = kNaNMonitor; }},
         BadField{"balance_settle_s", [](GraspMonitorParams& p) { p.balance_settle_s = 0.0; }},
         BadField{"balance_lift_speed_m_s", [](GraspMonitorParams& p) { p.balance_lift_speed_m_s = -1.0; }},
         BadField{"regulation_error_n", [](GraspMonitorParams& p) { p.regulation_error_n = 0.0; }},

@@ -77,8 +77,8 @@ TEST(Kinematics, LeftRightMirrorSymmetry) {
     KinematicsData dl, dr;
     forward_kinematics(model, q, dl);
     forward_kinematics(model, qm, dr);
-    for (const auto& [XL, XR] : {std::pair{dl.X_BF[0], dr.X_BF[1]}, std::pair{dl.X_BT[0], dr.X_BT[1]},
-                                 std::pair{dl.X_BC[0], dr.X_BC[1]}}) {
+    for (const auto& [XL, XR] :
+         {std::pair{dl.X_BF[0], dr.X_BF[1]}, std::pair{dl.X_BT[0], dr.X_BT[1]}, std::pair{dl.X_BC[0], dr.X_BC[1]}}) {
       EXPECT_LT((XR.p - M * XL.p).norm(), 1e-12);
       EXPECT_LT((XR.R - M * XL.R * M).norm(), 1e-12);
     }
@@ -132,9 +132,9 @@ TEST(Kinematics, HomePoseHasPadsFacingEachOtherAwayFromSingularity) {
   const Vector3d zL = d.X_BT[0].R.col(2), zR = d.X_BT[1].R.col(2);
   EXPECT_LT((zL - Vector3d(0, -1, 0)).norm(), 5e-3);  // left pad faces the right arm
   EXPECT_LT((zR - Vector3d(0, 1, 0)).norm(), 5e-3);
-  EXPECT_GT(d.X_BT[0].p.x(), 0.4);                     // in front of the robot
+  EXPECT_GT(d.X_BT[0].p.x(), 0.4);  // in front of the robot
   EXPECT_NEAR((d.X_BT[0].p - d.X_BT[1].p).norm(), 0.40, 0.005);
-  EXPECT_LT(d.p_B[0][4].z(), model.p_B(1).z());         // elbow below the shoulder
+  EXPECT_LT(d.p_B[0][4].z(), model.p_B(1).z());  // elbow below the shoulder
   Eigen::JacobiSVD<Matrix12x15d> svd(d.J);
   EXPECT_GT(svd.singularValues().minCoeff(), 0.15);
 }

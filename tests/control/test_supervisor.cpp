@@ -79,12 +79,18 @@ TEST(Supervisor, GestureTableDependsOnTheState) {
     MS to;
   };
   const std::vector<Row> table = {
-      {MS::kReady, OE::kKick, MS::kTeleop},        {MS::kReady, OE::kHandsApart, MS::kRelease},
-      {MS::kReady, OE::kHandsTogether, MS::kReady}, {MS::kTeleop, OE::kHandsTogether, MS::kPause},
-      {MS::kTeleop, OE::kHandsApart, MS::kHome},   {MS::kTeleop, OE::kKick, MS::kTeleop},
-      {MS::kPause, OE::kKick, MS::kTeleop},        {MS::kPause, OE::kHandsApart, MS::kHome},
-      {MS::kPause, OE::kHandsTogether, MS::kPause}, {MS::kReleased, OE::kKick, MS::kExit},
-      {MS::kReleased, OE::kHandsApart, MS::kReleased}, {MS::kReleased, OE::kHandsTogether, MS::kReleased},
+      {MS::kReady, OE::kKick, MS::kTeleop},
+      {MS::kReady, OE::kHandsApart, MS::kRelease},
+      {MS::kReady, OE::kHandsTogether, MS::kReady},
+      {MS::kTeleop, OE::kHandsTogether, MS::kPause},
+      {MS::kTeleop, OE::kHandsApart, MS::kHome},
+      {MS::kTeleop, OE::kKick, MS::kTeleop},
+      {MS::kPause, OE::kKick, MS::kTeleop},
+      {MS::kPause, OE::kHandsApart, MS::kHome},
+      {MS::kPause, OE::kHandsTogether, MS::kPause},
+      {MS::kReleased, OE::kKick, MS::kExit},
+      {MS::kReleased, OE::kHandsApart, MS::kReleased},
+      {MS::kReleased, OE::kHandsTogether, MS::kReleased},
   };
   for (const Row& r : table) {
     Driver d;
@@ -116,11 +122,11 @@ TEST(Supervisor, FullOperatorSessionEndsInExit) {
   SupervisorInput home;
   home.at_target = true;
   EXPECT_EQ(d.step(home).state, MS::kReady);
-  EXPECT_EQ(d.event(OE::kHandsApart).state, MS::kRelease);   // release
+  EXPECT_EQ(d.event(OE::kHandsApart).state, MS::kRelease);  // release
   SupervisorInput open;
   open.at_target = true;
   EXPECT_EQ(d.step(open).state, MS::kReleased);
-  EXPECT_EQ(d.event(OE::kKick).state, MS::kExit);            // exit
+  EXPECT_EQ(d.event(OE::kKick).state, MS::kExit);  // exit
   EXPECT_TRUE(d.sup.finished());
   EXPECT_EQ(d.sup.cause(), BreakCause::kNone);
   // Terminal: nothing moves it any more.

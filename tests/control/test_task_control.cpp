@@ -160,8 +160,8 @@ TEST(VectorQuaternion, EtaNonNegativeAndUnitNorm) {
   // Half turns and near half turns, where the quaternion sign is ambiguous.
   for (int i = 0; i < 200; ++i) {
     const Vector3d axis = random_unit(rng);
-    for (double angle : {std::numbers::pi, std::numbers::pi - 1e-9, std::numbers::pi - 1e-4, -std::numbers::pi + 1e-7,
-                         3.0, -3.1})
+    for (double angle :
+         {std::numbers::pi, std::numbers::pi - 1e-9, std::numbers::pi - 1e-4, -std::numbers::pi + 1e-7, 3.0, -3.1})
       rotations.push_back(Eigen::AngleAxisd(angle, axis).toRotationMatrix());
   }
   for (const Vector3d& ax : {Vector3d(Vector3d::UnitX()), Vector3d(Vector3d::UnitY()), Vector3d(Vector3d::UnitZ())})
@@ -175,7 +175,8 @@ TEST(VectorQuaternion, EtaNonNegativeAndUnitNorm) {
     ASSERT_NEAR(eps.squaredNorm() + eta * eta, 1.0, 1e-12);
     // The quaternion represents R: R = (eta^2 - |eps|^2) I + 2 eps eps^T + 2 eta [eps]x.
     const Matrix3d S = (Matrix3d() << 0, -eps.z(), eps.y(), eps.z(), 0, -eps.x(), -eps.y(), eps.x(), 0).finished();
-    const Matrix3d R2 = (eta * eta - eps.squaredNorm()) * Matrix3d::Identity() + 2.0 * eps * eps.transpose() + 2.0 * eta * S;
+    const Matrix3d R2 = (eta * eta - eps.squaredNorm()) * Matrix3d::Identity() + 2.0 * eps * eps.transpose() +
+                        2.0 * eta * S;
     ASSERT_LT((R2 - R).norm(), 1e-12);
   }
 }
@@ -318,8 +319,8 @@ TEST(TaskControl, KinematicIterationNearSingularTargetsStillDescends) {
   // The rate is reported, not asserted; every step must still reduce the weighted error.
   const int max_steps = 30000;
   const ConvergenceStats st = iterate_to_targets(reach_cases(100 / kConvergenceCaseDivisor, 21, false), max_steps);
-  std::printf("[convergence] unfiltered: %d / %d reached within %d steps: %.1f%%\n", st.converged, st.total,
-              max_steps, 100.0 * st.converged / st.total);
+  std::printf("[convergence] unfiltered: %d / %d reached within %d steps: %.1f%%\n", st.converged, st.total, max_steps,
+              100.0 * st.converged / st.total);
   EXPECT_EQ(st.error_increases, 0);
 }
 
@@ -353,54 +354,54 @@ TEST(TaskControl, SaturationGivesTheConstantVelocityRampAndBoundsJointSpeeds) {
   // 1.5 rad: still saturated in every component, and the pure pseudo-inverse where J_a allows.
   // Default gains (the clamp alone keeps joint speeds low) and 10x gains (the velocity limit binds).
   for (const double gain_factor : {1.0, 10.0}) {
-  TaskControlParams params = default_params;
-  params.gain_position_1_s *= gain_factor;
-  params.gain_rotation_1_s *= gain_factor;
-  const Vector12d K = gains(params);
-  for (const double angle : {3.0, 1.5}) {
-    for (std::size_t c = 0; c < configs.size(); ++c) {
-      ++cases;
-      KinematicLoop loop(model, params, configs[c]);
-      const TaskTarget target = far_target(loop.kin, 2.0, angle);
-      ASSERT_EQ(loop.step(target), Status::kOk);
-      const TaskControlOutput out = loop.out;
-      ASSERT_FALSE(out.position_limited);
-      EXPECT_LE(out.velocity_scale, 1.0);
-      EXPECT_GT(out.velocity_scale, 0.0);
-      if (gain_factor > 1.0) {
-        EXPECT_LT(out.velocity_scale, 1.0) << "config " << c;
-      }
-      if (out.velocity_scale < 1.0) ++velocity_limited;
-      for (int i = 0; i < kNumJoints; ++i) {
-        const double vmax = std::min(params.joint_velocity_limit_rad_s, model.velocity_max_rad_s()[i]);
-        EXPECT_LE(std::abs(out.dq_rad[i]), vmax * params.period_s + 1e-15) << "joint " << i;
-      }
-      Vector12d e;
-      Matrix12x15d Ja;
-      task_error_and_Ja(loop.kin, target, e, Ja);
-      ASSERT_GT((e.cwiseAbs() - emax).minCoeff(), 0.0);  // every component beyond its clamp
-      const Vector12d ramp = -out.velocity_scale * K.cwiseProduct(e.cwiseMax(-emax).cwiseMin(emax));
-      const Vector12d task_velocity = Ja * out.dq_rad / params.period_s;
-      // Always: |J_a dq / dt| <= scale |K e_sat| (the DLS projector P has norm < 1).
-      EXPECT_LE(task_velocity.norm(), ramp.norm() * (1.0 + 1e-9));
-      if (out.damping == 0.0) {
-        ++undamped;
-        // The constant-velocity ramp per component: J_a dq / dt = -scale K clamp(e), up to the
-        // 1e-9 regularization; so each tool's linear speed is at most K_p e_max sqrt(3).
-        EXPECT_LT((task_velocity - ramp).norm(), 1e-6 * ramp.norm()) << "config " << c;
-        for (Arm arm : kArms) {
-          const double v =
-              (loop.kin.J.block<3, kNumJoints>(task_row(arm) + 3, 0) * out.dq_rad).norm() / params.period_s;
-          EXPECT_LE(v, params.gain_position_1_s * params.error_max_position_m * std::sqrt(3.0) * (1.0 + 1e-6));
+    TaskControlParams params = default_params;
+    params.gain_position_1_s *= gain_factor;
+    params.gain_rotation_1_s *= gain_factor;
+    const Vector12d K = gains(params);
+    for (const double angle : {3.0, 1.5}) {
+      for (std::size_t c = 0; c < configs.size(); ++c) {
+        ++cases;
+        KinematicLoop loop(model, params, configs[c]);
+        const TaskTarget target = far_target(loop.kin, 2.0, angle);
+        ASSERT_EQ(loop.step(target), Status::kOk);
+        const TaskControlOutput out = loop.out;
+        ASSERT_FALSE(out.position_limited);
+        EXPECT_LE(out.velocity_scale, 1.0);
+        EXPECT_GT(out.velocity_scale, 0.0);
+        if (gain_factor > 1.0) {
+          EXPECT_LT(out.velocity_scale, 1.0) << "config " << c;
         }
+        if (out.velocity_scale < 1.0) ++velocity_limited;
+        for (int i = 0; i < kNumJoints; ++i) {
+          const double vmax = std::min(params.joint_velocity_limit_rad_s, model.velocity_max_rad_s()[i]);
+          EXPECT_LE(std::abs(out.dq_rad[i]), vmax * params.period_s + 1e-15) << "joint " << i;
+        }
+        Vector12d e;
+        Matrix12x15d Ja;
+        task_error_and_Ja(loop.kin, target, e, Ja);
+        ASSERT_GT((e.cwiseAbs() - emax).minCoeff(), 0.0);  // every component beyond its clamp
+        const Vector12d ramp = -out.velocity_scale * K.cwiseProduct(e.cwiseMax(-emax).cwiseMin(emax));
+        const Vector12d task_velocity = Ja * out.dq_rad / params.period_s;
+        // Always: |J_a dq / dt| <= scale |K e_sat| (the DLS projector P has norm < 1).
+        EXPECT_LE(task_velocity.norm(), ramp.norm() * (1.0 + 1e-9));
+        if (out.damping == 0.0) {
+          ++undamped;
+          // The constant-velocity ramp per component: J_a dq / dt = -scale K clamp(e), up to the
+          // 1e-9 regularization; so each tool's linear speed is at most K_p e_max sqrt(3).
+          EXPECT_LT((task_velocity - ramp).norm(), 1e-6 * ramp.norm()) << "config " << c;
+          for (Arm arm : kArms) {
+            const double v = (loop.kin.J.block<3, kNumJoints>(task_row(arm) + 3, 0) * out.dq_rad).norm() /
+                             params.period_s;
+            EXPECT_LE(v, params.gain_position_1_s * params.error_max_position_m * std::sqrt(3.0) * (1.0 + 1e-6));
+          }
+        }
+        // Clamped per component: twice as far away commands exactly the same increments.
+        const TaskTarget farther = far_target(loop.kin, 4.0, angle);
+        KinematicLoop loop2(model, params, configs[c]);
+        ASSERT_EQ(loop2.step(farther), Status::kOk);
+        EXPECT_EQ(loop2.out.dq_rad, out.dq_rad) << "config " << c;
       }
-      // Clamped per component: twice as far away commands exactly the same increments.
-      const TaskTarget farther = far_target(loop.kin, 4.0, angle);
-      KinematicLoop loop2(model, params, configs[c]);
-      ASSERT_EQ(loop2.step(farther), Status::kOk);
-      EXPECT_EQ(loop2.out.dq_rad, out.dq_rad) << "config " << c;
     }
-  }
   }
   std::printf("[saturation] %d huge-error cases: %d undamped (exact ramp checked), %d velocity-limited\n", cases,
               undamped, velocity_limited);
@@ -452,8 +453,8 @@ struct LimitRun {
   double closest = 1e9;
   int limited = 0;
 };
-LimitRun drive_beyond_limit(const TaskControlParams& params, int j, double side, double start_inside,
-                            double target_q, int steps) {
+LimitRun drive_beyond_limit(const TaskControlParams& params, int j, double side, double start_inside, double target_q,
+                            int steps) {
   const DualArmModel& model = sda10();
   const double limit = side > 0 ? model.upper_rad()[j] : model.lower_rad()[j];
   Vector15d q0 = model.q_home();
@@ -487,9 +488,10 @@ TEST(TaskControl, TorsoDrivenFarBeyondItsLimitNeverCrossesIt) {
   hard_only.gamma_q_1_s = 0.0;
   const LimitRun soft = drive_beyond_limit(with_potential, 0, 1.0, 0.02, torso_200deg, 20000);
   const LimitRun hard = drive_beyond_limit(hard_only, 0, 1.0, 0.02, torso_200deg, 20000);
-  std::printf("[limits] torso toward +170 deg: with potential closest %.3g rad (%d steps clipped); "
-              "hard clip only closest %.3g rad (%d steps clipped)\n",
-              soft.closest, soft.limited, hard.closest, hard.limited);
+  std::printf(
+      "[limits] torso toward +170 deg: with potential closest %.3g rad (%d steps clipped); "
+      "hard clip only closest %.3g rad (%d steps clipped)\n",
+      soft.closest, soft.limited, hard.closest, hard.limited);
   // Without the potential the torso is pressed onto the limit, exactly.
   EXPECT_GT(hard.limited, 0);
   EXPECT_EQ(hard.closest, 0.0);
@@ -536,8 +538,8 @@ TEST(TaskControl, CommandOutsideALimitOnlyMovesBackTowardIt) {
           // Targets: hold at the (outside) command, push further out, and a random one.
           Vector15d q_out = q_cmd;
           q_out[j] += side * 0.3;
-          for (const TaskTarget& target : {target_at(model, q_cmd), target_at(model, q_out),
-                                           target_at(model, random_q_inside(model, rng, 0.3))}) {
+          for (const TaskTarget& target :
+               {target_at(model, q_cmd), target_at(model, q_out), target_at(model, random_q_inside(model, rng, 0.3))}) {
             // Measured = commanded, and measured at home with the outside command still in flight.
             for (const KinematicsData* meas : {&kin_cmd, &kin_home}) {
               TaskControlOutput out;
@@ -573,8 +575,7 @@ struct WallRun {
   Vector15d q;
 };
 
-WallRun run_against_wall(const TaskControlParams& params, const VirtualWall& wall, const Vector3d& offset,
-                         int steps) {
+WallRun run_against_wall(const TaskControlParams& params, const VirtualWall& wall, const Vector3d& offset, int steps) {
   const DualArmModel& model = sda10();
   KinematicLoop loop(model, params, model.q_home());
   TaskTarget target;
@@ -856,7 +857,8 @@ TEST(TaskControl, DampingAtTheStretchedSingularPoseKeepsTheStepBounded) {
     EXPECT_LT(out.sigma_min, 1e-3);
     EXPECT_GT(out.damping, 0.0);
     EXPECT_LE(out.damping, params.damping_max);
-    EXPECT_NEAR(out.damping, params.damping_max * (1.0 - std::pow(out.sigma_min / params.singular_threshold, 2)), 1e-15);
+    EXPECT_NEAR(out.damping, params.damping_max * (1.0 - std::pow(out.sigma_min / params.singular_threshold, 2)),
+                1e-15);
     ASSERT_TRUE(out.dq_rad.allFinite());
     ASSERT_TRUE(out.qdot_rad_s.allFinite());
     for (int i = 0; i < kNumJoints; ++i)
@@ -876,7 +878,8 @@ TEST(TaskControl, NoDampingAtTheWellConditionedHomePose) {
   TaskSpaceController controller(model, params);
   // (Not for rotation errors near pi: there J_sigma's eigenvalue eta / 2 along the rotation axis
   // vanishes and J_a is singular by representation, so damping rightly engages.)
-  for (const TaskTarget& target : {target_at(model, model.q_home()), far_target(kin, 0.05, 0.1), far_target(kin, 2.0, 1.5)}) {
+  for (const TaskTarget& target :
+       {target_at(model, model.q_home()), far_target(kin, 0.05, 0.1), far_target(kin, 2.0, 1.5)}) {
     for (int s = 0; s < 5; ++s) {
       TaskControlOutput out;
       ASSERT_EQ(controller.step(kin, model.q_home(), kin, target, out), Status::kOk);
@@ -916,7 +919,6 @@ TEST(TaskControl, SigmaMinEstimateAgreesWithSvdAfterWarmSteps) {
   }
   std::printf("[sigma_min] worst relative error over %zu configurations after 10 steps: %.2e\n", configs.size(), worst);
 }
-
 
 // Holding an object (closed_chain), the joint-limit repulsion of the default mode lives in the
 // task's null space: with no task (rhs = 0) and a joint inside its margin, the step moves the joints

@@ -77,7 +77,8 @@ TEST(VisualServo, ObjectPotentialPushesAwayOnlyInsideItsMargin) {
     EXPECT_NEAR(v.cross(n).norm(), 0.0, 1e-12);
     EXPECT_NEAR(v.norm(), p.gamma_object_1_s * (start - d), 1e-9);
   }
-  for (double d : {start + 1e-6, p.standoff_m, 0.1}) EXPECT_TRUE(object_wall_velocity(c + d * n, c, n, p).isZero(0.0)) << d;
+  for (double d : {start + 1e-6, p.standoff_m, 0.1})
+    EXPECT_TRUE(object_wall_velocity(c + d * n, c, n, p).isZero(0.0)) << d;
   // At alignment the object potential is off (validate() demands it).
   EXPECT_FALSE(validate(p).has_value());
   VisualServoParams q = p;
@@ -256,7 +257,6 @@ TEST(VisualServo, PoseFilterTakesTheFirstAndBlendsTheRest) {
   EXPECT_EQ(f.count(), 2U);
 }
 
-
 // Two planes: from exact plane centres and a rotation that is right only about the plane-to-plane
 // axis (the roll), the true pose comes back exactly; the roll is kept; a depth error (along the axis)
 // moves only the position, by half of it, and tilts nothing; degenerate input returns the input.
@@ -278,7 +278,8 @@ TEST(VisualServo, TwoPlanePoseRecoversTheRotationAcrossTheAxisFromTheCentres) {
     EXPECT_LT((X.p - X_BO.p).norm(), 1e-12) << trial;
     // A roll error about the axis is kept as it is.
     const Transform X_rolled{X_BO.R * Eigen::AngleAxisd(0.03, axis_O).toRotationMatrix(), X_BO.p};
-    EXPECT_NEAR(rotation_angle_between(two_plane_object_pose(X_rolled, p_BP0, p_BP1, p_OP0, p_OP1).R, X_BO.R), 0.03, 1e-9);
+    EXPECT_NEAR(rotation_angle_between(two_plane_object_pose(X_rolled, p_BP0, p_BP1, p_OP0, p_OP1).R, X_BO.R), 0.03,
+                1e-9);
     // 2 mm of depth error on plane 1 (along the axis): the position moves by 1 mm, no tilt.
     const Vector3d axis_B = X_BO.R * axis_O;
     const Transform X_depth = two_plane_object_pose(X_BO, p_BP0, p_BP1 + 0.002 * axis_B, p_OP0, p_OP1);

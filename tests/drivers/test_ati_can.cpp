@@ -42,7 +42,8 @@ TEST(AtiCan, IdsAndRequestsAreByteExact) {
 
 TEST(AtiCan, SerialAndFirmware) {
   std::array<char, 8> serial{};
-  ASSERT_EQ(decode_ati_serial(frame(0x205, 8, {'F', 'T', '1', '2', '3', '4', '5', 0}), 0x20, serial), AtiCanStatus::kOk);
+  ASSERT_EQ(decode_ati_serial(frame(0x205, 8, {'F', 'T', '1', '2', '3', '4', '5', 0}), 0x20, serial),
+            AtiCanStatus::kOk);
   EXPECT_EQ(serial, (std::array<char, 8>{'F', 'T', '1', '2', '3', '4', '5', 0}));
   EXPECT_EQ(decode_ati_serial(frame(0x215, 8, {}), 0x20, serial), AtiCanStatus::kWrongId);
   EXPECT_EQ(decode_ati_serial(frame(0x205, 7, {}), 0x20, serial), AtiCanStatus::kBadDlc);
@@ -163,21 +164,25 @@ TEST(AtiCan, AppliesTheCalibrationAsComputedByHand) {
   EXPECT_EQ(ati_can_to_measurement(AtiCanCalibration{}, a.sample(), {}, untouched), AtiCanStatus::kBadCounts);
   EXPECT_EQ(untouched.wrench_S.norm(), 0.0);
   // A non-finite bias (only the API can give one) never becomes a wrench.
-  EXPECT_EQ(ati_can_to_measurement(cal, a.sample(), {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, 0.0, 0.0, 0.0}, untouched),
+  EXPECT_EQ(ati_can_to_measurement(cal, a.sample(), {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, 0.0, 0.0, 0.0},
+                                   untouched),
             AtiCanStatus::kNonFinite);
-  EXPECT_EQ(ati_can_to_measurement(cal, a.sample(), {0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0, 0.0, 0.0}, untouched),
+  EXPECT_EQ(ati_can_to_measurement(cal, a.sample(), {0.0, std::numeric_limits<double>::infinity(), 0.0, 0.0, 0.0, 0.0},
+                                   untouched),
             AtiCanStatus::kNonFinite);
   EXPECT_EQ(untouched.wrench_S.norm(), 0.0);
 }
 
 TEST(AtiCan, SaturationAtBothLimits) {
   AtiCanAssembler a(0x20);
-  ASSERT_EQ(a.on_frame(frame(0x200, 8, {0x00, 0x00, 0x7F, 0xFF, 0x80, 0x00, 0x7F, 0xFE})), AtiAssembleResult::kFirstHalf);
+  ASSERT_EQ(a.on_frame(frame(0x200, 8, {0x00, 0x00, 0x7F, 0xFF, 0x80, 0x00, 0x7F, 0xFE})),
+            AtiAssembleResult::kFirstHalf);
   ASSERT_EQ(a.on_frame(frame(0x201, 6, {0x80, 0x01, 0x00, 0x00, 0x7F, 0xFF, 0, 0})), AtiAssembleResult::kSample);
   // sg0 = +32767, sg2 = -32768 saturated; sg4 = 32766, sg1 = -32767 not; sg5 = +32767 saturated.
   EXPECT_EQ(a.sample().gauges, (std::array<std::int16_t, 6>{32767, -32767, -32768, 0, 32766, 32767}));
   EXPECT_EQ(a.sample().saturated_mask, (1U << 0) | (1U << 2) | (1U << 5));
-  ASSERT_EQ(a.on_frame(frame(0x200, 8, {0x00, 0x00, 0x7F, 0xFE, 0x80, 0x01, 0x00, 0x00})), AtiAssembleResult::kFirstHalf);
+  ASSERT_EQ(a.on_frame(frame(0x200, 8, {0x00, 0x00, 0x7F, 0xFE, 0x80, 0x01, 0x00, 0x00})),
+            AtiAssembleResult::kFirstHalf);
   ASSERT_EQ(a.on_frame(frame(0x201, 6, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0, 0})), AtiAssembleResult::kSample);
   EXPECT_FALSE(a.sample().saturated());
 }
@@ -191,7 +196,8 @@ TEST(AtiCan, AssemblerOrdering) {
   EXPECT_EQ(a.on_frame(frame(0x200, 0, {})), AtiAssembleResult::kIgnored);
   EXPECT_EQ(a.on_frame(kCounts), AtiAssembleResult::kIgnored);
   // Two first halves: the older is dropped; the pair completes with the newer.
-  EXPECT_EQ(a.on_frame(frame(0x200, 8, {0x00, 0x00, 0x00, 0x01, 0x00, 0x01, 0x00, 0x01})), AtiAssembleResult::kFirstHalf);
+  EXPECT_EQ(a.on_frame(frame(0x200, 8, {0x00, 0x00, 0x00, 0x01, 0x00, 0x01, 0x00, 0x01})),
+            AtiAssembleResult::kFirstHalf);
   EXPECT_EQ(a.on_frame(kSgFirst), AtiAssembleResult::kRestarted);
   EXPECT_EQ(a.on_frame(kSgSecond), AtiAssembleResult::kSample);
   EXPECT_EQ(a.sample().gauges[0], 1000);
@@ -210,8 +216,8 @@ TEST(AtiCan, AssemblerOrdering) {
 
 TEST(AtiCan, StatusBits) {
   const AtiCanStatusBits ok = decode_ati_can_status(0);
-  EXPECT_FALSE(ok.any_error || ok.watchdog_reset || ok.supply_out_of_range || ok.bad_calibration ||
-               ok.hardware_fault || ok.temperature_out_of_range || ok.can_bus_error);
+  EXPECT_FALSE(ok.any_error || ok.watchdog_reset || ok.supply_out_of_range || ok.bad_calibration || ok.hardware_fault ||
+               ok.temperature_out_of_range || ok.can_bus_error);
   EXPECT_TRUE(decode_ati_can_status(0x8000).any_error);
   EXPECT_TRUE(decode_ati_can_status(0x0001).watchdog_reset);
   EXPECT_TRUE(decode_ati_can_status(0x0010).supply_out_of_range);

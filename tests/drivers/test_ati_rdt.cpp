@@ -63,12 +63,12 @@ TEST(AtiRdt, ConvertsCountsToTorqueThenForce) {
   ASSERT_EQ(decode_rdt_record(kRecord, r), RdtStatus::kOk);
   control::FtMeasurement m;
   ASSERT_EQ(rdt_to_measurement(r, RdtScale{}, m), RdtStatus::kOk);  // 1e6 counts per unit
-  EXPECT_DOUBLE_EQ(m.wrench_S[0], 0.25);         // Tx [N m]
-  EXPECT_DOUBLE_EQ(m.wrench_S[1], -1e-6);        // Ty
-  EXPECT_DOUBLE_EQ(m.wrench_S[2], 2147.483647);  // Tz
-  EXPECT_DOUBLE_EQ(m.wrench_S[3], 1.5);          // Fx [N]
-  EXPECT_DOUBLE_EQ(m.wrench_S[4], -2.0);         // Fy
-  EXPECT_DOUBLE_EQ(m.wrench_S[5], 0.0);          // Fz
+  EXPECT_DOUBLE_EQ(m.wrench_S[0], 0.25);                            // Tx [N m]
+  EXPECT_DOUBLE_EQ(m.wrench_S[1], -1e-6);                           // Ty
+  EXPECT_DOUBLE_EQ(m.wrench_S[2], 2147.483647);                     // Tz
+  EXPECT_DOUBLE_EQ(m.wrench_S[3], 1.5);                             // Fx [N]
+  EXPECT_DOUBLE_EQ(m.wrench_S[4], -2.0);                            // Fy
+  EXPECT_DOUBLE_EQ(m.wrench_S[5], 0.0);                             // Fz
   EXPECT_EQ(m.sequence, 1U);
   EXPECT_TRUE(m.saturated);
 
@@ -83,9 +83,9 @@ TEST(AtiRdt, ConvertsCountsToTorqueThenForce) {
   control::FtMeasurement untouched;
   EXPECT_EQ(rdt_to_measurement(r, RdtScale{.counts_per_force = 0.0, .counts_per_torque = 1.0}, untouched),
             RdtStatus::kBadScale);
-  EXPECT_EQ(rdt_to_measurement(r, RdtScale{.counts_per_force = 1.0,
-                                           .counts_per_torque = std::numeric_limits<double>::quiet_NaN()},
-                               untouched),
+  EXPECT_EQ(rdt_to_measurement(
+                r, RdtScale{.counts_per_force = 1.0, .counts_per_torque = std::numeric_limits<double>::quiet_NaN()},
+                untouched),
             RdtStatus::kBadScale);
   EXPECT_EQ(untouched.wrench_S.norm(), 0.0);
 }
@@ -149,10 +149,10 @@ TEST(RdtSequenceTracker, StreamGoesStaleAfterMissedCycles) {
   EXPECT_TRUE(t.end_cycle());  // nothing yet
   ASSERT_EQ(t.on_record(1), RdtSeqResult::kFirst);
   EXPECT_FALSE(t.end_cycle());
-  EXPECT_FALSE(t.end_cycle());  // 1 missed
+  EXPECT_FALSE(t.end_cycle());                           // 1 missed
   EXPECT_EQ(t.on_record(1), RdtSeqResult::kOutOfOrder);  // a duplicate does not count as alive
-  EXPECT_FALSE(t.end_cycle());  // 2 missed
-  EXPECT_TRUE(t.end_cycle());   // 3 missed: stale
+  EXPECT_FALSE(t.end_cycle());                           // 2 missed
+  EXPECT_TRUE(t.end_cycle());                            // 3 missed: stale
   EXPECT_EQ(t.on_record(2), RdtSeqResult::kInOrder);
   EXPECT_FALSE(t.end_cycle());  // fresh again
   t.reset();

@@ -60,10 +60,11 @@ TEST(CanErrorClassification, DecodesTheLinuxErrorClasses) {
   EXPECT_FALSE(out.error.error_passive);
   EXPECT_EQ(out.error.error_class, CAN_ERR_BUSOFF);
 
-  ASSERT_EQ(classify_linux_frame(linux_frame(CAN_ERR_FLAG | CAN_ERR_CRTL | CAN_ERR_CNT, CAN_ERR_DLC,
-                                             {0, CAN_ERR_CRTL_TX_PASSIVE | CAN_ERR_CRTL_RX_WARNING, 0, 0, 0, 0, 130, 97}),
-                                 out),
-            CanIoStatus::kErrorFrame);
+  ASSERT_EQ(
+      classify_linux_frame(linux_frame(CAN_ERR_FLAG | CAN_ERR_CRTL | CAN_ERR_CNT, CAN_ERR_DLC,
+                                       {0, CAN_ERR_CRTL_TX_PASSIVE | CAN_ERR_CRTL_RX_WARNING, 0, 0, 0, 0, 130, 97}),
+                           out),
+      CanIoStatus::kErrorFrame);
   EXPECT_FALSE(out.error.bus_off);
   EXPECT_TRUE(out.error.error_passive);
   EXPECT_TRUE(out.error.error_warning);
@@ -71,14 +72,16 @@ TEST(CanErrorClassification, DecodesTheLinuxErrorClasses) {
   EXPECT_EQ(out.error.tx_error_count, 130);
   EXPECT_EQ(out.error.rx_error_count, 97);
 
-  ASSERT_EQ(classify_linux_frame(linux_frame(CAN_ERR_FLAG | CAN_ERR_CRTL, CAN_ERR_DLC, {0, CAN_ERR_CRTL_RX_OVERFLOW}), out),
-            CanIoStatus::kErrorFrame);
+  ASSERT_EQ(
+      classify_linux_frame(linux_frame(CAN_ERR_FLAG | CAN_ERR_CRTL, CAN_ERR_DLC, {0, CAN_ERR_CRTL_RX_OVERFLOW}), out),
+      CanIoStatus::kErrorFrame);
   EXPECT_TRUE(out.error.rx_overflow);
   EXPECT_FALSE(out.error.error_warning);
   EXPECT_EQ(out.error.tx_error_count, 0) << "no CAN_ERR_CNT: counters not read";
 
-  ASSERT_EQ(classify_linux_frame(linux_frame(CAN_ERR_FLAG | CAN_ERR_RESTARTED | CAN_ERR_ACK | CAN_ERR_TX_TIMEOUT, 8), out),
-            CanIoStatus::kErrorFrame);
+  ASSERT_EQ(
+      classify_linux_frame(linux_frame(CAN_ERR_FLAG | CAN_ERR_RESTARTED | CAN_ERR_ACK | CAN_ERR_TX_TIMEOUT, 8), out),
+      CanIoStatus::kErrorFrame);
   EXPECT_TRUE(out.error.restarted);
   EXPECT_TRUE(out.error.no_ack);
   EXPECT_TRUE(out.error.tx_timeout);

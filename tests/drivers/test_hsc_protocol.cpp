@@ -23,12 +23,12 @@ void put(std::array<std::uint8_t, N>& v, std::size_t offset, std::initializer_li
 std::array<std::uint8_t, kHscCommandSize> command_vector() {
   std::array<std::uint8_t, kHscCommandSize> v{};
   put(v, 0, {0x44, 0x41, 0x48, 0x53, 0x01, 0x00, 0x01, 0x00, 0x90, 0x00, 0x00, 0x00});  // header, length 144
-  put(v, 12, {0x04, 0x03, 0x02, 0x01});                                                  // sequence
-  put(v, 16, {0x01, 0x00, 0x00, 0x00});                                                  // flags
-  put(v, 20, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xF0, 0x3F});                          // dq[0] = 1.0
-  put(v, 28, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xE0, 0xBF});                          // dq[1] = -0.5
-  put(v, 132, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xD0, 0x3F});                         // dq[14] = 0.25
-  put(v, 140, {0x2E, 0x5C, 0x8E, 0x0F});                                                 // crc 0x0F8E5C2E
+  put(v, 12, {0x04, 0x03, 0x02, 0x01});                                                 // sequence
+  put(v, 16, {0x01, 0x00, 0x00, 0x00});                                                 // flags
+  put(v, 20, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xF0, 0x3F});                         // dq[0] = 1.0
+  put(v, 28, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xE0, 0xBF});                         // dq[1] = -0.5
+  put(v, 132, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xD0, 0x3F});                        // dq[14] = 0.25
+  put(v, 140, {0x2E, 0x5C, 0x8E, 0x0F});                                                // crc 0x0F8E5C2E
   return v;
 }
 
@@ -47,14 +47,14 @@ HscCommand command_value() {
 std::array<std::uint8_t, kHscStateSize> state_vector() {
   std::array<std::uint8_t, kHscStateSize> v{};
   put(v, 0, {0x44, 0x41, 0x48, 0x53, 0x01, 0x00, 0x02, 0x00, 0x10, 0x01, 0x00, 0x00});  // header, length 272
-  put(v, 12, {0xFF, 0xFF, 0xFF, 0xFF});                                                  // echoed_sequence
-  put(v, 16, {0x2A, 0x00, 0x00, 0x00});                                                  // robot_sequence
-  put(v, 20, {0x03, 0x00, 0x00, 0x00});                                                  // status
-  put(v, 24, {0x00, 0x00, 0x00, 0x00});                                                  // alarm_code
-  put(v, 28, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xF8, 0x3F});                          // q[0] = 1.5
-  put(v, 140, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xC0});                         // q[14] = -2.0
-  put(v, 148, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x50, 0x3F});                         // applied_dq[0]
-  put(v, 268, {0x00, 0x9B, 0x18, 0x6D});                                                 // crc 0x6D189B00
+  put(v, 12, {0xFF, 0xFF, 0xFF, 0xFF});                                                 // echoed_sequence
+  put(v, 16, {0x2A, 0x00, 0x00, 0x00});                                                 // robot_sequence
+  put(v, 20, {0x03, 0x00, 0x00, 0x00});                                                 // status
+  put(v, 24, {0x00, 0x00, 0x00, 0x00});                                                 // alarm_code
+  put(v, 28, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xF8, 0x3F});                         // q[0] = 1.5
+  put(v, 140, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xC0});                        // q[14] = -2.0
+  put(v, 148, {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x50, 0x3F});                        // applied_dq[0]
+  put(v, 268, {0x00, 0x9B, 0x18, 0x6D});                                                // crc 0x6D189B00
   return v;
 }
 
@@ -165,8 +165,9 @@ TEST(HscProtocol, KeepAliveIsAllZeroFlagsAndIncrements) {
 template <std::size_t N>
 void fix_crc(std::array<std::uint8_t, N>& v) {
   const std::uint32_t c = crc32_iso_hdlc(std::span<const std::uint8_t>(v).first(N - 4));
-  put(v, N - 4, {static_cast<std::uint8_t>(c), static_cast<std::uint8_t>(c >> 8),
-                 static_cast<std::uint8_t>(c >> 16), static_cast<std::uint8_t>(c >> 24)});
+  put(v, N - 4,
+      {static_cast<std::uint8_t>(c), static_cast<std::uint8_t>(c >> 8), static_cast<std::uint8_t>(c >> 16),
+       static_cast<std::uint8_t>(c >> 24)});
 }
 
 TEST(HscProtocol, EveryDecodeErrorHasItsOwnCode) {

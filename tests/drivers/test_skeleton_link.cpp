@@ -34,8 +34,8 @@ struct Datagram {
 };
 
 // A canonical frame whose left hand's x is `marker` (to tell frames apart).
-Datagram make(std::uint32_t seq, float marker, std::int64_t capture_ns, std::int64_t send_ns,
-              std::uint32_t body = 1, SkeletonJointSet set = SkeletonJointSet::kCanonical) {
+Datagram make(std::uint32_t seq, float marker, std::int64_t capture_ns, std::int64_t send_ns, std::uint32_t body = 1,
+              SkeletonJointSet set = SkeletonJointSet::kCanonical) {
   SkeletonFrame f;
   for (std::size_t j = 0; j < 16; ++j) {
     f.p_KJ_K[j] = control::Vector3d(0.01 * static_cast<double>(j), 1.0, 2.0);
@@ -76,9 +76,7 @@ struct SkeletonLinkFixture : ::testing::Test {
     sleep_ms(3);
     return link.read(f);
   }
-  float hand_x(const SkeletonFrame& f) const {
-    return static_cast<float>(f.p(SkeletonJoint::kHandLeft).x());
-  }
+  float hand_x(const SkeletonFrame& f) const { return static_cast<float>(f.p(SkeletonJoint::kHandLeft).x()); }
 };
 
 TEST_F(SkeletonLinkFixture, AcceptsAFrameAndMapsItToTheLocalClock) {
@@ -136,9 +134,11 @@ TEST_F(SkeletonLinkFixture, OutOfOrderNanAndBadCrcAreDropped) {
     const float q = std::numeric_limits<float>::quiet_NaN();
     std::uint32_t u = 0;
     std::memcpy(&u, &q, 4);
-    for (int i = 0; i < 4; ++i) nan.bytes[kSkeletonHeaderSize + 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(u >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+      nan.bytes[kSkeletonHeaderSize + 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(u >> (8 * i));
     const std::uint32_t crc = crc32_iso_hdlc(std::span<const std::uint8_t>(nan.bytes.data(), nan.size - 4));
-    for (int i = 0; i < 4; ++i) nan.bytes[nan.size - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+      nan.bytes[nan.size - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (8 * i));
     ASSERT_EQ(decode_skeleton(nan.span(), d), SkeletonStatus::kNonFinite);
   }
   send(nan);

@@ -46,12 +46,12 @@ std::vector<std::uint8_t> hand_built(float x0 = 0.25F, float c0 = 0.75F) {
   std::vector<std::uint8_t> b;
   b.reserve(kSkeletonMaxDatagramSize);
   for (const char c : {'D', 'A', 'S', 'K'}) b.push_back(static_cast<std::uint8_t>(c));
-  put16(b, 1);        // version
-  put16(b, 0);        // canonical
-  put16(b, 16);       // joints
-  put16(b, 0);        // flags
+  put16(b, 1);   // version
+  put16(b, 0);   // canonical
+  put16(b, 16);  // joints
+  put16(b, 0);   // flags
   put32(b, 0x01020304U);
-  put32(b, 7);        // body
+  put32(b, 7);                               // body
   put64(b, static_cast<std::uint64_t>(-5));  // capture_ns = -5 (any i64)
   put64(b, 123456789ULL);
   for (int j = 0; j < 16; ++j) {
@@ -255,14 +255,14 @@ TEST(SkeletonLayouts, MediaPipeDerivedJoints) {
   d.joint_set = SkeletonJointSet::kMediaPipePose;
   d.joint_count = 33;
   for (std::size_t i = 0; i < 33; ++i) d.joints[i] = {100.0F + static_cast<float>(i), 0.0F, 0.0F, 0.9F};
-  d.joints[7] = {-0.1F, 1.6F, 2.0F, 0.8F};    // left_ear
-  d.joints[8] = {0.1F, 1.6F, 2.0F, 0.6F};     // right_ear
-  d.joints[11] = {-0.2F, 1.4F, 2.0F, 1.0F};   // left_shoulder
-  d.joints[12] = {0.2F, 1.5F, 2.5F, 0.5F};    // right_shoulder
-  d.joints[17] = {-0.5F, 1.0F, 1.5F, 0.25F};  // left_pinky
+  d.joints[7] = {-0.1F, 1.6F, 2.0F, 0.8F};      // left_ear
+  d.joints[8] = {0.1F, 1.6F, 2.0F, 0.6F};       // right_ear
+  d.joints[11] = {-0.2F, 1.4F, 2.0F, 1.0F};     // left_shoulder
+  d.joints[12] = {0.2F, 1.5F, 2.5F, 0.5F};      // right_shoulder
+  d.joints[17] = {-0.5F, 1.0F, 1.5F, 0.25F};    // left_pinky
   d.joints[19] = {-0.4F, 1.25F, 1.75F, 0.75F};  // left_index
-  d.joints[27] = {-0.1F, 0.05F, 2.0F, 1.0F};  // left_ankle
-  d.joints[31] = {-0.1F, 0.0F, 1.8F, 1.0F};   // left_foot_index (not used)
+  d.joints[27] = {-0.1F, 0.05F, 2.0F, 1.0F};    // left_ankle
+  d.joints[31] = {-0.1F, 0.0F, 1.8F, 1.0F};     // left_foot_index (not used)
   SkeletonFrame f;
   ASSERT_TRUE(skeleton_to_canonical(d, f));
   const auto P = [&f](SkeletonJoint j) { return f.p(j); };
@@ -286,9 +286,9 @@ TEST(SkeletonLayouts, OpenNiWristIsTheHandAndKinectIsDirect) {
   SkeletonFrame f;
   ASSERT_TRUE(skeleton_to_canonical(d, f));
   EXPECT_EQ(f.p(SkeletonJoint::kWristLeft), f.p(SkeletonJoint::kHandLeft));
-  EXPECT_DOUBLE_EQ(f.p(SkeletonJoint::kHandLeft).x(), 6.0);    // JOINT_LEFT_HAND
-  EXPECT_DOUBLE_EQ(f.p(SkeletonJoint::kWristRight).x(), 7.0);  // JOINT_RIGHT_HAND
-  EXPECT_DOUBLE_EQ(f.p(SkeletonJoint::kAnkleRight).x(), 14.0); // JOINT_RIGHT_FOOT
+  EXPECT_DOUBLE_EQ(f.p(SkeletonJoint::kHandLeft).x(), 6.0);     // JOINT_LEFT_HAND
+  EXPECT_DOUBLE_EQ(f.p(SkeletonJoint::kWristRight).x(), 7.0);   // JOINT_RIGHT_HAND
+  EXPECT_DOUBLE_EQ(f.p(SkeletonJoint::kAnkleRight).x(), 14.0);  // JOINT_RIGHT_FOOT
   EXPECT_DOUBLE_EQ(f.p(SkeletonJoint::kHipLeft).x(), 9.0);
 
   d.joint_set = SkeletonJointSet::kKinectV2;
@@ -328,7 +328,8 @@ TEST(SkeletonLayouts, CanonicalThroughEveryLayoutAndBack) {
         want = 0.5 * (f.p(SkeletonJoint::kShoulderLeft) + f.p(SkeletonJoint::kShoulderRight));  // documented
         want_c = std::min(f.c(SkeletonJoint::kShoulderLeft), f.c(SkeletonJoint::kShoulderRight));
       }
-      if (set == SkeletonJointSet::kOpenNiNite && (joint == SkeletonJoint::kWristLeft || joint == SkeletonJoint::kWristRight)) {
+      if (set == SkeletonJointSet::kOpenNiNite &&
+          (joint == SkeletonJoint::kWristLeft || joint == SkeletonJoint::kWristRight)) {
         want = f.p(joint == SkeletonJoint::kWristLeft ? SkeletonJoint::kHandLeft : SkeletonJoint::kHandRight);
         want_c = f.c(joint == SkeletonJoint::kWristLeft ? SkeletonJoint::kHandLeft : SkeletonJoint::kHandRight);
       }

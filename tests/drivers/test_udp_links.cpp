@@ -23,7 +23,8 @@ constexpr UdpEndpoint kAnyLoopback{0x7F000001U, 0};
 // Lets loopback delivery complete before the receiver drains (delivery is asynchronous in principle).
 void settle(UdpSocket& rx) { (void)rx.wait_readable(20); }
 
-std::array<std::uint8_t, kHscStateSize> state_bytes(std::uint32_t robot_seq, double q0, std::uint32_t status = kHscStatusServoOn | kHscStatusHscActive) {
+std::array<std::uint8_t, kHscStateSize> state_bytes(std::uint32_t robot_seq, double q0,
+                                                    std::uint32_t status = kHscStatusServoOn | kHscStatusHscActive) {
   HscState st;
   st.robot_sequence = robot_seq;
   st.status = status;
@@ -92,7 +93,7 @@ TEST_F(HscFixture, AcceptsOnlyTheRobotAndCountsEveryDrop) {
   control::JointMeasurement m;
   robot_sends(state_bytes(10, 0.5), impostor);  // right bytes, wrong port
   auto bad = state_bytes(11, 0.6);
-  bad[100] ^= 0x01;                              // checksum breaks
+  bad[100] ^= 0x01;  // checksum breaks
   robot_sends(bad, robot);
   std::array<std::uint8_t, 5> runt{1, 2, 3, 4, 5};
   robot_sends(runt, robot);
@@ -177,7 +178,8 @@ TEST_F(HscFixture, ConnectTimesOutWithAClearMessage) {
   EXPECT_EQ(c->flags & kHscFlagMotion, 0u);
 }
 
-std::array<std::uint8_t, kRdtRecordSize> record_bytes(std::uint32_t seq, std::int32_t fz_counts, std::uint32_t status = 0) {
+std::array<std::uint8_t, kRdtRecordSize> record_bytes(std::uint32_t seq, std::int32_t fz_counts,
+                                                      std::uint32_t status = 0) {
   RdtRecord r;
   r.rdt_sequence = seq;
   r.ft_sequence = seq * 3;
@@ -217,10 +219,10 @@ TEST_F(RdtFixture, StartRequestsStreamingAndTheNewestRecordWins) {
   control::FtMeasurement m;
   send(record_bytes(100, 2'500'000), sensor);
   send(record_bytes(101, 3'000'000), sensor);
-  send(record_bytes(99, 9'000'000), sensor);      // late: dropped
-  send(record_bytes(102, 7'000'000), impostor);   // foreign: dropped
+  send(record_bytes(99, 9'000'000), sensor);     // late: dropped
+  send(record_bytes(102, 7'000'000), impostor);  // foreign: dropped
   std::array<std::uint8_t, 30> runt{};
-  send(runt, sensor);                             // bad length: dropped
+  send(runt, sensor);  // bad length: dropped
   ASSERT_EQ(read_settled(m), LinkStatus::kOk);
   EXPECT_DOUBLE_EQ(m.wrench_S[5], 3.0);  // Fz [N] of record 101
   EXPECT_EQ(m.sequence, 101u);

@@ -119,8 +119,11 @@ GraspCycleOptions grasp_options() {
 // --- GraspCycle ---------------------------------------------------------------------------------
 
 struct GraspBench {
-  GraspBench() : robot(phases_sda10().q_home()), ft(robot, phases_sda10()),
-                 core(phases_sda10(), robot, 20, nullptr), cycle(core, ft, grasp_options()) {
+  GraspBench()
+      : robot(phases_sda10().q_home()),
+        ft(robot, phases_sda10()),
+        core(phases_sda10(), robot, 20, nullptr),
+        cycle(core, ft, grasp_options()) {
     EXPECT_TRUE(core.initialize());
     cycle.start();
   }
@@ -154,7 +157,7 @@ TEST(GraspPhase, ApproachMovesAlongThePadNormalsUntilBothTouchThenGrasps) {
   for (int k = 0; k < 100; ++k) ASSERT_EQ(b.step().phase, GraspPhase::kApproach);
   for (std::size_t a = 0; a < 2; ++a) {
     const Vector3d d = b.core.kinematics().X_BT[a].p - p0[a];
-    EXPECT_GT(d.dot(n[a]) / d.norm(), 0.999) << a;         // along the normal
+    EXPECT_GT(d.dot(n[a]) / d.norm(), 0.999) << a;  // along the normal
     EXPECT_NEAR(d.dot(n[a]), speed * 100 * kDt, 0.2 * speed * 100 * kDt) << a;
   }
   // The left pad touches: it stops; the right one goes on.
@@ -259,8 +262,8 @@ struct LocateBench {
         X_BO(shifted_placement(object)),
         robot(phases_sda10().q_home()),
         core(phases_sda10(), robot, 20, nullptr),
-        cycle(core, layout, servo_object(phases_sda10(), object, layout), control::VisualServoParams{}, control_params(),
-              {control::default_wrist_camera(), control::default_wrist_camera()}) {
+        cycle(core, layout, servo_object(phases_sda10(), object, layout), control::VisualServoParams{},
+              control_params(), {control::default_wrist_camera(), control::default_wrist_camera()}) {
     EXPECT_TRUE(core.initialize());
     cycle.start();
   }
@@ -306,8 +309,8 @@ TEST(LocatePhase, HoldsUntilTheObjectIsSeenOrTheSearchBegins) {
 
 TEST(LocatePhase, PerfectVisionPlacesTheObjectAndTheServoClosesOnThePreGraspPoses) {
   LocateBench b;
-  const control::TaskTarget goal =
-      control::desired_tool_poses(b.X_BO, servo_object(phases_sda10(), b.object, b.layout), control::VisualServoParams{}.standoff_m);
+  const control::TaskTarget goal = control::desired_tool_poses(b.X_BO, servo_object(phases_sda10(), b.object, b.layout),
+                                                               control::VisualServoParams{}.standoff_m);
   const auto error = [&] {
     return std::max((b.core.kinematics().X_BT[0].p - goal.X_BT[0].p).norm(),
                     (b.core.kinematics().X_BT[1].p - goal.X_BT[1].p).norm());

@@ -294,7 +294,7 @@ ParsedHistogram parse_cyclictest(const std::string& text) {
     } else if (line.rfind("# Thread 0:", 0) == 0) {
       p.thread_line = true;
     } else if (const auto colon = line.find(':'); line[0] == '#' && colon != std::string::npos &&
-                                                 std::sscanf(line.c_str() + colon + 1, " %llu%c", &n, &rest) == 1) {
+                                                  std::sscanf(line.c_str() + colon + 1, " %llu%c", &n, &rest) == 1) {
       p.trailer[line.substr(2, colon - 2)] = n;
     } else if (line != "# Histogram Overflow at cycle number:") {
       p.unparsed.push_back(line);
@@ -358,7 +358,7 @@ TEST(CyclictestLayout, FixedRangeMatchesCyclictestDashH) {
   auto h = std::make_unique<LatencyHistogram>();
   h->add(3 * kUs);
   h->add(50 * kUs);
-  h->add(120 * kUs);  // beyond -h 100: an overflow in this layout
+  h->add(120 * kUs);                                        // beyond -h 100: an overflow in this layout
   h->add(std::int64_t{LatencyHistogram::kBins} * kUs * 2);  // a true overflow
   const ParsedHistogram p = parse_cyclictest(write_to_string(*h, 100));
   ASSERT_EQ(p.bin_order.size(), 100u);  // every bin of [0, 100), like cyclictest -h 100
@@ -478,7 +478,6 @@ TEST(ApplyRealtime, FullRequestUnderWarnAlwaysReturnsAReport) {
     EXPECT_EQ(s.status == StepStatus::kFailed, s.error != 0) << to_string(s.step);
   }
 }
-
 
 }  // namespace
 }  // namespace dualarm::firmware

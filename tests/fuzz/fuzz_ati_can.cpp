@@ -215,8 +215,9 @@ DUALARM_FUZZ_TARGET(fuzz_ati_can) {
     const AtiCanStatus sf = decode_ati_firmware(f, base, fw);
     if (f.id != base_id + 15) FUZZ_CHECK(sf == AtiCanStatus::kWrongId);
     else if (f.dlc != 4) FUZZ_CHECK(sf == AtiCanStatus::kBadDlc);
-    else FUZZ_CHECK(sf == AtiCanStatus::kOk && fw.major == f.data[0] && fw.minor == f.data[1] &&
-                    fw.build == ((f.data[2] << 8) | f.data[3]));
+    else
+      FUZZ_CHECK(sf == AtiCanStatus::kOk && fw.major == f.data[0] && fw.minor == f.data[1] &&
+                 fw.build == ((f.data[2] << 8) | f.data[3]));
     if (sf != AtiCanStatus::kOk) FUZZ_CHECK(fw.major == 1 && fw.minor == 2 && fw.build == 3);  // untouched
 
     const std::uint8_t row = aux % 8U;
@@ -242,14 +243,15 @@ DUALARM_FUZZ_TARGET(fuzz_ati_can) {
     FUZZ_CHECK(got == expected);
     FUZZ_CHECK(assembler.samples() == asm_model.samples && assembler.orphans() == asm_model.orphans &&
                assembler.restarts() == asm_model.restarts && assembler.bad_frames() == asm_model.bad);
-    FUZZ_CHECK(asm_model.samples + asm_model.orphans + asm_model.restarts + asm_model.bad +
-                   asm_model.first_halves + asm_model.ignored == frames);
+    FUZZ_CHECK(asm_model.samples + asm_model.orphans + asm_model.restarts + asm_model.bad + asm_model.first_halves +
+                   asm_model.ignored ==
+               frames);
     if (got == AtiAssembleResult::kSample) {
       const AtiCanSample& s = assembler.sample();
       FUZZ_CHECK(s.status == asm_model.status);
       for (std::size_t k = 0; k < 3; ++k) {
-        FUZZ_CHECK(s.gauges[2 * k] == even[k]);                                  // first frame: sg0, sg2, sg4
-        FUZZ_CHECK(s.gauges[2 * k + 1] == be_i16(f.data.data() + 2 * k));        // second: sg1, sg3, sg5
+        FUZZ_CHECK(s.gauges[2 * k] == even[k]);                            // first frame: sg0, sg2, sg4
+        FUZZ_CHECK(s.gauges[2 * k + 1] == be_i16(f.data.data() + 2 * k));  // second: sg1, sg3, sg5
       }
       std::uint8_t mask = 0;
       for (std::size_t k = 0; k < 6; ++k)

@@ -88,25 +88,25 @@ class ByteReader {
 
 }  // namespace dualarm::fuzz
 
-#define FUZZ_CHECK(cond)                                                          \
-  do {                                                                            \
-    if (!(cond)) ::dualarm::fuzz::property_failed(#cond, __FILE__, __LINE__);     \
+#define FUZZ_CHECK(cond)                                                      \
+  do {                                                                        \
+    if (!(cond)) ::dualarm::fuzz::property_failed(#cond, __FILE__, __LINE__); \
   } while (false)
 
 #if defined(DUALARM_LIBFUZZER)
-#define DUALARM_FUZZ_TARGET(name)                                                        \
-  namespace dualarm::fuzz {                                                              \
-  void name(const std::uint8_t* data, std::size_t size);                                 \
-  }                                                                                      \
-  extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {    \
-    ::dualarm::fuzz::name(data, size);                                                   \
-    return 0;                                                                            \
-  }                                                                                      \
+#define DUALARM_FUZZ_TARGET(name)                                                     \
+  namespace dualarm::fuzz {                                                           \
+  void name(const std::uint8_t* data, std::size_t size);                              \
+  }                                                                                   \
+  extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) { \
+    ::dualarm::fuzz::name(data, size);                                                \
+    return 0;                                                                         \
+  }                                                                                   \
   void dualarm::fuzz::name(const std::uint8_t* data, std::size_t size)
 #else
-#define DUALARM_FUZZ_TARGET(name)                                                        \
-  namespace dualarm::fuzz {                                                              \
-  void name(const std::uint8_t* data, std::size_t size);                                 \
-  }                                                                                      \
+#define DUALARM_FUZZ_TARGET(name)                        \
+  namespace dualarm::fuzz {                              \
+  void name(const std::uint8_t* data, std::size_t size); \
+  }                                                      \
   void dualarm::fuzz::name(const std::uint8_t* data, std::size_t size)
 #endif

@@ -76,9 +76,7 @@ void put_f64(Bytes& b, double d) {
 void put_le32(std::uint8_t* p, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
-void recrc(Bytes& b) {
-  put_le32(b.data() + b.size() - 4, crc32_iso_hdlc({b.data(), b.size() - 4}));
-}
+void recrc(Bytes& b) { put_le32(b.data() + b.size() - 4, crc32_iso_hdlc({b.data(), b.size() - 4})); }
 
 Bytes command(std::uint32_t seq, std::uint32_t flags, double dq_scale) {
   HscCommand c;
@@ -259,8 +257,8 @@ void rdt() {
   s = header(0x0042, 1 | 2 | 4);
   put_f64(s, 1000000.0);
   put_f64(s, 1000.0);
-  put32(s, 100);   // restart threshold
-  put8(s, 2);      // stale after 2 cycles
+  put32(s, 100);  // restart threshold
+  put8(s, 2);     // stale after 2 cycles
   const std::uint32_t seqs[] = {0xFFFFFFFEU, 0xFFFFFFFFU, 0, 3, 2, 2, 5000, 5001, 4};
   for (std::uint32_t q : seqs) {
     put8(s, 0);
@@ -322,15 +320,20 @@ std::array<std::uint8_t, 8> f32x2(float a, float c) {
 std::array<std::uint8_t, 8> sg(unsigned status, int a, int b, int c) {
   const auto u = [](int x) { return static_cast<std::uint16_t>(static_cast<std::int16_t>(x)); };
   return {static_cast<std::uint8_t>(status >> 8), static_cast<std::uint8_t>(status),
-          static_cast<std::uint8_t>(u(a) >> 8), static_cast<std::uint8_t>(u(a)),
-          static_cast<std::uint8_t>(u(b) >> 8), static_cast<std::uint8_t>(u(b)),
-          static_cast<std::uint8_t>(u(c) >> 8), static_cast<std::uint8_t>(u(c))};
+          static_cast<std::uint8_t>(u(a) >> 8),   static_cast<std::uint8_t>(u(a)),
+          static_cast<std::uint8_t>(u(b) >> 8),   static_cast<std::uint8_t>(u(b)),
+          static_cast<std::uint8_t>(u(c) >> 8),   static_cast<std::uint8_t>(u(c))};
 }
 std::array<std::uint8_t, 8> sg2(int a, int b, int c) {
   const auto u = [](int x) { return static_cast<std::uint16_t>(static_cast<std::int16_t>(x)); };
-  return {static_cast<std::uint8_t>(u(a) >> 8), static_cast<std::uint8_t>(u(a)),
-          static_cast<std::uint8_t>(u(b) >> 8), static_cast<std::uint8_t>(u(b)),
-          static_cast<std::uint8_t>(u(c) >> 8), static_cast<std::uint8_t>(u(c)), 0, 0};
+  return {static_cast<std::uint8_t>(u(a) >> 8),
+          static_cast<std::uint8_t>(u(a)),
+          static_cast<std::uint8_t>(u(b) >> 8),
+          static_cast<std::uint8_t>(u(b)),
+          static_cast<std::uint8_t>(u(c) >> 8),
+          static_cast<std::uint8_t>(u(c)),
+          0,
+          0};
 }
 
 // fuzz_ati_can: u8 base, u8 u8 u8 request (base, opcode, row), u8 bias flag [6 x (i16, u8)],
@@ -370,15 +373,15 @@ void ati_can() {
 
   s = header(0x7F, false);
   const unsigned b7 = 0x7F;
-  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 6, 0, sg2(1, 2, 3));              // orphan
-  put_frame(s, id(b7, AtiCanOpcode::kReadSg), 8, 0, sg(0x8000, -32768, 0, 1));        // first half
-  put_frame(s, id(b7, AtiCanOpcode::kReadSg), 8, 0, sg(0, 5, 6, 7));                  // restart
-  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 6, 0, sg2(8, 9, 10));             // sample
+  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 6, 0, sg2(1, 2, 3));        // orphan
+  put_frame(s, id(b7, AtiCanOpcode::kReadSg), 8, 0, sg(0x8000, -32768, 0, 1));  // first half
+  put_frame(s, id(b7, AtiCanOpcode::kReadSg), 8, 0, sg(0, 5, 6, 7));            // restart
+  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 6, 0, sg2(8, 9, 10));       // sample
   put_frame(s, id(b7, AtiCanOpcode::kReadSg), 8, 0, sg(0, 1, 1, 1));
-  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 5, 0, sg2(1, 1, 1));              // bad dlc
-  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 6, 0, sg2(1, 1, 1));              // orphan
-  put_frame(s, id(0x20, AtiCanOpcode::kReadSg), 8, 0, sg(0, 1, 1, 1));                // other sensor
-  put_frame(s, id(b7, AtiCanOpcode::kReadSg), 9, 0, sg(0, 1, 1, 1));                  // dlc 9
+  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 5, 0, sg2(1, 1, 1));  // bad dlc
+  put_frame(s, id(b7, AtiCanOpcode::kReadSgSecond), 6, 0, sg2(1, 1, 1));  // orphan
+  put_frame(s, id(0x20, AtiCanOpcode::kReadSg), 8, 0, sg(0, 1, 1, 1));    // other sensor
+  put_frame(s, id(b7, AtiCanOpcode::kReadSg), 9, 0, sg(0, 1, 1, 1));      // dlc 9
   write("ati_can", "assembler_ordering.bin", s);
 
   s = header(0x21, false);
@@ -387,10 +390,10 @@ void ati_can() {
   put_frame(s, id(0x21, AtiCanOpcode::kReadFirmware), 4, 0, {2, 1, 0x01, 0x2C, 0, 0, 0, 0});
   put_frame(s, id(0x21, AtiCanOpcode::kReadFirmware), 8, 0, {2, 1, 0x01, 0x2C, 0, 0, 0, 0});
   put_frame(s, id(0x21, AtiCanOpcode::kReadCountsPerUnit), 8, 0, {0, 0, 0, 0, 0, 0, 1, 0});  // zero counts
-  put_frame(s, id(0x21, AtiCanOpcode::kReadMatrix), 8, 6, f32x2(1.0F, 2.0F));               // row 6
+  put_frame(s, id(0x21, AtiCanOpcode::kReadMatrix), 8, 6, f32x2(1.0F, 2.0F));                // row 6
   put_frame(s, id(0x21, AtiCanOpcode::kMatrixColumns23), 8, 1,
-            f32x2(std::numeric_limits<float>::quiet_NaN(), 2.0F));                            // NaN
-  put_frame(s, id(0x21, AtiCanOpcode::kMatrixColumns45), 7, 1, f32x2(1.0F, 2.0F));          // dlc 7
+            f32x2(std::numeric_limits<float>::quiet_NaN(), 2.0F));                  // NaN
+  put_frame(s, id(0x21, AtiCanOpcode::kMatrixColumns45), 7, 1, f32x2(1.0F, 2.0F));  // dlc 7
   put_frame(s, 0x7FF, 8, 0, {});
   write("ati_can", "serial_firmware_bad_calibration.bin", s);
 
@@ -425,12 +428,14 @@ void configs(const fs::path& src) {
   }
   using namespace dualarm::config;
   write_text("object_config", "valid_tub_with_plate.yaml", object_to_yaml(with_plate(built_in_object("plastic_tub"))));
-  write_text("object_config", "valid_cooler_with_ball.yaml", object_to_yaml(with_loose_ball(built_in_object("cooler"))));
+  write_text("object_config", "valid_cooler_with_ball.yaml",
+             object_to_yaml(with_loose_ball(built_in_object("cooler"))));
   const std::string ex = read_text(src / "config/objects/example.yaml");
   write_text("object_config", "bad_normal.yaml", replaced(ex, "normal: [0, 1, 0]", "normal: [0, 2, 0]"));
   write_text("object_config", "bad_curve.yaml", replaced(ex, "[0.005, 20]", "[0.001, 20]"));
   write_text("object_config", "bad_nan.yaml", replaced(ex, "mass_kg: 0.45", "mass_kg: .nan"));
-  write_text("object_config", "bad_duplicate_key.yaml", replaced(ex, "friction_mu: 0.7", "friction_mu: 0.7\nfriction_mu: 0.8"));
+  write_text("object_config", "bad_duplicate_key.yaml",
+             replaced(ex, "friction_mu: 0.7", "friction_mu: 0.7\nfriction_mu: 0.8"));
   write_text("object_config", "bad_top_level.yaml", "- [1, 2]\n- {a: b}\n");
 
   const std::string target = read_text(src / "config/targets/default.yaml");

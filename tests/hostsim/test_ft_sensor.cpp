@@ -29,8 +29,7 @@ FtSensorParams ideal_params() {
 }
 
 Transform tilted_sensor() {
-  const Matrix3d R = (Eigen::AngleAxisd(0.7, Vector3d::UnitZ()) *
-                      Eigen::AngleAxisd(-1.1, Vector3d::UnitX()) *
+  const Matrix3d R = (Eigen::AngleAxisd(0.7, Vector3d::UnitZ()) * Eigen::AngleAxisd(-1.1, Vector3d::UnitX()) *
                       Eigen::AngleAxisd(0.3, Vector3d::UnitY()))
                          .toRotationMatrix();
   return {R, Vector3d(0.5, 0.3, 1.1)};
@@ -76,8 +75,8 @@ TEST(FtSensor, ToolWeightShowsRotatedIntoTheSensorFrame) {
   EXPECT_LT((s.latest().wrench_S.head<3>() - p.p_SCm_S.cross(g_S)).norm(), 1e-9);
   // Sensor pointing down (z_S = -z_B): the weight reads +m g along z_S.
   FtSensorModel d(p);
-  d.update(Vector6d::Zero(), {Eigen::AngleAxisd(M_PI, Vector3d::UnitX()).toRotationMatrix(),
-                              Vector3d::Zero()}, kCycleNs);
+  d.update(Vector6d::Zero(), {Eigen::AngleAxisd(M_PI, Vector3d::UnitX()).toRotationMatrix(), Vector3d::Zero()},
+           kCycleNs);
   EXPECT_NEAR(d.latest().wrench_S[5], 0.12 * 9.81, 1e-9);
 }
 

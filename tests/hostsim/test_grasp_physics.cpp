@@ -20,17 +20,17 @@
 namespace dualarm::hostsim {
 namespace {
 
-using control::Arm;
-using control::Matrix3d;
-using control::Transform;
-using control::Vector3d;
-using control::Vector6d;
 using config::built_in_object;
 using config::built_in_object_names;
 using config::ContactPlane;
 using config::ObjectParams;
 using config::with_loose_ball;
 using config::with_plate;
+using control::Arm;
+using control::Matrix3d;
+using control::Transform;
+using control::Vector3d;
+using control::Vector6d;
 
 constexpr double kDt = 0.002;  // the 500 Hz cycle
 constexpr double kG = 9.81;
@@ -103,9 +103,7 @@ Drive squeeze_drive(const RigidObjectPhysics& sim, double d) {
   return drive;
 }
 
-double rotation_angle(const Matrix3d& R) {
-  return Eigen::AngleAxisd(R).angle();
-}
+double rotation_angle(const Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
 
 // --------------------------------------------------------------------------------------------
 // Rest, squeeze, lift, slip.
@@ -295,8 +293,7 @@ TEST(GraspPhysics, TorqueFreeSpinConservesAngularMomentum) {
   EXPECT_GT((sim.V_BO().head<3>() - V0.head<3>()).norm(), 0.1);
   // ... and L = R I R^T omega holds with the new orientation.
   const Matrix3d R = sim.X_BO().R;
-  EXPECT_LT((R * sim.body().I_Cm_O * R.transpose() * sim.V_BO().head<3>() - L0).norm(),
-            1e-9 * L0.norm());
+  EXPECT_LT((R * sim.body().I_Cm_O * R.transpose() * sim.V_BO().head<3>() - L0).norm(), 1e-9 * L0.norm());
   EXPECT_NEAR(sim.mechanical_energy_j(), E0, 0.01 * E0);
 }
 
@@ -366,9 +363,7 @@ double shake(RigidObjectPhysics& sim, std::uint64_t& impacts) {
   const double F_ref = sim.contact(Arm::kLeft).normal_force_n;
   t0 = drive.t;
   const double A = 0.1, w = 2.0 * std::numbers::pi * 0.5;  // from rest: y = A (1 - cos w t)
-  drive.offset = [t0, A, w](double t) {
-    return Vector3d(0, A * (1.0 - std::cos(w * (t - t0))), 0.05);
-  };
+  drive.offset = [t0, A, w](double t) { return Vector3d(0, A * (1.0 - std::cos(w * (t - t0))), 0.05); };
   double dev = 0.0;
   drive.run(sim, 4.0, [&] {
     dev = std::max(dev, std::abs(sim.contact(Arm::kLeft).normal_force_n - F_ref));
@@ -388,8 +383,7 @@ TEST(GraspPhysics, LooseBallHitsTheWallsAndSpikesThePadForce) {
   EXPECT_GE(impacts, 2U);
   EXPECT_EQ(none, 0U);
   EXPECT_GT(dev_ball, 3.0 * dev_plain);
-  EXPECT_LE(std::abs(with_ball.sliding_offset_m()),
-            with_ball.object().sliding_mass->half_travel_m + 0.01);
+  EXPECT_LE(std::abs(with_ball.sliding_offset_m()), with_ball.object().sliding_mass->half_travel_m + 0.01);
 }
 
 TEST(GraspPhysics, LooseBallOnTheTableRestsAndRollsDownATilt) {

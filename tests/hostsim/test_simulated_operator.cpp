@@ -94,7 +94,8 @@ TEST(OperatorScript, EachBadFieldIsNamed) {
       {"stance: {p_KP_K: [0, 1]}\nsteps:\n  - {action: stand, duration_s: 1}\n", "stance.p_KP_K: expected 3 numbers"},
       {"rate_hz: 30\n", "steps: missing field"},
       {"steps: []\n", "steps: expected a non-empty list"},
-      {script_text("  - {action: stand, duration_s: 1}\n  - {action: jump, duration_s: 1}\n"), "steps[1].action: unknown action"},
+      {script_text("  - {action: stand, duration_s: 1}\n  - {action: jump, duration_s: 1}\n"),
+       "steps[1].action: unknown action"},
       {script_text("  - {duration_s: 1}\n"), "steps[0].action: missing field"},
       {script_text("  - {action: stand}\n"), "steps[0].duration_s: missing field"},
       {script_text("  - {action: stand, duration_s: 0}\n"), "steps[0].duration_s: must be in"},
@@ -104,11 +105,15 @@ TEST(OperatorScript, EachBadFieldIsNamed) {
       {script_text("  - {action: kick_left, duration_s: 1, amplitude_m: 0.9}\n"), "steps[0].amplitude_m: must be in"},
       {script_text("  - {action: hands_apart, duration_s: 1, width_m: 2.5}\n"), "steps[0].width_m: must be in"},
       {script_text("  - {action: hands_together, duration_s: 1, gap_m: -0.1}\n"), "steps[0].gap_m: must be in"},
-      {script_text("  - {action: stand, duration_s: 1}\n  - {action: move_hands, duration_s: 1, translation_m: [0, 0, -0.6]}\n"),
+      {script_text("  - {action: stand, duration_s: 1}\n  - {action: move_hands, duration_s: 1, translation_m: [0, 0, "
+                   "-0.6]}\n"),
        "steps[1].translation_m: the left hand leaves the operator's reach"},
-      {script_text("  - {action: move_hands, duration_s: 1, translation_m: [0, x, 0]}\n"), "steps[0].translation_m[1]: expected a number"},
-      {script_text("  - {action: low_confidence, duration_s: 1, confidence: 1.5}\n"), "steps[0].confidence: must be in"},
-      {script_text("  - {action: lost, duration_s: 1, new_body: maybe}\n"), "steps[0].new_body: expected true or false"},
+      {script_text("  - {action: move_hands, duration_s: 1, translation_m: [0, x, 0]}\n"),
+       "steps[0].translation_m[1]: expected a number"},
+      {script_text("  - {action: low_confidence, duration_s: 1, confidence: 1.5}\n"),
+       "steps[0].confidence: must be in"},
+      {script_text("  - {action: lost, duration_s: 1, new_body: maybe}\n"),
+       "steps[0].new_body: expected true or false"},
       {script_text("  - {action: stand, duration_s: 1, transition_s: 2}\n"), ""},  // clamped to the duration: fine
       {"steps: [\n", "YAML syntax error"},
   };
@@ -178,7 +183,8 @@ TEST(SimulatedOperator, BodyIsPlausibleAndNothingTeleports) {
     EXPECT_GT(f.p(SkeletonJoint::kShoulderRight).x(), f.p(SkeletonJoint::kShoulderLeft).x());
     EXPECT_GT(f.p(SkeletonJoint::kHipRight).x(), f.p(SkeletonJoint::kHipLeft).x());
     if (have_prev)
-      for (std::size_t j = 0; j < 16; ++j) max_speed = std::max(max_speed, (f.p_KJ_K[j] - prev.p_KJ_K[j]).norm() / 0.01);
+      for (std::size_t j = 0; j < 16; ++j)
+        max_speed = std::max(max_speed, (f.p_KJ_K[j] - prev.p_KJ_K[j]).norm() / 0.01);
     prev = f;
     have_prev = true;
   }
@@ -187,9 +193,10 @@ TEST(SimulatedOperator, BodyIsPlausibleAndNothingTeleports) {
 }
 
 TEST(SimulatedOperator, DeterministicPerSeed) {
-  OperatorScript s = parse_operator_script(script_text("  - {action: stand, duration_s: 1}\n  - {action: kick_left, duration_s: 1}\n",
-                                                       "dropout: {probability: 0.1, max_frames: 3}\n"),
-                                           "x");
+  OperatorScript s = parse_operator_script(
+      script_text("  - {action: stand, duration_s: 1}\n  - {action: kick_left, duration_s: 1}\n",
+                  "dropout: {probability: 0.1, max_frames: 3}\n"),
+      "x");
   s.noise_m = 0.01;
   const SimulatedOperator a(s), b(s), c(s, 8);
   EXPECT_EQ(a.seed(), 7U);
@@ -281,12 +288,13 @@ TEST(SimulatedOperator, GesturePostures) {
 
 TEST(SimulatedOperator, MoveHandsTranslatesTheMidpointAndRotatesTheAxis) {
   const OperatorScript s = parse_operator_script(
-      script_text("  - {action: stand, duration_s: 1}\n"
-                  "  - {action: move_hands, duration_s: 1.0}\n"
-                  "  - {action: move_hands, duration_s: 4.0, translation_m: [0.10, 0.0, 0.05], rotation_deg: [0, 0, 20]}\n"
-                  "  - {action: hold, duration_s: 1.0}\n"
-                  "  - {action: move_hands, duration_s: 2.0, rotation_deg: [0, -30, 0]}\n"
-                  "  - {action: walk, duration_s: 2.0, translation_m: [0.5, 0, 0]}\n"),
+      script_text(
+          "  - {action: stand, duration_s: 1}\n"
+          "  - {action: move_hands, duration_s: 1.0}\n"
+          "  - {action: move_hands, duration_s: 4.0, translation_m: [0.10, 0.0, 0.05], rotation_deg: [0, 0, 20]}\n"
+          "  - {action: hold, duration_s: 1.0}\n"
+          "  - {action: move_hands, duration_s: 2.0, rotation_deg: [0, -30, 0]}\n"
+          "  - {action: walk, duration_s: 2.0, translation_m: [0.5, 0, 0]}\n"),
       "m");
   const SimulatedOperator op(s);
   const HandsTruth h0 = op.ground_truth_hands(at(op, 2, 0.0));
@@ -339,7 +347,7 @@ TEST(SimulatedOperator, LockstepReadDropoutsLossAndBodyIds) {
     const LinkStatus st = op.read(f);
     ++statuses[st];
     if (st == LinkStatus::kOk) {
-      EXPECT_LE(f.t_capture_ns + 40 * kMs, t);      // never before capture + latency
+      EXPECT_LE(f.t_capture_ns + 40 * kMs, t);                  // never before capture + latency
       EXPECT_LT(t - (f.t_capture_ns + 40 * kMs), 2 * kMs + 1);  // and at the first read after it
       bool dropped = true;
       SkeletonFrame g;
@@ -382,7 +390,8 @@ TEST(SimulatedOperator, LockstepReadDropoutsLossAndBodyIds) {
   EXPECT_GT(dropped_visible, 10U);
   EXPECT_LT(dropped_visible, op.num_frames() / 2);
   // Every delivered frame of the script was read exactly once (a 2 ms cycle never misses a 30 Hz frame).
-  const auto seen_in_script = std::count_if(seen.begin(), seen.end(), [&](std::uint32_t k) { return k < op.num_frames(); });
+  const auto seen_in_script = std::count_if(seen.begin(), seen.end(),
+                                            [&](std::uint32_t k) { return k < op.num_frames(); });
   EXPECT_EQ(static_cast<std::uint32_t>(seen_in_script), delivered_in_script);
   // Past the end the operator keeps standing: frames keep coming.
   EXPECT_GT(seen.back(), op.num_frames());
@@ -428,10 +437,13 @@ TEST(SimulatedOperator, RecordingReplaysBitIdentical) {
 
 TEST(SkeletonStreamServer, EndToEndThroughTheDriverInEveryLayout) {
   const OperatorScript s = parse_operator_script(
-      script_text("  - {action: stand, duration_s: 0.3}\n  - {action: move_hands, duration_s: 0.5}\n", "noise_m: 0.003\n"), "e");
+      script_text("  - {action: stand, duration_s: 0.3}\n  - {action: move_hands, duration_s: 0.5}\n",
+                  "noise_m: 0.003\n"),
+      "e");
   for (const drivers::SkeletonJointSet set :
-       {drivers::SkeletonJointSet::kCanonical, drivers::SkeletonJointSet::kKinectV2, drivers::SkeletonJointSet::kAzureKinect,
-        drivers::SkeletonJointSet::kMediaPipePose, drivers::SkeletonJointSet::kOpenNiNite}) {
+       {drivers::SkeletonJointSet::kCanonical, drivers::SkeletonJointSet::kKinectV2,
+        drivers::SkeletonJointSet::kAzureKinect, drivers::SkeletonJointSet::kMediaPipePose,
+        drivers::SkeletonJointSet::kOpenNiNite}) {
     SCOPED_TRACE(drivers::to_string(set));
     const std::int64_t t0 = drivers::monotonic_ns();
     const SimulatedOperator op(s, std::nullopt, t0);
@@ -461,12 +473,14 @@ TEST(SkeletonStreamServer, EndToEndThroughTheDriverInEveryLayout) {
         Vector3d p = want.p_KJ_K[j];
         if (set == drivers::SkeletonJointSet::kMediaPipePose && joint == SkeletonJoint::kNeck)
           p = 0.5 * (want.p(SkeletonJoint::kShoulderLeft) + want.p(SkeletonJoint::kShoulderRight));
-        if (set == drivers::SkeletonJointSet::kOpenNiNite && joint == SkeletonJoint::kWristLeft) p = want.p(SkeletonJoint::kHandLeft);
-        if (set == drivers::SkeletonJointSet::kOpenNiNite && joint == SkeletonJoint::kWristRight) p = want.p(SkeletonJoint::kHandRight);
+        if (set == drivers::SkeletonJointSet::kOpenNiNite && joint == SkeletonJoint::kWristLeft)
+          p = want.p(SkeletonJoint::kHandLeft);
+        if (set == drivers::SkeletonJointSet::kOpenNiNite && joint == SkeletonJoint::kWristRight)
+          p = want.p(SkeletonJoint::kHandRight);
         EXPECT_NEAR((f.p_KJ_K[j] - p).norm(), 0.0, 1e-6) << control::skeleton_joint_name(joint);
       }
     }
-    EXPECT_GT(ok, 15);  // ~24 frames in 0.8 s at 30 Hz
+    EXPECT_GT(ok, 15);                     // ~24 frames in 0.8 s at 30 Hz
     EXPECT_LT(link.counters().stale, 3U);  // a poll more than ~110 ms late (a loaded machine) makes one stale
     EXPECT_EQ(link.counters().malformed_total, 0U);
     EXPECT_GT(server.sent(), 20U);

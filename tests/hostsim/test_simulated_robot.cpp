@@ -199,8 +199,7 @@ TEST(SimulatedRobot, IncrementsAreConservedWhileDeadTimeChanges) {
   const int n = static_cast<int>(std::lround(2.0 / params.period_s));
   for (int k = 0; k < n; ++k) {
     Vector15d dq;
-    for (int i = 0; i < kNumJoints; ++i)
-      dq[i] = 0.5 * sda10().velocity_max_rad_s()[i] * params.period_s * u(rng);
+    for (int i = 0; i < kNumJoints; ++i) dq[i] = 0.5 * sda10().velocity_max_rad_s()[i] * params.period_s * u(rng);
     for (Arm arm : control::kArms) dq[joint_index(arm, 4)] -= 1.5e-3;  // fold 1.5 rad over 2 s
     ASSERT_EQ(robot.write(dq), LinkStatus::kOk);
     sum += dq;
@@ -211,8 +210,7 @@ TEST(SimulatedRobot, IncrementsAreConservedWhileDeadTimeChanges) {
   ASSERT_GT(td_hi - td_lo, 20 * params.period_s);  // the test did exercise a varying dead time
   rest(robot, 3.0);
   // Only the zero increments of the last Td are still in flight.
-  EXPECT_LE(robot.queued(),
-            static_cast<std::size_t>(std::ceil(robot.dead_time_s() / params.period_s)) + 1U);
+  EXPECT_LE(robot.queued(), static_cast<std::size_t>(std::ceil(robot.dead_time_s() / params.period_s)) + 1U);
   EXPECT_EQ(robot.queue_overflows(), 0U);
   EXPECT_LT((robot.q_commanded() - (q0 + sum)).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_EQ(robot.q_reference(), robot.q_commanded());
@@ -224,7 +222,7 @@ TEST(SimulatedRobot, FifoNeverReordersWhenDeadTimeDrops) {
   PlantParams params;
   params.dead_time_min_s = 0.0;
   params.dead_time_max_s = 1.0;
-  params.time_constant_s = 0.01;  // a short tail, so the fold runs at the velocity limit
+  params.time_constant_s = 0.01;                             // a short tail, so the fold runs at the velocity limit
   SimulatedRobot robot(sda10(), params, Vector15d::Zero());  // stretched: Td = 1 s
   const double dt = params.period_s;
   const int wrist = joint_index(Arm::kLeft, 7);
@@ -283,9 +281,8 @@ TEST(SimulatedRobot, NonFiniteWriteIsRejectedAndActsAsZeroIncrement) {
     ASSERT_EQ(robot.write(dq), LinkStatus::kOk);
     ASSERT_EQ(twin.write(dq), LinkStatus::kOk);
   }
-  for (const double bad :
-       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
-        -std::numeric_limits<double>::infinity()}) {
+  for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity()}) {
     const Vector15d commanded = robot.q_commanded();
     const std::size_t queued = robot.queued();
     Vector15d bad_dq = Vector15d::Constant(1e-3);
@@ -316,8 +313,7 @@ TEST(SimulatedRobot, ReadAdvancesOneTickPerWrite) {
   EXPECT_EQ(m.sequence, 0U);
   EXPECT_EQ(m.q_rad, sda10().q_home());
   for (std::int64_t k = 1; k <= 3000; ++k) {
-    const LinkStatus s =
-        robot.write(k % 7 == 0 ? Vector15d::Constant(std::nan("")) : Vector15d::Constant(1e-5));
+    const LinkStatus s = robot.write(k % 7 == 0 ? Vector15d::Constant(std::nan("")) : Vector15d::Constant(1e-5));
     EXPECT_EQ(s, k % 7 == 0 ? LinkStatus::kRejected : LinkStatus::kOk);
     ASSERT_EQ(robot.read(m), LinkStatus::kOk);
     ASSERT_EQ(m.t_ns, k * 2'000'000);
@@ -351,8 +347,7 @@ TEST(SimulatedRobot, CycleMakesNoEigenHeapAllocation) {
 }
 
 // Measured sequence of a noisy plant driven by seeded random increments.
-std::vector<Vector15d> noisy_run(std::uint64_t seed, double noise_std_rad,
-                                 std::vector<Vector15d>* truth = nullptr) {
+std::vector<Vector15d> noisy_run(std::uint64_t seed, double noise_std_rad, std::vector<Vector15d>* truth = nullptr) {
   PlantParams params;
   params.noise_std_rad = noise_std_rad;
   params.seed = seed;
@@ -404,8 +399,7 @@ TEST(SimulatedRobot, NoiseIsDeterministicPerSeedAndGaussian) {
 TEST(SimulatedRobot, ZeroNoiseReadsTruthExactly) {
   std::vector<Vector15d> truth;
   const auto measured = noisy_run(5, 0.0, &truth);
-  for (std::size_t k = 0; k < measured.size(); ++k)
-    ASSERT_EQ(measured[k], truth[k]) << "tick " << k;
+  for (std::size_t k = 0; k < measured.size(); ++k) ASSERT_EQ(measured[k], truth[k]) << "tick " << k;
 }
 
 struct InvalidCase {
@@ -478,8 +472,7 @@ TEST(SimulatedRobot, ZeroDeadTimeIsPlainFirstOrder) {
   const double alpha = 1.0 - std::exp(-params.period_s / params.time_constant_s);
   EXPECT_NEAR(robot.q_true()[0], alpha * 1e-3, 1e-15);
   ASSERT_EQ(robot.write(Vector15d::Zero()), LinkStatus::kOk);
-  EXPECT_NEAR(robot.q_true()[0],
-              1e-3 * (1.0 - std::exp(-2.0 * params.period_s / params.time_constant_s)), 1e-15);
+  EXPECT_NEAR(robot.q_true()[0], 1e-3 * (1.0 - std::exp(-2.0 * params.period_s / params.time_constant_s)), 1e-15);
 }
 
 }  // namespace

@@ -364,8 +364,6 @@ AllocationCounts ScopedAllocationTracking::stop() noexcept {
   return final_;
 }
 
-AllocationCounts ScopedAllocationTracking::counts() const noexcept {
-  return active_ ? tracked_counts() : final_;
-}
+AllocationCounts ScopedAllocationTracking::counts() const noexcept { return active_ ? tracked_counts() : final_; }
 
 }  // namespace dualarm::rt_test

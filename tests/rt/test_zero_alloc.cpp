@@ -42,7 +42,6 @@ using firmware::CycleClock;
 using firmware::CycleResult;
 using firmware::TelemetryRing;
 
-
 // ---------------------------------------------------------------------------------------------
 // Self-tests: the interposer can fail.
 
@@ -132,9 +131,7 @@ TEST(AllocInterposer, CountsMutexLock) {
   ScopedAllocationTracking t;
   m.lock();
   m.unlock();
-  {
-    const std::lock_guard<std::mutex> guard(m);
-  }
+  { const std::lock_guard<std::mutex> guard(m); }
   const bool got = m.try_lock();
   if (got) m.unlock();
   const AllocationCounts c = t.stop();
@@ -222,7 +219,6 @@ TEST(AllocInterposer, EigenHeapAllocationAbortsWhereAssertionsAreOn) {
 
 // ---------------------------------------------------------------------------------------------
 // The full stack, built as run_sim builds it.
-
 
 // Tool poses at a configuration.
 control::TaskTarget poses_at(const control::DualArmModel& model, const control::Vector15d& q) {
@@ -402,12 +398,13 @@ void expect_worked(const Monitor& m, std::uint64_t cycles) {
   EXPECT_LT(m.joint_margin_cycles, cycles);
   EXPECT_GT(m.wall_zone_cycles, 0u);
   EXPECT_LT(m.wall_zone_cycles, cycles);
-  std::printf("[ info     ] %llu cycles: max |q - q0| %.3f rad; saturated %llu, velocity-limited %llu, "
-              "position-limited %llu, wall-limited %llu, in joint margin %llu, in wall zone %llu\n",
-              static_cast<unsigned long long>(cycles), m.max_dq, static_cast<unsigned long long>(m.saturated_cycles),
-              static_cast<unsigned long long>(m.velocity_limited), static_cast<unsigned long long>(m.position_limited),
-              static_cast<unsigned long long>(m.wall_limited), static_cast<unsigned long long>(m.joint_margin_cycles),
-              static_cast<unsigned long long>(m.wall_zone_cycles));
+  std::printf(
+      "[ info     ] %llu cycles: max |q - q0| %.3f rad; saturated %llu, velocity-limited %llu, "
+      "position-limited %llu, wall-limited %llu, in joint margin %llu, in wall zone %llu\n",
+      static_cast<unsigned long long>(cycles), m.max_dq, static_cast<unsigned long long>(m.saturated_cycles),
+      static_cast<unsigned long long>(m.velocity_limited), static_cast<unsigned long long>(m.position_limited),
+      static_cast<unsigned long long>(m.wall_limited), static_cast<unsigned long long>(m.joint_margin_cycles),
+      static_cast<unsigned long long>(m.wall_zone_cycles));
   const int segments = std::min(m.segment, Monitor::kMaxSegments);
   EXPECT_EQ(static_cast<std::uint64_t>(segments), m.switch_until / m.switch_cycles);
   for (int s = 0; s < segments; ++s) {
@@ -429,7 +426,7 @@ void expect_worked(const Monitor& m, std::uint64_t cycles) {
 constexpr std::uint64_t kWarmupCycles = 100;
 constexpr std::uint64_t kSwitchingCycles = 10000;  // 20 segments of 1 s
 constexpr std::uint64_t kSwitchCycles = 500;
-constexpr std::uint64_t kSettleCycles = 1500;       // then 3 s on home
+constexpr std::uint64_t kSettleCycles = 1500;  // then 3 s on home
 constexpr std::uint64_t kTrackedCycles = kSwitchingCycles + kSettleCycles;
 
 firmware::LockstepRunOptions lockstep(const Stack& s, std::uint64_t cycles) {
@@ -560,9 +557,9 @@ TEST(ZeroAlloc, RealtimeRunnerCycle) {
   const std::uint64_t rows = s.stop_logger();
   EXPECT_GT(rows, kWarmupCycles);
   EXPECT_EQ(rows + s.cycle->telemetry_dropped(), kWarmupCycles + kRealtimeCycles);
-  std::printf("[ info     ] realtime: max |q - q0| %.3f rad, deadline misses %llu, rows %llu, dropped %llu\n",
-              m.max_dq, static_cast<unsigned long long>(s.core->timing().misses),
-              static_cast<unsigned long long>(rows), static_cast<unsigned long long>(s.cycle->telemetry_dropped()));
+  std::printf("[ info     ] realtime: max |q - q0| %.3f rad, deadline misses %llu, rows %llu, dropped %llu\n", m.max_dq,
+              static_cast<unsigned long long>(s.core->timing().misses), static_cast<unsigned long long>(rows),
+              static_cast<unsigned long long>(s.cycle->telemetry_dropped()));
 }
 
 // `dualarm jitter --payload cycle`.

@@ -24,7 +24,6 @@ namespace {
 
 using namespace drivers;
 
-
 // A deterministic generator that does not allocate (std::mt19937 would not either, but this
 // keeps the tracked region free of anything but the codecs).
 struct XorShift {
@@ -78,7 +77,8 @@ Tally run_codecs(int rounds, Hook hook) {
     HscCommand cmd_back;
     const std::span<const std::uint8_t> cmd_bytes(buf.data(), kHscCommandSize);
     HscMessageType type{};
-    if (peek_type(cmd_bytes, type) == HscStatus::kOk && decode_command(cmd_bytes, cmd_back) == HscStatus::kOk) ++t.hsc_ok;
+    if (peek_type(cmd_bytes, type) == HscStatus::kOk && decode_command(cmd_bytes, cmd_back) == HscStatus::kOk)
+      ++t.hsc_ok;
     buf[rng.next() % kHscCommandSize] ^= static_cast<std::uint8_t>(1U + rng.next() % 255U);
     if (decode_command(cmd_bytes, cmd_back) != HscStatus::kOk) ++t.hsc_rejected;
     if (decode_command(cmd_bytes.first(rng.next() % kHscCommandSize), cmd_back) != HscStatus::kOk) ++t.hsc_rejected;
@@ -100,14 +100,16 @@ Tally run_codecs(int rounds, Hook hook) {
     }
     if (decode_command(st_bytes, cmd_back) == HscStatus::kBadType) ++t.hsc_rejected;
     static_cast<void>(hsc_tracker.end_cycle());
-    if (hsc_tracker.state() == HscLinkState::kDropped || hsc_tracker.state() == HscLinkState::kLost) hsc_tracker.reset();
+    if (hsc_tracker.state() == HscLinkState::kDropped || hsc_tracker.state() == HscLinkState::kLost)
+      hsc_tracker.reset();
     static_cast<void>(crc32_iso_hdlc(st_bytes));
 
     // RDT: a record with gaps, reordering and restarts, and datagrams of the wrong size.
     std::array<std::uint8_t, kRdtRequestSize> req{};
     static_cast<void>(encode_rdt_request(RdtCommand::kStartRealTimeStreaming, 0, req));
     for (std::size_t i = 0; i < rdt_buf.size(); ++i) rdt_buf[i] = static_cast<std::uint8_t>(rng.next());
-    const std::uint32_t seq = (k % 50 == 49) ? static_cast<std::uint32_t>(rng.next()) : round + static_cast<std::uint32_t>(rng.next() % 4U);
+    const std::uint32_t seq = (k % 50 == 49) ? static_cast<std::uint32_t>(rng.next())
+                                             : round + static_cast<std::uint32_t>(rng.next() % 4U);
     for (int i = 0; i < 4; ++i) rdt_buf[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(seq >> (24 - 8 * i));
     RdtRecord rec;
     if (decode_rdt_record(rdt_buf, rec) == RdtStatus::kOk) {
@@ -144,7 +146,8 @@ Tally run_codecs(int rounds, Hook hook) {
       AtiCanCalibration cal;
       if (reader.get(cal) == AtiCanStatus::kOk) ++t.calibrations;
       std::array<char, 8> serial{};
-      f = CanFrame{ati_can_id(kAtiCanDefaultBase, AtiCanOpcode::kReadSerial), 8, {'F', 'T', '0', '1', '2', '3', '4', '5'}};
+      f = CanFrame{
+          ati_can_id(kAtiCanDefaultBase, AtiCanOpcode::kReadSerial), 8, {'F', 'T', '0', '1', '2', '3', '4', '5'}};
       static_cast<void>(decode_ati_serial(f, kAtiCanDefaultBase, serial));
       AtiFirmwareVersion fw;
       if (decode_ati_firmware(f, kAtiCanDefaultBase, fw) == AtiCanStatus::kWrongId) ++t.can_rejected;
@@ -158,9 +161,9 @@ Tally run_codecs(int rounds, Hook hook) {
     for (std::size_t i = 2; i < 8; ++i) first.data[i] = static_cast<std::uint8_t>(rng.next());
     for (std::size_t i = 0; i < 6; ++i) second.data[i] = static_cast<std::uint8_t>(rng.next());
     const std::uint64_t mode = rng.next() % 8U;
-    if (mode == 0) second.dlc = 5;                                    // wrong dlc
+    if (mode == 0) second.dlc = 5;                                             // wrong dlc
     if (mode == 1) second.id = ati_can_id(0x21, AtiCanOpcode::kReadSgSecond);  // another sensor
-    if (mode != 2) static_cast<void>(assembler.on_frame(first));      // mode 2: an orphan
+    if (mode != 2) static_cast<void>(assembler.on_frame(first));               // mode 2: an orphan
     if (assembler.on_frame(second) == AtiAssembleResult::kSample) {
       ++t.can_samples;
       AtiCanCalibration cal;

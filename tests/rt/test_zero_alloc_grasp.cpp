@@ -51,7 +51,6 @@ using firmware::GraspCycleResult;
 using firmware::GraspPhase;
 using firmware::TelemetryRing;
 
-
 double deg(double d) { return d * std::numbers::pi / 180.0; }
 
 Transform rotated(const Transform& X, const Vector3d& axis_B, double angle_rad, const Vector3d& shift_B) {
@@ -262,11 +261,12 @@ TEST(ZeroAllocGrasp, SetpointsScenarioThenInjectedFaults) {
   }
   expect_clean(c, "GraspCycle::step + GraspWorld (setpoints, plastic_bucket)");
   const double z1 = s.world->physics().X_BO().p.z();
-  std::printf("[ info     ] nominal: %llu cycles; grasp at %.2f s, lift at %.2f s, 36 deg reached at %.2f s; "
-              "object z %+.1f mm (max %+.1f mm), true rotation %.1f deg, weight %.2f N\n",
-              static_cast<unsigned long long>(kNominalCycles), script.t_grasp_s, script.t_lift_s, script.t_reached_s,
-              (z1 - z0) * 1e3, (script.z_max - z0) * 1e3, script.max_true_rotation_rad * 180.0 / std::numbers::pi,
-              s.cycle->weight_estimate_n());
+  std::printf(
+      "[ info     ] nominal: %llu cycles; grasp at %.2f s, lift at %.2f s, 36 deg reached at %.2f s; "
+      "object z %+.1f mm (max %+.1f mm), true rotation %.1f deg, weight %.2f N\n",
+      static_cast<unsigned long long>(kNominalCycles), script.t_grasp_s, script.t_lift_s, script.t_reached_s,
+      (z1 - z0) * 1e3, (script.z_max - z0) * 1e3, script.max_true_rotation_rad * 180.0 / std::numbers::pi,
+      s.cycle->weight_estimate_n());
   std::printf("[ info     ] squeeze gain K_f %.3g m/s/N after run_grasp_sim's stiffness cap of 8e-4\n",
               s.options.squeeze.gain_m_s_n);
   EXPECT_EQ(script.cycles, kNominalCycles);
@@ -300,12 +300,13 @@ TEST(ZeroAllocGrasp, SetpointsScenarioThenInjectedFaults) {
   const control::GraspFaults& gf = s.cycle->grasp_faults();
   const double t_slip = static_cast<double>(faults.slip_at) * s.period_s();
   const double t_stale = static_cast<double>(faults.stale_at) * s.period_s();
-  std::printf("[ info     ] faults: slip %s (%s) %.1f ms after the friction drop; ft_stale %s %.1f ms after the "
-              "sensor stopped; contact_lost %s; cycle fault %s\n",
-              gf[GraspFault::kSlip] ? "latched" : "not latched", control::to_string(gf.slip_cause),
-              (gf.t_detected(GraspFault::kSlip) - t_slip) * 1e3, gf[GraspFault::kFtStale] ? "latched" : "not latched",
-              (gf.t_detected(GraspFault::kFtStale) - t_stale) * 1e3, gf[GraspFault::kContactLost] ? "yes" : "no",
-              firmware::to_string(s.cycle->fault()));
+  std::printf(
+      "[ info     ] faults: slip %s (%s) %.1f ms after the friction drop; ft_stale %s %.1f ms after the "
+      "sensor stopped; contact_lost %s; cycle fault %s\n",
+      gf[GraspFault::kSlip] ? "latched" : "not latched", control::to_string(gf.slip_cause),
+      (gf.t_detected(GraspFault::kSlip) - t_slip) * 1e3, gf[GraspFault::kFtStale] ? "latched" : "not latched",
+      (gf.t_detected(GraspFault::kFtStale) - t_stale) * 1e3, gf[GraspFault::kContactLost] ? "yes" : "no",
+      firmware::to_string(s.cycle->fault()));
   EXPECT_EQ(script.cycles, kNominalCycles + kFaultCycles);
   ASSERT_TRUE(gf[GraspFault::kSlip]);
   EXPECT_GE(gf.t_detected(GraspFault::kSlip), t_slip);

@@ -54,8 +54,8 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   cp.period_s = plant.period_s;
   // Lockstep runs faster than the wall clock here: a generous age bound keeps results usable.
   firmware::CycleCore core(model, robot, firmware::CycleOptions{}.stale_cycles_max, nullptr);
-  firmware::LocateCycle cycle(core, layout, firmware::servo_object(model, object, layout),
-                              control::VisualServoParams{}, cp, {K, K}, firmware::LocateGate{}, 2'000'000'000);
+  firmware::LocateCycle cycle(core, layout, firmware::servo_object(model, object, layout), control::VisualServoParams{},
+                              cp, {K, K}, firmware::LocateGate{}, 2'000'000'000);
   ASSERT_TRUE(core.initialize());
   cycle.start();
 
@@ -119,12 +119,13 @@ TEST(ZeroAllocLocate, ServoCycleWithBothCameraPipelinesRunning) {
   EXPECT_TRUE(cycle.filter().valid());
   for (std::size_t a = 0; a < 2; ++a) EXPECT_GT((cycle.kinematics().X_BT[a].p - p0[a]).norm(), 0.05) << a;
   EXPECT_LT(std::max(cycle.terms().pos_err_m[0], cycle.terms().pos_err_m[1]), 0.05);
-  std::printf("[ info     ] 3000 servo cycles with two pipelines: %llu fresh results, %llu plane measurements used, "
-              "tools moved %.0f / %.0f mm, final errors against the estimate %.2f / %.2f mm\n",
-              static_cast<unsigned long long>(cycle.fresh_results() - fresh_before),
-              static_cast<unsigned long long>(cycle.measurements() - before),
-              (cycle.kinematics().X_BT[0].p - p0[0]).norm() * 1e3, (cycle.kinematics().X_BT[1].p - p0[1]).norm() * 1e3,
-              cycle.terms().pos_err_m[0] * 1e3, cycle.terms().pos_err_m[1] * 1e3);
+  std::printf(
+      "[ info     ] 3000 servo cycles with two pipelines: %llu fresh results, %llu plane measurements used, "
+      "tools moved %.0f / %.0f mm, final errors against the estimate %.2f / %.2f mm\n",
+      static_cast<unsigned long long>(cycle.fresh_results() - fresh_before),
+      static_cast<unsigned long long>(cycle.measurements() - before),
+      (cycle.kinematics().X_BT[0].p - p0[0]).norm() * 1e3, (cycle.kinematics().X_BT[1].p - p0[1]).norm() * 1e3,
+      cycle.terms().pos_err_m[0] * 1e3, cycle.terms().pos_err_m[1] * 1e3);
 }
 
 // Nothing in view: after LocateSearch::delay_s the cycle moves the tools through the search
@@ -139,8 +140,8 @@ TEST(ZeroAllocLocate, SearchWhileNoPlaneIsInView) {
   control::TaskControlParams cp;
   cp.period_s = plant.period_s;
   firmware::CycleCore core(model, robot, firmware::CycleOptions{}.stale_cycles_max, nullptr);
-  firmware::LocateCycle cycle(core, layout, firmware::servo_object(model, object, layout),
-                              control::VisualServoParams{}, cp, {K, K});
+  firmware::LocateCycle cycle(core, layout, firmware::servo_object(model, object, layout), control::VisualServoParams{},
+                              cp, {K, K});
   ASSERT_TRUE(core.initialize());
   cycle.start();
   std::array<vision::ResultQueue, 2> empty;

@@ -96,7 +96,8 @@ TEST(ZeroAllocMission, EveryStateAndTransitionWithAllThreadsRunning) {
         for (auto& p : pipelines) {
           while (p->stats().pushed + p->stats().queue_full < published) std::this_thread::yield();
           vision::VisionResult r;
-          while (p->results().try_pop(r)) (void)to_cycle[static_cast<std::size_t>(control::arm_index(r.arm))].try_push(r);
+          while (p->results().try_pop(r))
+            (void)to_cycle[static_cast<std::size_t>(control::arm_index(r.arm))].try_push(r);
         }
       }
       if (op_t0 < 0 && s == MissionState::kReady) op_t0 = t_ns;

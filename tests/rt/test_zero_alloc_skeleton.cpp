@@ -56,8 +56,8 @@ struct LinkRig {
     canonical.body_id = body;
     canonical.t_capture_ns = now - age_ns;
     drivers::SkeletonDatagram d;
-    (void)drivers::canonical_to_skeleton(canonical, s % 2 == 0 ? drivers::SkeletonJointSet::kKinectV2
-                                                               : drivers::SkeletonJointSet::kMediaPipePose, d);
+    (void)drivers::canonical_to_skeleton(
+        canonical, s % 2 == 0 ? drivers::SkeletonJointSet::kKinectV2 : drivers::SkeletonJointSet::kMediaPipePose, d);
     d.send_ns = now;
     std::size_t n = 0;
     if (drivers::encode_skeleton(d, buf, n) != drivers::SkeletonStatus::kOk) return;
@@ -79,10 +79,10 @@ struct LinkRig {
       ++seq;
       send(seq, 20'000'000, 1, false);
       switch (r % 16) {
-        case 3: send(seq + 1, 20'000'000, 1, true); break;       // bad CRC
-        case 7: send(seq + 1, 400'000'000, 1, false); break;     // stale
-        case 11: send(seq - 5, 20'000'000, 1, false); break;     // out of order
-        case 15: send(seq + 1, 20'000'000, 2, false); break;     // another body
+        case 3: send(seq + 1, 20'000'000, 1, true); break;    // bad CRC
+        case 7: send(seq + 1, 400'000'000, 1, false); break;  // stale
+        case 11: send(seq - 5, 20'000'000, 1, false); break;  // out of order
+        case 15: send(seq + 1, 20'000'000, 2, false); break;  // another body
         default: break;
       }
       spin_until_delivered();

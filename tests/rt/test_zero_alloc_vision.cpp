@@ -107,10 +107,12 @@ TEST(ZeroAllocVision, CycleWithTheVisionPipelineRunning) {
   EXPECT_GE(placed, 5U);
   EXPECT_LT(worst_error_m, 0.003);
   EXPECT_GE(pipeline.stats().frames, fresh);
-  std::printf("[ info     ] %llu cycles with vision: %llu fresh results, object placed %llu times, worst "
-              "position error %.2f mm, %llu frames processed\n", static_cast<unsigned long long>(n),
-              static_cast<unsigned long long>(fresh), static_cast<unsigned long long>(placed), worst_error_m * 1e3,
-              static_cast<unsigned long long>(pipeline.stats().frames));
+  std::printf(
+      "[ info     ] %llu cycles with vision: %llu fresh results, object placed %llu times, worst "
+      "position error %.2f mm, %llu frames processed\n",
+      static_cast<unsigned long long>(n), static_cast<unsigned long long>(fresh),
+      static_cast<unsigned long long>(placed), worst_error_m * 1e3,
+      static_cast<unsigned long long>(pipeline.stats().frames));
 }
 
 }  // namespace

@@ -14,9 +14,8 @@ namespace dualarm::firmware {
 using namespace dualarm::sim;
 namespace {
 
-GraspSimSummary run(const std::string& scenario, const std::string& object,
-                    const std::vector<std::string>& faults = {}, const std::string& log = "",
-                    bool compensation = true) {
+GraspSimSummary run(const std::string& scenario, const std::string& object, const std::vector<std::string>& faults = {},
+                    const std::string& log = "", bool compensation = true) {
   const control::DualArmModel model(control::sda10_params());
   GraspSimOptions o;
   o.scenario = scenario;

@@ -51,7 +51,8 @@ TEST_P(LocateEveryObject, AlignsAtRandomReachablePlacements) {
   // Under ASan + UBSan the instrumented renderer makes one locate run take minutes: the sanitizer
   // suite checks memory safety on one object (and the pinned locate hash, determinism.PinnedScenarioHashes); the Release suite runs
   // every object. Keeps the whole CI run well under its 30 minutes.
-  if (GetParam() != "cardboard_box") GTEST_SKIP() << "under the sanitizers only the cardboard box runs (every object runs in Release)";
+  if (GetParam() != "cardboard_box")
+    GTEST_SKIP() << "under the sanitizers only the cardboard box runs (every object runs in Release)";
 #endif
   const control::DualArmModel model(control::sda10_params());
   const int n = placements();
@@ -77,8 +78,10 @@ TEST_P(LocateEveryObject, AlignsAtRandomReachablePlacements) {
     EXPECT_GT(s.vision_rate_hz, 10.0);
     EXPECT_GT(s.measurements, 10U);
   }
-  std::printf("[ info     ] %s: %d of %d aligned, slowest %.2f s, worst final %.2f mm / %.4f rad, %.1f s wall "
-              "per run\n", GetParam().c_str(), aligned, n, worst_t, worst_pos * 1e3, worst_rot, wall / n);
+  std::printf(
+      "[ info     ] %s: %d of %d aligned, slowest %.2f s, worst final %.2f mm / %.4f rad, %.1f s wall "
+      "per run\n",
+      GetParam().c_str(), aligned, n, worst_t, worst_pos * 1e3, worst_rot, wall / n);
 }
 
 INSTANTIATE_TEST_SUITE_P(TableI, LocateEveryObject,
@@ -140,7 +143,8 @@ TEST(Locate, SearchFindsPlanesOutOfViewFromTheObservationPose) {
   o.object = config::built_in_object("cardboard_box");
   o.layout = config::built_in_tag_layout("cardboard_box");
 #if defined(DUALARM_SANITIZE)
-  GTEST_SKIP() << "Release only (CI time): under the sanitizers ZeroAllocLocate.SearchWhileNoPlaneIsInView runs the search";
+  GTEST_SKIP()
+      << "Release only (CI time): under the sanitizers ZeroAllocLocate.SearchWhileNoPlaneIsInView runs the search";
 #endif
   const std::vector<control::Vector3d> places{{0.69, 0.0, 0.97}, {0.57, 0.0, 0.90}};
   for (const control::Vector3d& d : places) {

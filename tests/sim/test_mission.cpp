@@ -71,8 +71,8 @@ TEST_P(MissionEveryObject, TheWholeScenarioCompletes) {
   MissionRun r(GetParam());
   const MissionSummary s = r.go();
   EXPECT_EQ(s.status, "completed") << s.object << ": " << s.final_state << ", " << s.cause;
-  const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift",    "home",     "ready", "teleop",
-                                             "pause",  "teleop",   "home",    "ready",   "release", "released", "exit"};
+  const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift",  "home",    "ready",    "teleop",
+                                             "pause",  "teleop",   "home",    "ready", "release", "released", "exit"};
   EXPECT_EQ(states_visited(s), expected);
   // The gestures of the built-in script: start, resume, exit (kicks); one pause; home and release.
   EXPECT_EQ(s.gestures[static_cast<std::size_t>(control::OperatorEvent::kKick)], 3u);
@@ -222,7 +222,8 @@ TEST(Mission, AnObjectTakenAwayWhileHeldIsAContactLoss) {
   const MissionSummary s = run_with_fault("object-gone", 1.0, MissionState::kTeleop, r);
   expect_break(s, "contact_lost", "hold_position", "safe_hold");
   // Slip's support rule fires in the same cycle (the supervisor ranks contact lost first).
-  const auto lost = std::find_if(s.faults.begin(), s.faults.end(), [](const DetectedFault& f) { return f.code == "contact_lost"; });
+  const auto lost = std::find_if(s.faults.begin(), s.faults.end(),
+                                 [](const DetectedFault& f) { return f.code == "contact_lost"; });
   ASSERT_NE(lost, s.faults.end());
   EXPECT_LE(lost->detected_after_ms, 10.0);
 }
@@ -297,7 +298,8 @@ steps:
   r.o.ground_truth_vision = true;  // about teleoperation
   const MissionSummary s = r.go();
   const std::vector<std::string> visited = states_visited(s);
-  const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift", "home", "ready", "teleop", "pause"};
+  const std::vector<std::string> expected = {"locate", "approach", "squeeze", "lift",
+                                             "home",   "ready",    "teleop",  "pause"};
   EXPECT_EQ(visited, expected);
   EXPECT_EQ(s.final_state, "pause");
   for (const auto& v : visited) EXPECT_NE(v, "release");

@@ -45,9 +45,7 @@ const control::DualArmModel& sda10() {
   return model;
 }
 
-std::string temp_path(const std::string& name) {
-  return ::testing::TempDir() + "dualarm_test_sim_" + name + ".csv";
-}
+std::string temp_path(const std::string& name) { return ::testing::TempDir() + "dualarm_test_sim_" + name + ".csv"; }
 
 SimOptions quiet_options(const control::TaskTarget& target) {
   SimOptions o;
@@ -99,9 +97,7 @@ struct Csv {
     ADD_FAILURE() << "no column " << name;
     return 0;
   }
-  double value(std::size_t row, int col) const {
-    return std::stod(rows[row][static_cast<std::size_t>(col)]);
-  }
+  double value(std::size_t row, int col) const { return std::stod(rows[row][static_cast<std::size_t>(col)]); }
   std::vector<double> series(const std::string& name) const {
     const int c = column(name);
     std::vector<double> v;
@@ -283,8 +279,8 @@ TEST(Sim, OscillationDetectorFlagsAnOverGainedLoop) {
   o.max_duration_s = 15.0;
   const OscillationResult r = run_and_check(o, "oscillation_high_gain");
   std::printf("[oscillation] K = 15: converged %d, reached 5 mm L %d R %d, worst rise L %.2e m R %.2e m\n",
-              r.summary.converged ? 1 : 0, r.arms[0].reached ? 1 : 0, r.arms[1].reached ? 1 : 0,
-              r.arms[0].worst_rise_m, r.arms[1].worst_rise_m);
+              r.summary.converged ? 1 : 0, r.arms[0].reached ? 1 : 0, r.arms[1].reached ? 1 : 0, r.arms[0].worst_rise_m,
+              r.arms[1].worst_rise_m);
   EXPECT_TRUE(r.arms[0].flagged(1e-5) || r.arms[1].flagged(1e-5));
   EXPECT_FALSE(r.summary.converged);
   // Sanity: the nominal gains on the same scenario pass the same detector.
@@ -487,7 +483,7 @@ TEST(Sim, StaleLinkFaultsAfterExactlyStaleCyclesMaxPlusOne) {
       ASSERT_TRUE(cycle_fm.initialize());
       ControlCycle& cycle = cycle_fm.cycle;
       cycle.set_target(default_target(model));  // keep it moving, so the hold after the fault shows
-      const int fresh_cycles = ok_reads - 1;   // initialize() took the first fresh read
+      const int fresh_cycles = ok_reads - 1;    // initialize() took the first fresh read
       for (int k = 1; k <= fresh_cycles; ++k) {
         const CycleResult r = cycle.step(CycleClock{}, false);
         ASSERT_EQ(r.read_status, control::LinkStatus::kOk);

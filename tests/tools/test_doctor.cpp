@@ -86,16 +86,15 @@ class FakeHost {
     write("/sys/class/net/eth1/device/msi_irqs/41", "msix\n");
     write("/sys/class/net/eth1/type", "1\n");
     write("/sys/class/net/can0/type", "280\n");
-    write("/proc/interrupts", "           CPU0       CPU1\n  40:   100   0  PCI-MSIX eth1-TxRx-0\n"
-                              "  41:   100   0  PCI-MSIX eth1-TxRx-1\n  50:   7   0  IO-APIC can0\n");
+    write("/proc/interrupts",
+          "           CPU0       CPU1\n  40:   100   0  PCI-MSIX eth1-TxRx-0\n"
+          "  41:   100   0  PCI-MSIX eth1-TxRx-1\n  50:   7   0  IO-APIC can0\n");
     irq(40, "0", 90, "eth1");
     irq(41, "0", 90, "eth1");
     irq(50, "0", 90, "can0");
     calls.uname_version = [] { return std::string("#1 SMP PREEMPT_RT Debian 6.1.0-rt"); };
     calls.uname_release = [] { return std::string("6.1.0-27-rt-amd64"); };
-    calls.get_rlimit = [this](int resource) {
-      return resource == RLIMIT_RTPRIO ? rtprio : memlock;
-    };
+    calls.get_rlimit = [this](int resource) { return resource == RLIMIT_RTPRIO ? rtprio : memlock; };
     calls.try_sched_fifo = [this](int priority) {
       probed_priority = priority;
       return fifo_error;
@@ -283,7 +282,8 @@ TEST(DoctorPrivileges, LimitSourcesAndTheServiceUnit) {
   h.mlock_error = EPERM;
   h.rtprio = Rlimit{0, 0};
   h.memlock = Rlimit{65536, 65536};
-  h.write("/etc/security/limits.d/99-realtime.conf", "# comment\n@realtime - rtprio 95\n@realtime - memlock unlimited\n");
+  h.write("/etc/security/limits.d/99-realtime.conf",
+          "# comment\n@realtime - rtprio 95\n@realtime - memlock unlimited\n");
   // Nothing makes up for this shell's limits yet: fail.
   EXPECT_EQ(h.check("privileges.rlimit_rtprio").status, CheckStatus::kFail);
   EXPECT_EQ(h.find(h.last.checks, "privileges.rlimit_memlock").status, CheckStatus::kFail);
@@ -495,8 +495,9 @@ TEST(DoctorInterrupts, IrqThreadPriorityRelativeToTheCycle) {
 TEST(DoctorInterrupts, IrqsNamedOnlyInProcInterrupts) {
   FakeHost h;
   h.write("/sys/class/net/eth3/type", "1\n");  // no device/msi_irqs, no device/irq
-  h.write("/proc/interrupts", " 60:  5  0  PCI-MSIX  eth3-TxRx-0\n 61:  5  0  PCI-MSIX  eth30-TxRx-0\n"
-                              " 62:  5  0  PCI-MSIX  eth3\n");
+  h.write("/proc/interrupts",
+          " 60:  5  0  PCI-MSIX  eth3-TxRx-0\n 61:  5  0  PCI-MSIX  eth30-TxRx-0\n"
+          " 62:  5  0  PCI-MSIX  eth3\n");
   h.irq(60, "0", 90, "eth3");
   h.irq(61, "1", 90, "eth30");  // another interface: must not be counted
   h.irq(62, "0", 90, "eth3");
@@ -522,8 +523,9 @@ TEST(DoctorInterrupts, VirtioNicIrqsFromItsPciFunction) {
   h.write("/sys/class/net/eth2/type", "1\n");
   fs::create_directory_symlink(fs::path(h.in.root) / pci.substr(1) / "virtio2",
                                fs::path(h.in.root) / "sys/class/net/eth2/device");
-  h.write("/proc/interrupts", " 37:  0  0  PCI-MSIX-0000:00:03.0   0-edge  virtio2-config\n"
-                              " 38:  0  9  PCI-MSIX-0000:00:03.0   1-edge  virtio2-input.0\n");
+  h.write("/proc/interrupts",
+          " 37:  0  0  PCI-MSIX-0000:00:03.0   0-edge  virtio2-config\n"
+          " 38:  0  9  PCI-MSIX-0000:00:03.0   1-edge  virtio2-input.0\n");
   h.irq(37, "0", 90, "virtio2");
   h.irq(38, "1", 90, "virtio2");
   h.opt.robot_iface = "eth2";
@@ -643,8 +645,9 @@ TEST(DoctorNetwork, OneCanBusPerWristIsCheckedBusByBus) {
   h.write("/sys/class/net/can1/type", "280\n");
   h.ifaces["can1"] = {false, false};
   h.irq(51, "0-1", 50, "can1");
-  h.write("/proc/interrupts", "           CPU0       CPU1\n  40:   100   0  PCI-MSIX eth1-TxRx-0\n"
-                              "  41:   100   0  PCI-MSIX eth1-TxRx-1\n  50:   7   0  IO-APIC can0\n  51:   7   0  IO-APIC can1\n");
+  h.write("/proc/interrupts",
+          "           CPU0       CPU1\n  40:   100   0  PCI-MSIX eth1-TxRx-0\n"
+          "  41:   100   0  PCI-MSIX eth1-TxRx-1\n  50:   7   0  IO-APIC can0\n  51:   7   0  IO-APIC can1\n");
   (void)h.check("can.iface");
   std::map<std::string, std::map<std::string, CheckStatus>> by_device;
   for (const CheckResult& c : h.last.checks) {
@@ -674,7 +677,8 @@ TEST(DoctorNetwork, AnInterfaceTheRunConfigurationDoesNotNameIsSaidAndCounted) {
   const CheckResult nic = h.check("network.robot_iface");
   EXPECT_EQ(nic.status, CheckStatus::kSkip);
   EXPECT_TRUE(nic.requested);
-  EXPECT_NE(nic.found.find("/etc/dualarm/dualarm.yaml names no robot NIC (robot.hsc.interface)"), std::string::npos) << nic.found;
+  EXPECT_NE(nic.found.find("/etc/dualarm/dualarm.yaml names no robot NIC (robot.hsc.interface)"), std::string::npos)
+      << nic.found;
   EXPECT_TRUE(h.find(h.last.checks, "interrupts.robot_nic_affinity").requested);
   // F/T over RDT: there is no CAN bus, and that is not a warning.
   const CheckResult can = h.find(h.last.checks, "can.iface");
@@ -733,13 +737,15 @@ TEST(DoctorJitter, JudgedAgainstTheBudget) {
   EXPECT_EQ(judge_jitter(synthetic_jitter(0, 0, 0, 0), opt).status, CheckStatus::kFail);
   JitterReport refused = synthetic_jitter(0, 0, 0, 0);
   refused.refused = true;
-  refused.realtime.steps.push_back(StepResult{RealtimeStep::kSchedFifo, StepStatus::kFailed, EPERM, "priority 80: Operation not permitted"});
+  refused.realtime.steps.push_back(
+      StepResult{RealtimeStep::kSchedFifo, StepStatus::kFailed, EPERM, "priority 80: Operation not permitted"});
   const CheckResult r = judge_jitter(refused, opt);
   EXPECT_EQ(r.status, CheckStatus::kFail);
   EXPECT_NE(r.found.find("no cycle ran"), std::string::npos) << r.found;
   // Within budget, but a set-up step failed (not enforced): a warning naming the step.
   JitterReport weak = synthetic_jitter(1000, 40'000, 0, 0);
-  weak.realtime.steps.push_back(StepResult{RealtimeStep::kLockMemory, StepStatus::kFailed, ENOMEM, "Cannot allocate memory"});
+  weak.realtime.steps.push_back(
+      StepResult{RealtimeStep::kLockMemory, StepStatus::kFailed, ENOMEM, "Cannot allocate memory"});
   const CheckResult w = judge_jitter(weak, opt);
   EXPECT_EQ(w.status, CheckStatus::kWarn);
   EXPECT_NE(w.found.find("set-up step failed"), std::string::npos) << w.found;
@@ -956,7 +962,8 @@ TEST(JitterLoad, StressNgIsStartedStoppedAndAnEarlyExitIsAnError) {
   EXPECT_NE(load->description().find((sleeper / "stress-ng").string() + " "), std::string::npos) << load->description();
   const auto t0 = std::chrono::steady_clock::now();
   load->stop();
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4)) << "SIGTERM ends it, no 5 s SIGKILL fallback";
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4))
+      << "SIGTERM ends it, no 5 s SIGKILL fallback";
   EXPECT_NE(load->description().find("stopped with SIGTERM"), std::string::npos) << load->description();
 
   const fs::path quitter = fake_stress_ng("exit 3");  // e.g. a bad argument
@@ -1035,7 +1042,8 @@ TEST(SystemdUnit, InstalledWithRestartNoAndTheLimits) {
   const fs::path staged_unit = stage / "opt/dualarm/lib/systemd/system/dualarm.service";
   ASSERT_TRUE(fs::exists(staged_unit));
   EXPECT_NE(read_all(staged_unit).find("\nExecStart=/opt/dualarm/bin/dualarm run --config /etc/dualarm/dualarm.yaml\n"),
-            std::string::npos) << "DESTDIR stages; the unit names the final prefix";
+            std::string::npos)
+      << "DESTDIR stages; the unit names the final prefix";
   fs::remove_all(prefix);
   fs::remove_all(stage);
 }

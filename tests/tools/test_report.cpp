@@ -82,8 +82,8 @@ void write_log(const fs::path& path, std::size_t rows = 600, bool operator_cmd =
 
 bool have_gnuplot() { return !find_gnuplot().empty(); }
 
-#define REQUIRE_GNUPLOT()                                                                       \
-  do {                                                                                          \
+#define REQUIRE_GNUPLOT()                                                                                     \
+  do {                                                                                                        \
     if (!have_gnuplot()) GTEST_SKIP() << "gnuplot not found on PATH: install gnuplot-nox (scripts/setup.sh)"; \
   } while (false)
 
@@ -195,7 +195,9 @@ TEST(Report, FromAShortLogEveryFigureAndReferenceExists) {
   // Every time panel of a figure has the log's one x range (a marker sits at one position).
   const std::string gp = slurp(d / "out" / "arm_errors.gp");
   std::size_t ranges = 0;
-  for (std::size_t at = gp.find("set xrange [0:1.198]"); at != std::string::npos; at = gp.find("set xrange [0:1.198]", at + 1)) ++ranges;
+  for (std::size_t at = gp.find("set xrange [0:1.198]"); at != std::string::npos;
+       at = gp.find("set xrange [0:1.198]", at + 1))
+    ++ranges;
   EXPECT_EQ(ranges, 4U) << gp;  // the four panels
 }
 
@@ -203,7 +205,8 @@ TEST(Report, AFreeMotionRunFromTheSimulatorIsReportedWithoutGraspFigures) {
   REQUIRE_GNUPLOT();
   const fs::path d = fresh_report_dir("cli");
   const std::string dir = (d / "rep").string();
-  std::vector<std::string> args{"dualarm", "sim", "--scenario", "reach", "--duration-s", "0.6", "--quiet", "--report", dir};
+  std::vector<std::string> args{"dualarm", "sim",     "--scenario", "reach", "--duration-s",
+                                "0.6",     "--quiet", "--report",   dir};
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   const int rc = run_cli(static_cast<int>(argv.size()), argv.data());
@@ -466,14 +469,17 @@ TEST(Report, InjectedFaultsFromTheSidecarAreDrawn) {
   EXPECT_NE(r.warnings[0].find("bogus"), std::string::npos);
   for (const char* fig : {"joints", "arm_errors", "squeeze", "object_pose"}) {
     const std::string gp = slurp(d / "out" / (std::string(fig) + ".gp"));
-    EXPECT_NE(gp.find("set arrow 1 from 0.4, graph 0 to 0.4, graph 1 nohead lc rgb \"#7f7f7f\" dt 2"), std::string::npos) << fig;
+    EXPECT_NE(gp.find("set arrow 1 from 0.4, graph 0 to 0.4, graph 1 nohead lc rgb \"#7f7f7f\" dt 2"),
+              std::string::npos)
+        << fig;
     EXPECT_NE(gp.find("\"inj: slip\" at 0.4, graph 0.06 left"), std::string::npos) << fig;
     EXPECT_NE(gp.find("\"inj: ft-stale\" at 1.15, graph 0.06 right"), std::string::npos) << fig;  // 96 % of the range
   }
   // Not on the histograms (no time axis).
   const std::string timing = slurp(d / "out" / "timing.gp");
   std::size_t in_timing = 0;
-  for (std::size_t at = timing.find("inj: slip"); at != std::string::npos; at = timing.find("inj: slip", at + 1)) ++in_timing;
+  for (std::size_t at = timing.find("inj: slip"); at != std::string::npos; at = timing.find("inj: slip", at + 1))
+    ++in_timing;
   EXPECT_EQ(in_timing, 1U);  // the missed-deadline panel only
   EXPECT_NE(slurp(d / "out" / "index.html").find("inj: KIND"), std::string::npos);
 }

@@ -15,12 +15,11 @@ namespace dualarm::vision {
 namespace {
 
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("dualarm_vision_" + std::to_string(::getpid()) + "_" + name)).string();
+  return (std::filesystem::temp_directory_path() / ("dualarm_vision_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
-void write(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
 TEST(CalibrationFiles, OpenCvFileStorageRoundTrip) {
   control::CameraIntrinsics K;
@@ -77,16 +76,18 @@ projection_matrix:
   EXPECT_DOUBLE_EQ(K.cy_px, 241.9);
   EXPECT_DOUBLE_EQ(K.distortion[3], 0.002);
   // A broken one: a 2x3 camera matrix.
-  write(path, "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 2, cols: 3, data: [1, 0, 0, 0, 1, 0]}\n"
-              "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n");
+  write(path,
+        "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 2, cols: 3, data: [1, 0, 0, 0, 1, 0]}\n"
+        "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n");
   try {
     (void)load_calibration_file(path);
     ADD_FAILURE() << "accepted a 2x3 camera matrix";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("camera_matrix"), std::string::npos) << e.what();
   }
-  write(path, "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [-5, 0, 1, 0, 5, 1, 0, 0, 1]}\n"
-              "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n");
+  write(path,
+        "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [-5, 0, 1, 0, 5, 1, 0, 0, 1]}\n"
+        "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n");
   EXPECT_THROW((void)load_calibration_file(path), std::runtime_error);
   std::remove(path.c_str());
   EXPECT_THROW((void)load_calibration_file("/nonexistent/cal.yaml"), std::runtime_error);

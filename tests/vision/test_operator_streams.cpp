@@ -24,7 +24,8 @@ struct Outcome {
 
 // Streams a script through the pipeline's processing in lockstep (2 ms steps, ticks between frames).
 Outcome stream(const std::string& file, double extra_s = 1.0) {
-  hostsim::SimulatedOperator op(hostsim::load_operator_script(std::string(DUALARM_SOURCE_DIR) + "/config/operators/" + file));
+  hostsim::SimulatedOperator op(
+      hostsim::load_operator_script(std::string(DUALARM_SOURCE_DIR) + "/config/operators/" + file));
   OperatorPipeline pipe;
   Outcome out;
   control::SkeletonFrame f;

@@ -101,9 +101,10 @@ RealImageStats match_real_images(const DetectorParams& params) {
       if (min_angle_deg >= 30.0) s.worst_non_grazing_px = std::max(s.worst_non_grazing_px, best);
     }
   }
-  std::printf("  found %d of %d expected tags; %d of %d corners within 0.5 px; worst tag %.3f px, worst with "
-              "angles >= 30 deg %.3f px\n", s.num_found, s.num_expected, s.num_corners_within_half_px, s.num_corners,
-              s.worst_px, s.worst_non_grazing_px);
+  std::printf(
+      "  found %d of %d expected tags; %d of %d corners within 0.5 px; worst tag %.3f px, worst with "
+      "angles >= 30 deg %.3f px\n",
+      s.num_found, s.num_expected, s.num_corners_within_half_px, s.num_corners, s.worst_px, s.worst_non_grazing_px);
   return s;
 }
 

@@ -93,8 +93,8 @@ TEST(Synthetic, DetectedCornersMatchTheTruthSubPixel) {
   Rig rig;
   for (double tilt_deg : {0.0, 30.0, 50.0}) {
     for (float decimate : {1.0F, 2.0F}) {
-      const Transform X_CO =
-          rig.show_left_plane(test::view_of_plane(0.4, tilt_deg * kDeg, 0.7, 0.01, -0.02, 17.0 * kDeg));
+      const Transform X_CO = rig.show_left_plane(
+          test::view_of_plane(0.4, tilt_deg * kDeg, 0.7, 0.01, -0.02, 17.0 * kDeg));
       const CornerStats s = corner_stats(rig.camera->truth(X_CO), detect(rig.frame, decimate));
       EXPECT_EQ(s.tags_in_image, 5) << "tilt " << tilt_deg;  // the left plane's; the right faces away
       EXPECT_EQ(s.tags_matched, 5) << "tilt " << tilt_deg << " decimate " << decimate;
@@ -204,8 +204,8 @@ TEST(Synthetic, VoteNeverFlipsWhereSingleTagsDo) {
     if (normal_angle_rad(est.X_CP.R, X_CP_true.R) > 5.0 * kDeg) ++plane_flips;
     for (std::size_t k = 0; k < est.num_tags; ++k) {
       const auto& v = est.tags[k];
-      const Transform X_CP_single =
-          v.pose.X_CG[0] * rig.layout.planes[0].tag(static_cast<std::size_t>(v.layout_index)).X_PG().inverse();
+      const Transform X_CP_single = v.pose.X_CG[0] *
+                                    rig.layout.planes[0].tag(static_cast<std::size_t>(v.layout_index)).X_PG().inverse();
       ++single_tag_solutions;
       if (normal_angle_rad(X_CP_single.R, X_CP_true.R) > 5.0 * kDeg) ++single_tag_flips;
     }
@@ -294,8 +294,8 @@ TEST(Synthetic, WholePixelShortcutGivesTheSameFrames) {
     bool distorted, yawed;
     double d_min_m, d_max_m;
   };
-  for (const Case& c : {Case{2, false, false, 0.25, 0.9}, Case{3, true, false, 0.2, 0.7}, Case{4, false, true, 0.3, 0.8},
-                        Case{2, true, true, 0.12, 0.35}}) {
+  for (const Case& c : {Case{2, false, false, 0.25, 0.9}, Case{3, true, false, 0.2, 0.7},
+                        Case{4, false, true, 0.3, 0.8}, Case{2, true, true, 0.12, 0.35}}) {
     hostsim::CameraEffects e;
     e.supersample = c.supersample;
     control::CameraIntrinsics K = control::default_wrist_camera();
@@ -319,8 +319,9 @@ TEST(Synthetic, WholePixelShortcutGivesTheSameFrames) {
     std::uniform_real_distribution<double> uni(0.0, 1.0);
     for (std::uint32_t i = 1; i <= 6; ++i) {
       const double d = c.d_min_m + (c.d_max_m - c.d_min_m) * uni(rng);
-      const Transform X_CP = test::view_of_plane(d, 60 * kDeg * uni(rng), 2 * M_PI * uni(rng), 0.2 * d * (uni(rng) - 0.5),
-                                                 0.2 * d * (uni(rng) - 0.5), 2 * M_PI * uni(rng));
+      const Transform X_CP = test::view_of_plane(d, 60 * kDeg * uni(rng), 2 * M_PI * uni(rng),
+                                                 0.2 * d * (uni(rng) - 0.5), 0.2 * d * (uni(rng) - 0.5),
+                                                 2 * M_PI * uni(rng));
       const Transform X_CO = X_CP * layout.planes[0].X_OP.inverse();
       ASSERT_TRUE(fast.render(X_CO, i, a));
       ASSERT_TRUE(every_sample.render(X_CO, i, b));

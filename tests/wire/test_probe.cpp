@@ -129,12 +129,14 @@ TEST(ProbeCommand, RobotProbeJsonAgainstASimulatedBridge) {
   hostsim::PeriodicThread rt([&](std::uint64_t) { bridge.tick(); }, 0.002);
   rt.start();
   std::string out;
-  const int rc = cli({"probe", "robot", "--hsc", drivers::to_string(bridge.endpoint()), "--duration-s", "0.2", "--json"}, &out);
-  rt.stop();  // the bridge belongs to its thread while it runs
+  const int rc = cli(
+      {"probe", "robot", "--hsc", drivers::to_string(bridge.endpoint()), "--duration-s", "0.2", "--json"}, &out);
+  rt.stop();                     // the bridge belongs to its thread while it runs
   bridge.set_alarm(4321, true);  // an e-stop is reported as a failure
   rt.start();
   std::string out2;
-  const int rc2 = cli({"probe", "robot", "--hsc", drivers::to_string(bridge.endpoint()), "--duration-s", "0.2", "--json"}, &out2);
+  const int rc2 = cli(
+      {"probe", "robot", "--hsc", drivers::to_string(bridge.endpoint()), "--duration-s", "0.2", "--json"}, &out2);
   rt.stop();
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("\"status\": \"ok\""), std::string::npos) << out;

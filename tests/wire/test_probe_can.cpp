@@ -22,8 +22,7 @@ using control::Vector6d;
 
 // The node on its own thread; joined on destruction.
 struct NodeThread {
-  NodeThread(drivers::CanBus& bus, const hostsim::AtiCanServerParams& params, const Vector6d& w,
-             bool silent = false)
+  NodeThread(drivers::CanBus& bus, const hostsim::AtiCanServerParams& params, const Vector6d& w, bool silent = false)
       : server(bus, params), wrench(w) {
     server.faults().silent = silent;
     thread = std::thread([this, &bus] {

@@ -64,8 +64,11 @@ std::string write_config(const Endpoints& e, const std::string& name = "dualarm.
   write(dir + "/left.yaml", kCalibration);
   write(dir + "/right.yaml", kCalibration);
   std::string y;
-  y.append("robot:\n  model: builtin\n  hsc:\n    loss_cycles: 100\n    address: ").append(e.hsc).append("\n    link_timeout_ms: ")
-      .append(std::to_string(e.link_timeout_ms)).append("\n");
+  y.append("robot:\n  model: builtin\n  hsc:\n    loss_cycles: 100\n    address: ")
+      .append(e.hsc)
+      .append("\n    link_timeout_ms: ")
+      .append(std::to_string(e.link_timeout_ms))
+      .append("\n");
   y.append("ft:\n  transport: rdt\n  timeout_ms: ").append(std::to_string(e.ft_timeout_ms)).append("\n");
   y.append("  left: {address: ").append(e.ft_left).append("}\n  right: {address: ").append(e.ft_right).append("}\n");
   y.append("cameras:\n  left: {device: ").append(e.camera_left).append(", calibration: left.yaml}\n");
@@ -150,7 +153,8 @@ ft: {left: {address: 10.0.0.3}, right: {address: "10.0.0.4:49153"}}
 cameras: {left: {device: /dev/video0, calibration: l.yaml}, right: {device: /dev/video1, calibration: r.yaml}}
 skeleton: {source: 10.0.0.9}
 object: {name: cooler}
-)", "x.yaml");
+)",
+                                       "x.yaml");
   EXPECT_EQ(c.ft.transport, "rdt");
   EXPECT_EQ(c.realtime.priority, 80);
   EXPECT_TRUE(c.realtime.enforce);
@@ -175,18 +179,24 @@ object: {name: cooler}
     std::string from, to, expected;
   };
   const std::vector<Case> cases = {
-      {"right: {address: 10.0.0.4}", "right: {address: \"10.0.0.4:port\"}", "dualarm.yaml: ft.right.address: '10.0.0.4:port' is not a host:port"},
-      {"address: \"127.0.0.1:1\"", "address: 127.0.0.1", "dualarm.yaml: robot.hsc.address: '127.0.0.1' is not a host:port"},
+      {"right: {address: 10.0.0.4}", "right: {address: \"10.0.0.4:port\"}",
+       "dualarm.yaml: ft.right.address: '10.0.0.4:port' is not a host:port"},
+      {"address: \"127.0.0.1:1\"", "address: 127.0.0.1",
+       "dualarm.yaml: robot.hsc.address: '127.0.0.1' is not a host:port"},
       {"{name: cooler}", "{name: cooler, colour: red}", "dualarm.yaml: object.colour: unknown key"},
       {"{device: /dev/video0, calibration: l.yaml}", "{device: /dev/video0, calibration: l.yaml, fps: fast}",
        "dualarm.yaml: cameras.left.fps: 'fast' is not a finite number"},
-      {"{device: /dev/video1, calibration: r.yaml}", "{device: /dev/video1}", "dualarm.yaml: cameras.right.calibration: required"},
+      {"{device: /dev/video1, calibration: r.yaml}", "{device: /dev/video1}",
+       "dualarm.yaml: cameras.right.calibration: required"},
       {"{source: 10.0.0.9}", "{source: 10.0.0.9, port: 70000}", "dualarm.yaml: skeleton.port: 70000 out of range"},
       {"ft: {", "ft: {transport: usb, ", "dualarm.yaml: ft.transport: 'usb': rdt or can"},
       {"{address: 10.0.0.3}", "{adress: 10.0.0.3}", "dualarm.yaml: ft.left.adress: unknown key"},
-      {"{address: 10.0.0.3}", "{address: 10.0.0.3, tool_mass_kg: -0.1}", "dualarm.yaml: ft.left.tool_mass_kg: out of range [0, 10] kg"},
-      {"{address: 10.0.0.4}", "{address: 10.0.0.4, mount_z_m: 0.5}", "dualarm.yaml: ft.right.mount_z_m: out of range [0, 0.3] m"},
-      {"{address: 10.0.0.4}", "{address: 10.0.0.4, tool_com_m: [0, 0]}", "dualarm.yaml: ft.right.tool_com_m: expected three numbers"},
+      {"{address: 10.0.0.3}", "{address: 10.0.0.3, tool_mass_kg: -0.1}",
+       "dualarm.yaml: ft.left.tool_mass_kg: out of range [0, 10] kg"},
+      {"{address: 10.0.0.4}", "{address: 10.0.0.4, mount_z_m: 0.5}",
+       "dualarm.yaml: ft.right.mount_z_m: out of range [0, 0.3] m"},
+      {"{address: 10.0.0.4}", "{address: 10.0.0.4, tool_com_m: [0, 0]}",
+       "dualarm.yaml: ft.right.tool_com_m: expected three numbers"},
       {"{address: 10.0.0.4}", "{address: 10.0.0.4, mount_yaw_deg: .nan}", "dualarm.yaml: ft.right.mount_yaw_deg:"},
       {"{name: cooler}", "{name: cooler, file: c.yaml}", "dualarm.yaml: object: give exactly one of"},
       {"{name: cooler}", "{file: c.yaml}", "dualarm.yaml: object.tags: required with object.file"},
@@ -206,7 +216,8 @@ object: {name: cooler}
       {"realtime: {enforce: maybe}\n", "dualarm.yaml: realtime.enforce: 'maybe' is not true or false"},
       {"realtime: {cpu: two}\n", "dualarm.yaml: realtime.cpu: 'two' is not an integer"},
       {"realtime: {wake_budget_p99_us: 0}\n", "dualarm.yaml: realtime.wake_budget_p99_us: must be > 0"},
-      {"realtime: {wake_budget_max_us: 2500}\n", "dualarm.yaml: realtime.wake_budget_max_us: must be below the 2000 us cycle period"},
+      {"realtime: {wake_budget_max_us: 2500}\n",
+       "dualarm.yaml: realtime.wake_budget_max_us: must be below the 2000 us cycle period"},
       {"realtime: {wake_budget_p99_us: 200, wake_budget_max_us: 150}\n",
        "dualarm.yaml: realtime.wake_budget_max_us: below realtime.wake_budget_p99_us"},
       {"teleop: {R_BK: [[1, 0, 0], [0, 1, 0], [0, 0, 2]]}\n", "dualarm.yaml: teleop.R_BK: not a rotation"},
@@ -222,12 +233,14 @@ object: {name: cooler}
   // A missing section, and a file that is not there.
   std::string no_cameras = base;
   no_cameras.erase(no_cameras.find("cameras:"), no_cameras.find("skeleton:") - no_cameras.find("cameras:"));
-  EXPECT_NE(load_error(no_cameras).find("dualarm.yaml: cameras: required section"), std::string::npos) << load_error(no_cameras);
+  EXPECT_NE(load_error(no_cameras).find("dualarm.yaml: cameras: required section"), std::string::npos)
+      << load_error(no_cameras);
   try {
     (void)load_run_config("/nonexistent/dualarm.yaml");
     ADD_FAILURE() << "loaded a file that does not exist";
   } catch (const config::ConfigLoadError& err) {
-    EXPECT_NE(std::string(err.what()).find("/nonexistent/dualarm.yaml: cannot be read"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("/nonexistent/dualarm.yaml: cannot be read"), std::string::npos)
+        << err.what();
   }
 }
 
@@ -292,8 +305,9 @@ struct Cell {
                               c.session.loss_cycles = 100;
                               return c;
                             }()};
-  std::array<std::unique_ptr<hostsim::RdtServer>, 2> ft{std::make_unique<hostsim::RdtServer>(hostsim::RdtServerConfig{}),
-                                                        std::make_unique<hostsim::RdtServer>(hostsim::RdtServerConfig{})};
+  std::array<std::unique_ptr<hostsim::RdtServer>, 2> ft{
+      std::make_unique<hostsim::RdtServer>(hostsim::RdtServerConfig{}),
+      std::make_unique<hostsim::RdtServer>(hostsim::RdtServerConfig{})};
   std::atomic<bool> ft_running[2] = {true, true};
   control::FtMeasurement truth{};
   hostsim::PeriodicThread robot_thread{[this](std::uint64_t) { bridge.tick(); }, 0.002};
@@ -347,8 +361,8 @@ TEST(RunCheck, EverythingAnsweringPassesWithoutMotion) {
   EXPECT_EQ(r.exit_code, kRunExitOk) << run_report_json(r);
   EXPECT_TRUE(r.refused.empty()) << r.refused;
   EXPECT_FALSE(r.cycled);
-  for (const char* name : {"config", "robot model", "object", "ft.left (RDT", "ft.right (RDT", "cameras.left", "cameras.right",
-                           "skeleton", "robot (HSC", "real-time"}) {
+  for (const char* name : {"config", "robot model", "object", "ft.left (RDT", "ft.right (RDT", "cameras.left",
+                           "cameras.right", "skeleton", "robot (HSC", "real-time"}) {
     std::string detail;
     const std::string status = step_status(r, name, &detail);
     EXPECT_TRUE(status == "ok" || status == "warning") << name << ": '" << status << "' " << detail;
@@ -509,7 +523,8 @@ realtime: {priority: 71, cpu: 0, wake_budget_p99_us: 60, wake_budget_max_us: 300
   EXPECT_NE(out.find("\"budget_p99_us\": 60"), std::string::npos) << out;
   EXPECT_NE(out.find("\"budget_max_us\": 300"), std::string::npos) << out;
   // The command line wins.
-  (void)run_command({"doctor", "--config", path, "--priority", "60", "--budget-max-us", "400", "--jitter-s", "0", "--json"}, &out);
+  (void)run_command(
+      {"doctor", "--config", path, "--priority", "60", "--budget-max-us", "400", "--jitter-s", "0", "--json"}, &out);
   EXPECT_NE(out.find("\"priority\": 60"), std::string::npos) << out;
   EXPECT_NE(out.find("\"budget_max_us\": 400"), std::string::npos) << out;
   EXPECT_NE(out.find("\"budget_p99_us\": 60"), std::string::npos) << out;

@@ -191,7 +191,7 @@ TEST_P(WireHscFault, IsDetectedAndHandled) {
                   c.by_code[static_cast<std::size_t>(drivers::HscStatus::kBadLength)],
               20u);
   } else if (name == "delay") {
-    EXPECT_GT(ok, 250);  // everything arrives, 15 ticks late
+    EXPECT_GT(ok, 250);                                   // everything arrives, 15 ticks late
     EXPECT_GT(r.link.round_trip().last_us, 14 * 1000.0);  // 15 ticks of >= 1 ms each in this loop
   } else if (name == "spoof") {
     EXPECT_GE(c.foreign, 290u);
@@ -202,7 +202,8 @@ TEST_P(WireHscFault, IsDetectedAndHandled) {
   }
 }
 
-hostsim::WireFaultConfig fault(double loss, double dup, double reorder, double corrupt, int delay, bool spoof, bool stop) {
+hostsim::WireFaultConfig fault(double loss, double dup, double reorder, double corrupt, int delay, bool spoof,
+                               bool stop) {
   hostsim::WireFaultConfig f;
   f.loss = loss;
   f.duplicate = dup;

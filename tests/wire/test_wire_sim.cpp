@@ -101,12 +101,12 @@ TEST(WireSim, CorruptDuplicatedReorderedAndSpoofedDatagramsAreDroppedAndTheGrasp
   EXPECT_EQ(s.status, "ok") << (s.faults.empty() ? s.cycle_fault : s.faults.front().code);
   const WireSummary& w = s.wire_summary;
   EXPECT_GT(w.pipe_hsc.corrupted, 50u);
-  EXPECT_GT(w.link.malformed, 50u);       // caught by the CRC and header checks
+  EXPECT_GT(w.link.malformed, 50u);  // caught by the CRC and header checks
   EXPECT_GT(w.link.duplicates, 50u);
-  EXPECT_GT(w.link.old, 100u);            // reordered: late ones dropped
-  EXPECT_GT(w.link.foreign, 1000u);       // spoofed: wrong source port
+  EXPECT_GT(w.link.old, 100u);       // reordered: late ones dropped
+  EXPECT_GT(w.link.foreign, 1000u);  // spoofed: wrong source port
   for (std::size_t a = 0; a < 2; ++a) {
-    EXPECT_GT(w.ft[a].malformed, 50u);    // truncated records
+    EXPECT_GT(w.ft[a].malformed, 50u);  // truncated records
     EXPECT_GT(w.ft[a].out_of_order, 100u);
     EXPECT_GT(w.ft[a].foreign, 1000u);
   }

@@ -10,9 +10,10 @@
 namespace dualarm::tools {
 
 int run_cli(int argc, char** argv) {
-  CLI::App app{"dualarm: a hard-real-time controller for human-directed dual-arm manipulation "
-               "(Motoman SDA10 and other dual-arm robots)",
-               "dualarm"};
+  CLI::App app{
+      "dualarm: a hard-real-time controller for human-directed dual-arm manipulation "
+      "(Motoman SDA10 and other dual-arm robots)",
+      "dualarm"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "dualarm 0.1.0");
   CommandContext ctx;

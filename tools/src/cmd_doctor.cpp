@@ -98,7 +98,8 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
   args->priority = cmd->add_option("--priority", args->options.priority, "The cycle's SCHED_FIFO priority [1, 99]")
                        ->capture_default_str();
   args->cpu = cmd->add_option("--cpu", args->options.cpu, "The cycle CPU (default: not given, a warning)");
-  args->robot_iface = cmd->add_option("--robot-iface", args->options.robot_iface, "The network interface that faces the robot");
+  args->robot_iface = cmd->add_option("--robot-iface", args->options.robot_iface,
+                                      "The network interface that faces the robot");
   args->can_iface = cmd->add_option("--can-iface", args->options.can_ifaces,
                                     "The wrists' CAN interface (ATI NETCANOEM); give it twice for one bus per wrist")
                         ->allow_extra_args(false);
@@ -107,10 +108,11 @@ void add_doctor_command(CLI::App& app, CommandContext& ctx) {
       ->capture_default_str();
   cmd->add_option("--period-us", args->options.period_us, "Period of the jitter run [us]")->capture_default_str();
   args->budget_p99 = cmd->add_option("--budget-p99-us", args->options.budget_p99_us,
-                  "Wake-latency p99 budget [us]: over it, or any missed deadline, fails")
-      ->capture_default_str();
-  args->budget_max = cmd->add_option("--budget-max-us", args->options.budget_max_us, "Wake-latency max budget [us]: over it warns")
-      ->capture_default_str();
+                                     "Wake-latency p99 budget [us]: over it, or any missed deadline, fails")
+                         ->capture_default_str();
+  args->budget_max = cmd->add_option("--budget-max-us", args->options.budget_max_us,
+                                     "Wake-latency max budget [us]: over it warns")
+                         ->capture_default_str();
   cmd->callback([args, &ctx] { ctx.exit_code = run(*args); });
 }
 

@@ -210,8 +210,7 @@ void add_jitter_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--priority", args->priority,
                   "SCHED_FIFO priority [1, 99] for the loop thread (default: keep SCHED_OTHER)");
   cmd->add_option("--cpu", args->cpu, "Pin the loop thread to this CPU (default: no pinning)");
-  cmd->add_option("--payload", args->payload,
-                  "Work per cycle: 'cycle' = the simulated control cycle, 'idle' = nothing")
+  cmd->add_option("--payload", args->payload, "Work per cycle: 'cycle' = the simulated control cycle, 'idle' = nothing")
       ->capture_default_str();
   cmd->add_flag("--enforce", args->enforce,
                 "Refuse to run (exit 3) if any real-time set-up step fails; default: warn and continue");

@@ -58,8 +58,8 @@ int run_kinematics(const KinematicsArgs& args) {
     const auto& p = j[control::arm_name(arm)]["position"];
     const auto& qq = j[control::arm_name(arm)]["quaternion"];
     std::printf("%-5s position [m] % .6f % .6f % .6f   quaternion (w,x,y,z) % .6f % .6f % .6f % .6f\n",
-                control::arm_name(arm), p[0].get<double>(), p[1].get<double>(), p[2].get<double>(),
-                qq[0].get<double>(), qq[1].get<double>(), qq[2].get<double>(), qq[3].get<double>());
+                control::arm_name(arm), p[0].get<double>(), p[1].get<double>(), p[2].get<double>(), qq[0].get<double>(),
+                qq[1].get<double>(), qq[2].get<double>(), qq[3].get<double>());
   }
   std::printf("jacobian (rows omega_L, v_L, omega_R, v_R; v at the %s point):\n", flange ? "flange" : "tool");
   for (int r = 0; r < control::kTaskDim; ++r) {
@@ -75,7 +75,8 @@ void add_kinematics_command(CLI::App& app, CommandContext& ctx) {
   auto args = std::make_shared<KinematicsArgs>();
   CLI::App* cmd = app.add_subcommand(
       "kinematics", "Forward kinematics of both tools and the 12x15 Jacobian (eq. 1) at a configuration");
-  cmd->add_option("--q", args->q, "15 joint angles [rad], comma-separated: torso, left S L E U R B T, right S L E U R B T")
+  cmd->add_option("--q", args->q,
+                  "15 joint angles [rad], comma-separated: torso, left S L E U R B T, right S L E U R B T")
       ->required();
   cmd->add_option("--robot", args->robot, "robot model YAML file (default: the built-in Motoman SDA10)");
   cmd->add_option("--tool", args->tool, "'pad' for the contact pads (default), 'none' for the flanges")

@@ -155,21 +155,33 @@ void fig8(Paper& p) {
   const std::array<double, 3> zf{0.10, 0.15, 0.20};
   std::vector<std::vector<double>> cols;
   Figure f = figure("fig8_zeta_f", "Fig. 8: squeeze error after a 35 -> 20 N set-point step, for three zeta_f", 1, 1);
-  f.subtitle = "1-D plant of eq. 8: M 2 kg, k 15000 N/m, c 50 N s/m\neq. 7 schedule, eta_1 - eta_d 10 N, dead zone 0.3 N";
-  Panel pan{"1-D squeeze loop, 120 ms dead time, 50 ms lag, K_f = 4e-4 m/s/N, k = 15000 N/m", "time [s]",
-            "squeeze error e_L [N]", {}, false, {"set xrange [0:6]"}, {}};
+  f.subtitle =
+      "1-D plant of eq. 8: M 2 kg, k 15000 N/m, c 50 N s/m\neq. 7 schedule, eta_1 - eta_d 10 N, dead zone 0.3 N";
+  Panel pan{"1-D squeeze loop, 120 ms dead time, 50 ms lag, K_f = 4e-4 m/s/N, k = 15000 N/m",
+            "time [s]",
+            "squeeze error e_L [N]",
+            {},
+            false,
+            {"set xrange [0:6]"},
+            {}};
   nlohmann::json j = nlohmann::json::array();
   for (std::size_t i = 0; i < zf.size(); ++i) {
     const Fig8Run r = fig8_run(zf[i]);
     if (cols.empty()) cols.push_back(r.t);
     cols.push_back(r.e);
-    pan.series.push_back({"fig8_zeta_f.dat", 1, static_cast<int>(i) + 2, fmt("zeta_f = %.2f", zf[i]), style(static_cast<int>(i) + 1)});
-    p.rows.push_back({"Fig. 8", fmt("zeta_f = %.2f: undershoot / |e(1 s)| / last |e| > 1 N", zf[i]),
-                      fmt("%.2f N", r.undershoot_n) + " / " + fmt("%.2f N", r.error_at_1s_n) + " / " + fmt("%.2f s", r.settle_s),
-                      i == 1 ? "0.15 chosen: large zeta_f more oscillatory, small zeta_f larger steady-state error (Sec. V.B); no numbers"
-                             : "trend only (Sec. V.B, Fig. 8); no numbers"});
-    j.push_back({{"zeta_f", zf[i]}, {"undershoot_n", r.undershoot_n}, {"error_at_1s_n", r.error_at_1s_n},
-                 {"last_error_above_1n_s", r.settle_s}, {"sign_changes", r.sign_changes}});
+    pan.series.push_back(
+        {"fig8_zeta_f.dat", 1, static_cast<int>(i) + 2, fmt("zeta_f = %.2f", zf[i]), style(static_cast<int>(i) + 1)});
+    p.rows.push_back(
+        {"Fig. 8", fmt("zeta_f = %.2f: undershoot / |e(1 s)| / last |e| > 1 N", zf[i]),
+         fmt("%.2f N", r.undershoot_n) + " / " + fmt("%.2f N", r.error_at_1s_n) + " / " + fmt("%.2f s", r.settle_s),
+         i == 1 ? "0.15 chosen: large zeta_f more oscillatory, small zeta_f larger steady-state error (Sec. V.B); no "
+                  "numbers"
+                : "trend only (Sec. V.B, Fig. 8); no numbers"});
+    j.push_back({{"zeta_f", zf[i]},
+                 {"undershoot_n", r.undershoot_n},
+                 {"error_at_1s_n", r.error_at_1s_n},
+                 {"last_error_above_1n_s", r.settle_s},
+                 {"sign_changes", r.sign_changes}});
   }
   write_data_file(p.dir, "fig8_zeta_f.dat", "t_s e_L_n(zeta_f=0.10) e_L_n(0.15) e_L_n(0.20)", cols);
   f.panels.push_back(pan);
@@ -180,8 +192,9 @@ void fig8(Paper& p) {
 
 // ------------------------------------------------------------------ Figs. 17, 18 (visual servoing)
 
-void locate_figure(Paper& p, const std::string& id, const std::string& object, const std::optional<control::Transform>& X_BO,
-                   const std::string& what, const std::string& paper_says) {
+void locate_figure(Paper& p, const std::string& id, const std::string& object,
+                   const std::optional<control::Transform>& X_BO, const std::string& what,
+                   const std::string& paper_says) {
   LocateSimOptions o;
   o.object = config::built_in_object(object);
   o.layout = config::built_in_tag_layout(object);
@@ -201,11 +214,13 @@ void locate_figure(Paper& p, const std::string& id, const std::string& object, c
   }
   const std::string name = id + "_" + object;
   write_data_file(p.dir, name + ".dat",
-                  "t_s left_e_p_xyz_mm left_e_R_xyz_rad right_e_p_xyz_mm right_e_R_xyz_rad (against the true object's pre-grasp poses)",
+                  "t_s left_e_p_xyz_mm left_e_R_xyz_rad right_e_p_xyz_mm right_e_R_xyz_rad (against the true object's "
+                  "pre-grasp poses)",
                   cols);
-  Figure f = figure(name, id == "fig17" ? "Fig. 17: visual servoing, " + what : "Fig. 18: visual servoing, " + what, 2, 2);
-  f.subtitle = "object " + object + " | scenario locate | lockstep | seed 1\nstand-off " + fmt("%g m", o.servo.standoff_m) +
-               ", joint speed limit 20 deg/s, camera 29.4 Hz with 60 ms latency";
+  Figure f = figure(name, id == "fig17" ? "Fig. 17: visual servoing, " + what : "Fig. 18: visual servoing, " + what, 2,
+                    2);
+  f.subtitle = "object " + object + " | scenario locate | lockstep | seed 1\nstand-off " +
+               fmt("%g m", o.servo.standoff_m) + ", joint speed limit 20 deg/s, camera 29.4 Hz with 60 ms latency";
   for (int a = 0; a < 2; ++a) {
     const std::string arm = a == 0 ? "left" : "right";
     Panel pos{arm + " tool position error", "time [s]", "error [mm]", {}, false, {}, {}};
@@ -213,7 +228,8 @@ void locate_figure(Paper& p, const std::string& id, const std::string& object, c
     const std::array<const char*, 3> ax{"x", "y", "z"};
     for (int k = 0; k < 3; ++k) {
       pos.series.push_back({name + ".dat", 1, 2 + a * 6 + k, ax[static_cast<std::size_t>(k)], style(k + 1)});
-      rot.series.push_back({name + ".dat", 1, 5 + a * 6 + k, std::string("theta_").append(ax[static_cast<std::size_t>(k)]), style(k + 1)});
+      rot.series.push_back({name + ".dat", 1, 5 + a * 6 + k,
+                            std::string("theta_").append(ax[static_cast<std::size_t>(k)]), style(k + 1)});
     }
     f.panels.push_back(pos);
     f.panels.push_back(rot);
@@ -221,15 +237,20 @@ void locate_figure(Paper& p, const std::string& id, const std::string& object, c
   render_figure(p.dir, f);
   const std::string fig = id == "fig17" ? "Fig. 17" : "Fig. 18";
   p.rows.push_back({fig, object + ": time to align (2 mm, 0.02 rad, both tools)",
-                    s.aligned_after_s >= 0.0 ? fmt("%.2f s", s.aligned_after_s) : "not aligned (" + s.status + ")", "not reported"});
+                    s.aligned_after_s >= 0.0 ? fmt("%.2f s", s.aligned_after_s) : "not aligned (" + s.status + ")",
+                    "not reported"});
   p.rows.push_back({fig, object + ": final error left / right",
                     fmt("%.2f mm", s.arms[0].pos_err_m * 1e3) + ", " + fmt("%.4f rad", s.arms[0].rot_err_rad) + " / " +
                         fmt("%.2f mm", s.arms[1].pos_err_m * 1e3) + ", " + fmt("%.4f rad", s.arms[1].rot_err_rad),
                     paper_says});
   p.figures.push_back({id, f.name, f.title, ""});
-  p.json[id] = {{"object", object}, {"status", s.status}, {"aligned_after_s", s.aligned_after_s},
-                {"left_mm", s.arms[0].pos_err_m * 1e3}, {"right_mm", s.arms[1].pos_err_m * 1e3},
-                {"left_rad", s.arms[0].rot_err_rad}, {"right_rad", s.arms[1].rot_err_rad}};
+  p.json[id] = {{"object", object},
+                {"status", s.status},
+                {"aligned_after_s", s.aligned_after_s},
+                {"left_mm", s.arms[0].pos_err_m * 1e3},
+                {"right_mm", s.arms[1].pos_err_m * 1e3},
+                {"left_rad", s.arms[0].rot_err_rad},
+                {"right_rad", s.arms[1].rot_err_rad}};
 }
 
 void fig17(Paper& p) {
@@ -243,7 +264,8 @@ void fig18(Paper& p) {
   const config::ObjectParams obj = config::built_in_object("large_ball");
   const control::Transform X0 = default_placement(p.model, obj);
   const control::Vector3d c_B = X0 * (0.5 * (obj.contacts[0].p_O + obj.contacts[1].p_O));
-  const control::Matrix3d R = Eigen::AngleAxisd(15.0 * std::numbers::pi / 180.0, control::Vector3d::UnitZ()).toRotationMatrix();
+  const control::Matrix3d R =
+      Eigen::AngleAxisd(15.0 * std::numbers::pi / 180.0, control::Vector3d::UnitZ()).toRotationMatrix();
   control::Transform X;
   X.R = R * X0.R;
   X.p = R * (X0.p - c_B) + c_B + control::Vector3d(0.04, 0.015, 0.03);
@@ -322,14 +344,16 @@ Trace trace_of(const std::string& log) {
     tr.eL.push_back(w.in[r] ? fL[r] - sL[r] : kNaN);
     tr.eR.push_back(w.in[r] ? fR[r] - sR[r] : kNaN);
     tr.z_mm.push_back(z[r] * 1e3);
-    tr.roll_deg.push_back(std::atan2(2.0 * (qw[r] * qx[r] + qy[r] * qz[r]), 1.0 - 2.0 * (qx[r] * qx[r] + qy[r] * qy[r])) *
-                          180.0 / std::numbers::pi);
+    tr.roll_deg.push_back(
+        std::atan2(2.0 * (qw[r] * qx[r] + qy[r] * qz[r]), 1.0 - 2.0 * (qx[r] * qx[r] + qy[r] * qy[r])) * 180.0 /
+        std::numbers::pi);
   }
   return tr;
 }
 
 void write_trace(const Paper& p, const std::string& name, const Trace& tr) {
-  write_data_file(p.dir, name, "t_s f_L_n f_R_n f_L_setpoint_n f_R_setpoint_n e_L_n e_R_n obj_true_z_mm obj_true_roll_deg",
+  write_data_file(p.dir, name,
+                  "t_s f_L_n f_R_n f_L_setpoint_n f_R_setpoint_n e_L_n e_R_n obj_true_z_mm obj_true_roll_deg",
                   {tr.t, tr.fL, tr.fR, tr.sL, tr.sR, tr.eL, tr.eR, tr.z_mm, tr.roll_deg});
 }
 
@@ -339,7 +363,8 @@ std::vector<double> spikes(const Trace& tr, double t0, double threshold, double 
   double best = 0.0, best_t = -1.0;
   for (std::size_t r = 0; r < tr.t.size(); ++r) {
     if (tr.t[r] < t0) continue;
-    const double e = std::max(std::isfinite(tr.eL[r]) ? std::abs(tr.eL[r]) : 0.0, std::isfinite(tr.eR[r]) ? std::abs(tr.eR[r]) : 0.0);
+    const double e = std::max(std::isfinite(tr.eL[r]) ? std::abs(tr.eL[r]) : 0.0,
+                              std::isfinite(tr.eR[r]) ? std::abs(tr.eR[r]) : 0.0);
     if (best_t >= 0.0 && tr.t[r] - best_t > gap_s) {
       out.push_back(best_t);
       best = 0.0;
@@ -399,8 +424,14 @@ void fig20(Paper& p) {
       if (std::isfinite(v)) z_lo = std::min(z_lo, v), z_hi = std::max(z_hi, v);
     // The error from the lift start (the contact transient, up to -20 N, is left out: it would
     // set the scale); its detected faults on its own panel, and on the height panel with its name.
-    Panel e{obj + ": squeeze error from the lift start" + (std::isfinite(tr.t_window_s) ? fmt(" (%.1f s)", tr.t_window_s) : std::string()),
-            "time [s]", "f - f_d [N]", {}, true, {}, {}};
+    Panel e{obj + ": squeeze error from the lift start" +
+                (std::isfinite(tr.t_window_s) ? fmt(" (%.1f s)", tr.t_window_s) : std::string()),
+            "time [s]",
+            "f - f_d [N]",
+            {},
+            true,
+            {},
+            {}};
     e.series = {{dat, 1, 6, "e_L", style(1)}, {dat, 1, 7, "e_R", style(2)}};
     for (const auto& fl : s.faults) {
       e.markers.push_back({fl.t_s, fl.code});
@@ -415,9 +446,14 @@ void fig20(Paper& p) {
     p.rows.push_back({"Fig. 20", obj + ": squeeze error (after the lift), outcome",
                       squeeze_numbers(s) + "; " + fault_text(s), paper});
     if (s.t_lift_s > 0.0)
-      p.rows.push_back({"Fig. 20", obj + ": contact to squeeze settled (1 N, 0.3 s)", fmt("%.2f s", s.t_lift_s - s.t_grasp_s), "not reported"});
-    j[obj] = {{"status", s.status}, {"completed", s.completed}, {"squeeze_error_rms_n", s.squeeze_error_rms_n},
-              {"squeeze_error_max_n", s.squeeze_error_max_n}, {"fault", fault_text(s)}, {"pose_error_final_mm", s.pose_error_final_m * 1e3}};
+      p.rows.push_back({"Fig. 20", obj + ": contact to squeeze settled (1 N, 0.3 s)",
+                        fmt("%.2f s", s.t_lift_s - s.t_grasp_s), "not reported"});
+    j[obj] = {{"status", s.status},
+              {"completed", s.completed},
+              {"squeeze_error_rms_n", s.squeeze_error_rms_n},
+              {"squeeze_error_max_n", s.squeeze_error_max_n},
+              {"fault", fault_text(s)},
+              {"pose_error_final_mm", s.pose_error_final_m * 1e3}};
   }
   // One y range for the five error panels, fitted to the largest error after the lift (nothing
   // clipped).
@@ -450,14 +486,25 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   // Short names in the force and error keys (one row below each panel); the roll key spells them out.
   const std::string c = tag + "-C", uc = tag + "-UC";
   Panel roll{"object roll about x_B (true)", "time [s]", "roll [deg]", {}, false, {}, {}};
-  roll.series = {{id + "_on.dat", 1, 9, c + " (compensated)", style(1)}, {id + "_off.dat", 1, 9, uc + " (uncompensated)", style(2, true)}};
+  roll.series = {{id + "_on.dat", 1, 9, c + " (compensated)", style(1)},
+                 {id + "_off.dat", 1, 9, uc + " (uncompensated)", style(2, true)}};
   Panel force{"squeeze force per pad", "time [s]", "force [N]", {}, false, {}, {}};
-  force.series = {{id + "_on.dat", 1, 2, c + " f_L", style(1)}, {id + "_on.dat", 1, 3, c + " f_R", style(3)},
-                  {id + "_off.dat", 1, 2, uc + " f_L", style(2, true)}, {id + "_off.dat", 1, 3, uc + " f_R", style(4, true)}};
-  Panel err{"squeeze error f - f_d from the lift start" + fmt(" (C %.1f s, ", t_on.t_window_s) + fmt("UC %.1f s)", t_off.t_window_s),
-            "time [s]", "error [N]", {}, false, {}, {}};
-  err.series = {{id + "_on.dat", 1, 6, c + " e_L", style(1)}, {id + "_on.dat", 1, 7, c + " e_R", style(3)},
-                {id + "_off.dat", 1, 6, uc + " e_L", style(2, true)}, {id + "_off.dat", 1, 7, uc + " e_R", style(4, true)}};
+  force.series = {{id + "_on.dat", 1, 2, c + " f_L", style(1)},
+                  {id + "_on.dat", 1, 3, c + " f_R", style(3)},
+                  {id + "_off.dat", 1, 2, uc + " f_L", style(2, true)},
+                  {id + "_off.dat", 1, 3, uc + " f_R", style(4, true)}};
+  Panel err{"squeeze error f - f_d from the lift start" + fmt(" (C %.1f s, ", t_on.t_window_s) +
+                fmt("UC %.1f s)", t_off.t_window_s),
+            "time [s]",
+            "error [N]",
+            {},
+            false,
+            {},
+            {}};
+  err.series = {{id + "_on.dat", 1, 6, c + " e_L", style(1)},
+                {id + "_on.dat", 1, 7, c + " e_R", style(3)},
+                {id + "_off.dat", 1, 6, uc + " e_L", style(2, true)},
+                {id + "_off.dat", 1, 7, uc + " e_R", style(4, true)}};
   // Fault markers of the uncompensated run.
   for (const auto& fl : off.faults) f.markers.push_back({fl.t_s, tag + "-UC " + fl.code});
   for (const auto& fl : on.faults) f.markers.push_back({fl.t_s, tag + "-C " + fl.code});
@@ -469,23 +516,35 @@ void on_off_figure(Paper& p, const std::string& id, const std::string& scenario,
   p.figures.push_back({id, f.name, f.title, ""});
   const std::string fig = id == "fig21" ? "Fig. 21" : "Fig. 22";
   p.rows.push_back({fig, tag + "-C: squeeze error, outcome", squeeze_numbers(on) + "; " + fault_text(on),
-                    id == "fig21" ? "did not fail (only PT-UC failed, Fig. 21 caption); no numbers" : "completed; impact spikes (Fig. 22b); no numbers"});
+                    id == "fig21" ? "did not fail (only PT-UC failed, Fig. 21 caption); no numbers"
+                                  : "completed; impact spikes (Fig. 22b); no numbers"});
   p.rows.push_back({fig, tag + "-UC: squeeze error, outcome", squeeze_numbers(off) + "; " + fault_text(off),
-                    id == "fig21" ? "failed at ~12 s due to force overshoot (Fig. 21 caption)" : "completed; impact spikes (Fig. 22b); no numbers"});
+                    id == "fig21" ? "failed at ~12 s due to force overshoot (Fig. 21 caption)"
+                                  : "completed; impact spikes (Fig. 22b); no numbers"});
   if (id == "fig21") {
-    const std::string t_fail = off.faults.empty() ? "no failure"
-                                                  : fmt("%.2f s", off.faults.front().t_s) + fmt(" (%.2f s after the lift started)", off.faults.front().t_s - off.t_lift_s);
+    const std::string t_fail = off.faults.empty()
+                                   ? "no failure"
+                                   : fmt("%.2f s", off.faults.front().t_s) +
+                                         fmt(" (%.2f s after the lift started)", off.faults.front().t_s - off.t_lift_s);
     p.rows.push_back({fig, tag + "-UC: failure time without compensation", t_fail, "~12 s (Sec. VI.B, Fig. 21)"});
   } else {
     std::string sp;
     // After the lift has settled (the squeeze transient of the grasp itself is not an impact).
     for (double t : spikes(t_on, on.t_lift_s + 2.0, 5.0, 3.0)) sp.append(sp.empty() ? "" : ", ").append(fmt("%.1f", t));
-    p.rows.push_back({fig, tag + "-C: squeeze-error spikes > 5 N after the lift (the ball hits a wall) [s]", sp.empty() ? "none" : sp,
-                      "~5, 27 and 48 s (Fig. 22 caption)"});
+    p.rows.push_back({fig, tag + "-C: squeeze-error spikes > 5 N after the lift (the ball hits a wall) [s]",
+                      sp.empty() ? "none" : sp, "~5, 27 and 48 s (Fig. 22 caption)"});
   }
-  p.json[id] = {{"compensated", {{"status", on.status}, {"squeeze_error_rms_n", on.squeeze_error_rms_n}, {"squeeze_error_max_n", on.squeeze_error_max_n}, {"fault", fault_text(on)}}},
-                {"uncompensated", {{"status", off.status}, {"squeeze_error_rms_n", off.squeeze_error_rms_n}, {"squeeze_error_max_n", off.squeeze_error_max_n}, {"fault", fault_text(off)},
-                                   {"t_lift_s", off.t_lift_s}}}};
+  p.json[id] = {{"compensated",
+                 {{"status", on.status},
+                  {"squeeze_error_rms_n", on.squeeze_error_rms_n},
+                  {"squeeze_error_max_n", on.squeeze_error_max_n},
+                  {"fault", fault_text(on)}}},
+                {"uncompensated",
+                 {{"status", off.status},
+                  {"squeeze_error_rms_n", off.squeeze_error_rms_n},
+                  {"squeeze_error_max_n", off.squeeze_error_max_n},
+                  {"fault", fault_text(off)},
+                  {"t_lift_s", off.t_lift_s}}}};
 }
 
 void fig21(Paper& p) {
@@ -495,7 +554,8 @@ void fig21(Paper& p) {
 
 void fig22(Paper& p) {
   on_off_figure(p, "fig22", "sinusoid", "plastic_bucket",
-                "Fig. 22: Plastic Bucket with a loose 0.9 kg ball, sinusoidal tilt, with and without compensation", "PB");
+                "Fig. 22: Plastic Bucket with a loose 0.9 kg ball, sinusoidal tilt, with and without compensation",
+                "PB");
 }
 
 // Fig. 23: the whole scenario (locate, grasp, home, then the simulated operator's gesture
@@ -511,8 +571,8 @@ MissionSummary mission_run(Paper& p, const config::ObjectParams& obj, double set
   for (auto& sensor : o.world.sensors) sensor.seed = 1;
   o.cycle.squeeze.setpoint_n = setpoint_n;
   o.cycle.squeeze.gain_m_s_n = 8e-4;
-  const hostsim::OperatorScript script =
-      hostsim::parse_operator_script(kBuiltInMissionOperatorYaml, "built-in operator (config/operators/mission.yaml)");
+  const hostsim::OperatorScript script = hostsim::parse_operator_script(
+      kBuiltInMissionOperatorYaml, "built-in operator (config/operators/mission.yaml)");
   hostsim::SimulatedOperator op(script);
   o.operator_feed = {&op, [q = &op](std::int64_t t) { q->advance_to(t); }, op.duration_s(), "built-in"};
   o.log_path = log;
@@ -520,8 +580,11 @@ MissionSummary mission_run(Paper& p, const config::ObjectParams& obj, double set
   m.scenario = "mission";
   m.object = obj.name;
   m.seed = 1;
-  m.gains = {{"operator", "built-in (config/operators/mission.yaml)"}, {"squeeze set-point eta_s", fmt("%g N", setpoint_n)},
-             {"K_f (before the stiffness cap)", "0.0008 m/s/N"}, {"zeta_f", "0.15"}, {"load compensation", "on"}};
+  m.gains = {{"operator", "built-in (config/operators/mission.yaml)"},
+             {"squeeze set-point eta_s", fmt("%g N", setpoint_n)},
+             {"K_f (before the stiffness cap)", "0.0008 m/s/N"},
+             {"zeta_f", "0.15"},
+             {"load compensation", "on"}};
   m.command_line = current_command_line();
   write_run_metadata(log, m);
   const MissionSummary s = run_mission_sim(p.model, o);
@@ -542,25 +605,30 @@ void fig23(Paper& p) {
     runs[i] = mission_run(p, obj, setpoints[i], log);
     const MissionSummary& s = runs[i];
     const std::string tag = fmt("eta_s %.0f N: ", setpoints[i]);
-    p.rows.push_back({"Fig. 23", tag + "outcome of the whole scenario",
-                      s.status + ", final state " + s.final_state + (s.cause != "none" ? ", loop break " + s.cause : "") +
-                          (s.faults.empty() ? std::string()
-                                            : " (" + s.faults.front().code +
-                                                  (s.faults.front().cause.empty() ? "" : ", " + s.faults.front().cause) +
-                                                  fmt(" at %.2f s", s.faults.front().t_s) + ")"),
-                      "grasp held throughout (Sec. VI.B); set-point not given"});
-    p.rows.push_back({"Fig. 23", tag + "true object against the operator's command (teleoperation)",
-                      fmt("rms %.1f mm", s.tracking_error_rms_m * 1e3) + fmt(", max %.1f mm", s.tracking_error_max_m * 1e3) +
-                          fmt("; rms %.3f rad", s.tracking_error_rms_rad) + fmt(", max %.3f rad", s.tracking_error_max_rad) +
-                          fmt(" over %.2f m commanded", s.operator_travel_m),
-                      "\"tries to keep up\" with the saturated (linear) convergence of Fig. 20 (Sec. VI.B); no numbers"});
+    p.rows.push_back(
+        {"Fig. 23", tag + "outcome of the whole scenario",
+         s.status + ", final state " + s.final_state + (s.cause != "none" ? ", loop break " + s.cause : "") +
+             (s.faults.empty() ? std::string()
+                               : " (" + s.faults.front().code +
+                                     (s.faults.front().cause.empty() ? "" : ", " + s.faults.front().cause) +
+                                     fmt(" at %.2f s", s.faults.front().t_s) + ")"),
+         "grasp held throughout (Sec. VI.B); set-point not given"});
+    p.rows.push_back(
+        {"Fig. 23", tag + "true object against the operator's command (teleoperation)",
+         fmt("rms %.1f mm", s.tracking_error_rms_m * 1e3) + fmt(", max %.1f mm", s.tracking_error_max_m * 1e3) +
+             fmt("; rms %.3f rad", s.tracking_error_rms_rad) + fmt(", max %.3f rad", s.tracking_error_max_rad) +
+             fmt(" over %.2f m commanded", s.operator_travel_m),
+         "\"tries to keep up\" with the saturated (linear) convergence of Fig. 20 (Sec. VI.B); no numbers"});
     p.rows.push_back({"Fig. 23", tag + "squeeze error while carried",
                       fmt("rms %.2f N", s.squeeze_error_rms_n) + fmt(", peak %.2f N", s.squeeze_error_max_n),
                       "\"minimal force error\" (Fig. 23c); no numbers"});
-    p.json["fig23"][fmt("%.0fN", setpoints[i])] = {
-        {"status", s.status}, {"final_state", s.final_state}, {"loop_break", s.cause},
-        {"tracking_error_rms_m", s.tracking_error_rms_m}, {"tracking_error_max_m", s.tracking_error_max_m},
-        {"squeeze_error_rms_n", s.squeeze_error_rms_n}, {"squeeze_error_max_n", s.squeeze_error_max_n}};
+    p.json["fig23"][fmt("%.0fN", setpoints[i])] = {{"status", s.status},
+                                                   {"final_state", s.final_state},
+                                                   {"loop_break", s.cause},
+                                                   {"tracking_error_rms_m", s.tracking_error_rms_m},
+                                                   {"tracking_error_max_m", s.tracking_error_max_m},
+                                                   {"squeeze_error_rms_n", s.squeeze_error_rms_n},
+                                                   {"squeeze_error_max_n", s.squeeze_error_max_n}};
   }
   // The figure: the 20 N run (the default), displacements from the first commanded pose.
   const std::string log = (fs::path(p.dir) / "fig23_mission_20N.csv").string();
@@ -584,19 +652,26 @@ void fig23(Paper& p) {
   cols.push_back(tr.eL);
   cols.push_back(tr.eR);
   cols.push_back(tb.col("sup_state"));
-  write_data_file(p.dir, "fig23_mission.dat",
-                  "t_s cmd_dx_mm cmd_dy_mm cmd_dz_mm cmd_roll_deg cmd_pitch_deg cmd_yaw_deg true_dx_mm true_dy_mm "
-                  "true_dz_mm true_roll_deg true_pitch_deg true_yaw_deg e_L_n e_R_n sup_state (positions from the first command)",
-                  cols);
-  Figure f = figure("fig23_teleoperation", "Fig. 23: gesture teleoperation of the Plastic Tub with 0.9 kg inside", 3, 1);
+  write_data_file(
+      p.dir, "fig23_mission.dat",
+      "t_s cmd_dx_mm cmd_dy_mm cmd_dz_mm cmd_roll_deg cmd_pitch_deg cmd_yaw_deg true_dx_mm true_dy_mm "
+      "true_dz_mm true_roll_deg true_pitch_deg true_yaw_deg e_L_n e_R_n sup_state (positions from the first command)",
+      cols);
+  Figure f = figure("fig23_teleoperation", "Fig. 23: gesture teleoperation of the Plastic Tub with 0.9 kg inside", 3,
+                    1);
   f.subtitle = "object " + obj.name + " | whole scenario, built-in operator | lockstep | seed 1\n" +
                "eta_s 20 N, K_f 8e-4 m/s/N (capped by the object's stiffness), zeta_f 0.15, joint speed limit 20 deg/s";
   f.height_px = 620;
   for (const auto& tn : runs[0].transitions)
     if (tn.to == "teleop" || tn.from == "teleop") f.markers.push_back({tn.t_s, tn.to});
   for (const auto& fl : runs[0].faults) f.markers.push_back({fl.t_s, fl.code});
-  Panel pos{"object position from the first command: operator command (dashed) and true (solid)", "time [s]",
-            "displacement in B [mm]", {}, true, {}, {}};
+  Panel pos{"object position from the first command: operator command (dashed) and true (solid)",
+            "time [s]",
+            "displacement in B [mm]",
+            {},
+            true,
+            {},
+            {}};
   Panel rot{"object orientation: command (dashed) and true (solid)", "time [s]", "angle [deg]", {}, true, {}, {}};
   const std::array<const char*, 6> ax{"x", "y", "z", "roll", "pitch", "yaw"};
   for (int k = 0; k < 6; ++k) {
@@ -607,7 +682,12 @@ void fig23(Paper& p) {
   }
   Panel err{"squeeze error f - f_d while carried (lift to release" +
                 (std::isfinite(tr.t_window_s) ? fmt(", from %.1f s)", tr.t_window_s) : std::string(")")),
-            "time [s]", "error [N]", {}, true, {}, {}};
+            "time [s]",
+            "error [N]",
+            {},
+            true,
+            {},
+            {}};
   f.t_min_s = tb.col("t_s").front();
   f.t_max_s = tb.col("t_s").back();
   err.series = {{"fig23_mission.dat", 1, 14, "e_L", style(1)}, {"fig23_mission.dat", 1, 15, "e_R", style(2)}};
@@ -622,12 +702,12 @@ struct Experiment {
 };
 
 constexpr std::array<Experiment, 7> kExperiments{{{"fig8", fig8},
-                                                   {"fig17", fig17},
-                                                   {"fig18", fig18},
-                                                   {"fig20", fig20},
-                                                   {"fig21", fig21},
-                                                   {"fig22", fig22},
-                                                   {"fig23", fig23}}};
+                                                  {"fig17", fig17},
+                                                  {"fig18", fig18},
+                                                  {"fig20", fig20},
+                                                  {"fig21", fig21},
+                                                  {"fig22", fig22},
+                                                  {"fig23", fig23}}};
 
 struct PaperArgs {
   std::string out = "paper";
@@ -646,8 +726,15 @@ std::string table_markdown(const Paper& p) {
     return o;
   };
   for (const Row& r : p.rows)
-    s.append("| ").append(cell(r.figure)).append(" | ").append(cell(r.quantity)).append(" | ").append(cell(r.simulator))
-        .append(" | ").append(cell(r.paper)).append(" |\n");
+    s.append("| ")
+        .append(cell(r.figure))
+        .append(" | ")
+        .append(cell(r.quantity))
+        .append(" | ")
+        .append(cell(r.simulator))
+        .append(" | ")
+        .append(cell(r.paper))
+        .append(" |\n");
   return s;
 }
 
@@ -657,7 +744,8 @@ int run(const PaperArgs& a) {
       throw std::invalid_argument("--only " + id + ": one of fig8, fig17, fig18, fig20, fig21, fig22, fig23");
   }
   if (find_gnuplot().empty())
-    throw std::runtime_error("gnuplot not found on PATH (install the Debian package gnuplot-nox: scripts/setup.sh, or set DUALARM_GNUPLOT)");
+    throw std::runtime_error(
+        "gnuplot not found on PATH (install the Debian package gnuplot-nox: scripts/setup.sh, or set DUALARM_GNUPLOT)");
   fs::create_directories(a.out);
   const control::DualArmModel model(control::sda10_params());
   Paper p{model, a.out, a.quiet ? nullptr : stderr, {}, {}, nlohmann::json::object()};
@@ -667,7 +755,8 @@ int run(const PaperArgs& a) {
     progress(p, std::string(e.id) + ": running");
     const auto t0 = std::chrono::steady_clock::now();
     e.run(p);
-    progress(p, std::string(e.id) + ": done in " + fmt("%.1f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+    progress(p, std::string(e.id) + ": done in " +
+                    fmt("%.1f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
   }
   const std::string table = table_markdown(p);
   {
@@ -675,7 +764,8 @@ int run(const PaperArgs& a) {
     out << table;
   }
   nlohmann::json rows = nlohmann::json::array();
-  for (const Row& r : p.rows) rows.push_back({{"figure", r.figure}, {"quantity", r.quantity}, {"simulator", r.simulator}, {"paper", r.paper}});
+  for (const Row& r : p.rows)
+    rows.push_back({{"figure", r.figure}, {"quantity", r.quantity}, {"simulator", r.simulator}, {"paper", r.paper}});
   p.json["table"] = rows;
   p.json["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   p.json["command_line"] = current_command_line();
@@ -683,15 +773,27 @@ int run(const PaperArgs& a) {
     std::ofstream out(fs::path(a.out) / "summary.json");
     out << p.json.dump(2) << "\n";
   }
-  std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>dualarm paper</title><style>"
-                  "body{font-family:sans-serif;max-width:1000px;margin:auto;padding:1em}img{max-width:100%}"
-                  "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}</style></head><body>\n"
-                  "<h1>The paper's experiments in the simulator</h1>\n<p>Command: <code>";
-  h.append(html_escape(current_command_line())).append("</code>. Numbers also in <a href=\"summary.json\">summary.json</a> and <a href=\"table.md\">table.md</a>.</p>\n");
+  std::string h =
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>dualarm paper</title><style>"
+      "body{font-family:sans-serif;max-width:1000px;margin:auto;padding:1em}img{max-width:100%}"
+      "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px "
+      "6px;text-align:left}</style></head><body>\n"
+      "<h1>The paper's experiments in the simulator</h1>\n<p>Command: <code>";
+  h.append(html_escape(current_command_line()))
+      .append(
+          "</code>. Numbers also in <a href=\"summary.json\">summary.json</a> and <a "
+          "href=\"table.md\">table.md</a>.</p>\n");
   h.append("<table><tr><th>figure</th><th>quantity</th><th>simulator</th><th>paper</th></tr>\n");
   for (const Row& r : p.rows)
-    h.append("<tr><td>").append(html_escape(r.figure)).append("</td><td>").append(html_escape(r.quantity)).append("</td><td>")
-        .append(html_escape(r.simulator)).append("</td><td>").append(html_escape(r.paper)).append("</td></tr>\n");
+    h.append("<tr><td>")
+        .append(html_escape(r.figure))
+        .append("</td><td>")
+        .append(html_escape(r.quantity))
+        .append("</td><td>")
+        .append(html_escape(r.simulator))
+        .append("</td><td>")
+        .append(html_escape(r.paper))
+        .append("</td></tr>\n");
   h.append("</table>\n");
   for (const auto& f : p.figures) {
     h.append("<h2>").append(html_escape(f.title)).append("</h2>\n");
@@ -699,8 +801,13 @@ int run(const PaperArgs& a) {
       h.append("<p>").append(html_escape(f.note)).append("</p>\n");
     } else {
       // Embedded: the page shows its figures away from its folder; the script is a file beside it.
-      h.append("<img src=\"").append(png_data_uri((fs::path(a.out) / (f.name + ".png")).string())).append("\" alt=\"")
-          .append(html_escape(f.title)).append("\"><p><a href=\"").append(f.name).append(".gp\">gnuplot script</a></p>\n");
+      h.append("<img src=\"")
+          .append(png_data_uri((fs::path(a.out) / (f.name + ".png")).string()))
+          .append("\" alt=\"")
+          .append(html_escape(f.title))
+          .append("\"><p><a href=\"")
+          .append(f.name)
+          .append(".gp\">gnuplot script</a></p>\n");
     }
   }
   h.append("</body></html>\n");
@@ -721,8 +828,9 @@ int run(const PaperArgs& a) {
 void add_paper_command(CLI::App& app, CommandContext& ctx) {
   auto a = std::make_shared<PaperArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "paper", "Rerun the paper's experiments (Figs. 8, 17, 18, 20, 21, 22, 23) in the simulator, lockstep, "
-               "and write each figure plus a table of key numbers beside the paper's (docs/paper.md)");
+      "paper",
+      "Rerun the paper's experiments (Figs. 8, 17, 18, 20, 21, 22, 23) in the simulator, lockstep, "
+      "and write each figure plus a table of key numbers beside the paper's (docs/paper.md)");
   cmd->add_option("--out", a->out, "output folder")->capture_default_str();
   cmd->add_option("--only", a->only, "comma-separated subset: fig8, fig17, fig18, fig20, fig21, fig22, fig23")
       ->delimiter(',');

@@ -43,7 +43,8 @@ std::uint8_t parse_base_id(const std::string& text) {
 }
 
 int run_probe_ft(const ProbeFtArgs& a) {
-  if (a.rdt.empty() == a.can.empty()) throw std::invalid_argument("probe ft: give exactly one of --rdt HOST[:PORT] or --can IFACE");
+  if (a.rdt.empty() == a.can.empty())
+    throw std::invalid_argument("probe ft: give exactly one of --rdt HOST[:PORT] or --can IFACE");
   if (!a.rdt.empty()) {
     ProbeFtRdtOptions o;
     o.sensor = drivers::parse_udp_endpoint(a.rdt, drivers::kRdtPort, "--rdt");
@@ -91,18 +92,27 @@ void add_probe_command(CLI::App& app, CommandContext& ctx) {
 
   auto f = std::make_shared<ProbeFtArgs>();
   CLI::App* ft = probe->add_subcommand(
-      "ft", "Talk to one wrist F/T sensor (ATI Net F/T RDT over UDP, or ATI NETCANOEM over SocketCAN): rate, loss, "
-            "status and the wrench. Exit 0 ok, 1 stream or sensor problem, 2 could not start");
+      "ft",
+      "Talk to one wrist F/T sensor (ATI Net F/T RDT over UDP, or ATI NETCANOEM over SocketCAN): rate, loss, "
+      "status and the wrench. Exit 0 ok, 1 stream or sensor problem, 2 could not start");
   ft->add_option("--rdt", f->rdt, "the sensor's address, HOST[:PORT] (port default 49152)");
   ft->add_option("--can", f->can, "the CAN interface the sensor is on (e.g. can0)");
   ft->add_option("--base-id", f->base_id, "with --can: the sensor's NETCANOEM base id")->capture_default_str();
-  ft->add_option("--samples", f->samples, "with --rdt: records to collect")->capture_default_str()->check(CLI::PositiveNumber);
-  ft->add_option("--duration-s", f->duration_s, "with --can: measuring time [s]")->capture_default_str()->check(CLI::PositiveNumber);
-  ft->add_option("--timeout-s", f->timeout_s, "with --rdt: give up after this long without a record [s]")->capture_default_str();
-  ft->add_option("--counts-per-force", f->counts_per_force, "with --rdt: the sensor's counts per N (its configuration page)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+  ft->add_option("--samples", f->samples, "with --rdt: records to collect")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  ft->add_option("--duration-s", f->duration_s, "with --can: measuring time [s]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  ft->add_option("--timeout-s", f->timeout_s, "with --rdt: give up after this long without a record [s]")
+      ->capture_default_str();
+  ft->add_option("--counts-per-force", f->counts_per_force,
+                 "with --rdt: the sensor's counts per N (its configuration page)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   ft->add_option("--counts-per-torque", f->counts_per_torque, "with --rdt: counts per N m")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   ft->add_option("--local", f->local, "with --rdt: local address to bind, HOST:PORT")->capture_default_str();
   ft->add_flag("--bias", f->bias, "zero the sensor first (RDT: the sensor's software bias; CAN: a host-side bias)");
   ft->add_flag("--json", f->json, "print the result as JSON");
@@ -110,11 +120,15 @@ void add_probe_command(CLI::App& app, CommandContext& ctx) {
 
   auto r = std::make_shared<ProbeRobotArgs>();
   CLI::App* robot = probe->add_subcommand(
-      "robot", "Check the HSC link to the robot bridge: round trip, loss, status, joint angles. Sends keep-alives "
-               "only, never motion. Exit 0 ok, 1 link lost or robot alarm, 2 could not start");
+      "robot",
+      "Check the HSC link to the robot bridge: round trip, loss, status, joint angles. Sends keep-alives "
+      "only, never motion. Exit 0 ok, 1 link lost or robot alarm, 2 could not start");
   robot->add_option("--hsc", r->hsc, "the robot bridge's address, HOST:PORT")->required();
-  robot->add_option("--duration-s", r->duration_s, "keep-alives for this long [s]")->capture_default_str()->check(CLI::PositiveNumber);
-  robot->add_option("--timeout-s", r->timeout_s, "give up if the robot does not answer within this [s]")->capture_default_str();
+  robot->add_option("--duration-s", r->duration_s, "keep-alives for this long [s]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  robot->add_option("--timeout-s", r->timeout_s, "give up if the robot does not answer within this [s]")
+      ->capture_default_str();
   robot->add_option("--local", r->local, "local address to bind, HOST:PORT")->capture_default_str();
   robot->add_flag("--json", r->json, "print the result as JSON");
   robot->callback([r, &ctx] { ctx.exit_code = run_probe_robot(*r); });

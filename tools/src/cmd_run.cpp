@@ -40,7 +40,8 @@ int run_command(const RunArgs& a) {
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
   const bool install = !a.check;
   if (install) {
     (void)sigaction(SIGINT, &sa, &old_int);
@@ -61,9 +62,10 @@ int run_command(const RunArgs& a) {
 void add_run_command(CLI::App& app, CommandContext& ctx) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "run", "Run the whole scenario on the real robot, sensors and cameras named by a run configuration "
-             "(docs/run.md). Exit 0 ok, 1 the run ended in a loop break or stop, 2 a device or the real-time "
-             "set-up refused, or the configuration is invalid");
+      "run",
+      "Run the whole scenario on the real robot, sensors and cameras named by a run configuration "
+      "(docs/run.md). Exit 0 ok, 1 the run ended in a loop break or stop, 2 a device or the real-time "
+      "set-up refused, or the configuration is invalid");
   cmd->add_option("--config", a->config, "the run configuration (YAML; config/run/example.yaml)")->required();
   cmd->add_flag("--check", a->check, "do every start-up check, command no motion, exit (0 all ok, 2 a device refused)");
   cmd->add_flag("--no-rt-enforce", a->no_rt_enforce, "a failed real-time set-up is a warning, not a refusal");

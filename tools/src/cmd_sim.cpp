@@ -44,10 +44,10 @@ struct SimArgs {
   bool wire = false;
   double link_timeout_ms = 40.0;
   std::string ft_transport = "rdt";
-  std::string object_pose, tags;  // --scenario locate and the whole scenario
+  std::string object_pose, tags;               // --scenario locate and the whole scenario
   std::string operator_file, record_operator;  // the whole scenario
-  bool ground_truth_vision = false;             // the whole scenario and pick
-  std::string report;             // --report DIR
+  bool ground_truth_vision = false;            // the whole scenario and pick
+  std::string report;                          // --report DIR
 };
 
 nlohmann::json to_json(const WireSummary& w) {
@@ -65,21 +65,24 @@ nlohmann::json to_json(const WireSummary& w) {
               {"round_trip_max_us", w.round_trip.max_us},
               {"max_gap_between_commands_ms", static_cast<double>(w.link.max_send_gap_ns) * 1e-6},
               {"max_gap_between_states_ms", static_cast<double>(w.link.max_state_gap_ns) * 1e-6}};
-  j["bridge"] = {{"applied", w.bridge.applied},       {"underruns", w.bridge.underruns},
-                 {"overflows", w.bridge.overflows},   {"foreign", w.bridge.foreign},
-                 {"malformed", w.bridge.malformed},   {"timeouts", w.bridge.timeouts},
+  j["bridge"] = {{"applied", w.bridge.applied},          {"underruns", w.bridge.underruns},
+                 {"overflows", w.bridge.overflows},      {"foreign", w.bridge.foreign},
+                 {"malformed", w.bridge.malformed},      {"timeouts", w.bridge.timeouts},
                  {"simulator_ticks", w.simulator_ticks}, {"simulator_late_ticks", w.simulator_late_ticks}};
-  j["injected"] = {{"dropped", w.pipe_hsc.dropped},       {"duplicated", w.pipe_hsc.duplicated},
-                   {"reordered", w.pipe_hsc.reordered},   {"corrupted", w.pipe_hsc.corrupted},
-                   {"delayed", w.pipe_hsc.delayed},       {"spoofed", w.pipe_hsc.spoofed},
+  j["injected"] = {{"dropped", w.pipe_hsc.dropped},     {"duplicated", w.pipe_hsc.duplicated},
+                   {"reordered", w.pipe_hsc.reordered}, {"corrupted", w.pipe_hsc.corrupted},
+                   {"delayed", w.pipe_hsc.delayed},     {"spoofed", w.pipe_hsc.spoofed},
                    {"stopped", w.pipe_hsc.stopped}};
   if (w.has_ft) {
     for (control::Arm arm : control::kArms) {
       const auto a = static_cast<std::size_t>(control::arm_index(arm));
       const auto& f = w.ft[a];
-      j["ft"][control::arm_name(arm)] = {{"received", f.received},         {"lost", f.lost},
-                                         {"out_of_order", f.out_of_order}, {"malformed", f.malformed},
-                                         {"foreign", f.foreign},           {"stale_cycles", f.stale_cycles},
+      j["ft"][control::arm_name(arm)] = {{"received", f.received},
+                                         {"lost", f.lost},
+                                         {"out_of_order", f.out_of_order},
+                                         {"malformed", f.malformed},
+                                         {"foreign", f.foreign},
+                                         {"stale_cycles", f.stale_cycles},
                                          {"records_sent", w.ft_server[a].records_sent}};
       if (w.ft_transport == "can") {
         j["ft"][control::arm_name(arm)].erase("records_sent");
@@ -133,7 +136,10 @@ nlohmann::json to_json(const SimSummary& s) {
 }
 
 void print_text(const SimSummary& s) {
-  std::printf("dualarm sim (%s): %s\n", s.wire ? "wire" : s.realtime ? "realtime" : "lockstep",
+  std::printf("dualarm sim (%s): %s\n",
+              s.wire       ? "wire"
+              : s.realtime ? "realtime"
+                           : "lockstep",
               s.converged ? "converged" : (s.fault != "none" ? ("FAULT: " + s.fault).c_str() : "NOT converged"));
   if (s.converged) std::printf("  time to converge     %.3f s (simulated)\n", s.time_to_converge_s);
   std::printf("  simulated / wall     %.3f s / %.3f s, %llu cycles\n", s.simulated_time_s, s.wall_time_s,
@@ -165,7 +171,9 @@ void print_text(const SimSummary& s) {
 
 nlohmann::json to_json(const GraspSimSummary& s) {
   nlohmann::json faults = nlohmann::json::array();
-  for (const auto& f : s.faults) faults.push_back({{"code", f.code}, {"cause", f.cause}, {"t_s", f.t_s}, {"detected_after_ms", f.detected_after_ms}});
+  for (const auto& f : s.faults)
+    faults.push_back(
+        {{"code", f.code}, {"cause", f.cause}, {"t_s", f.t_s}, {"detected_after_ms", f.detected_after_ms}});
   return {{"status", s.status},
           {"scenario", s.scenario},
           {"object", s.object},
@@ -194,26 +202,28 @@ nlohmann::json to_json(const GraspSimSummary& s) {
 }
 
 nlohmann::json to_json(const LocateSimSummary& s) {
-  nlohmann::json j = {{"status", s.status},
-                      {"scenario", "locate"},
-                      {"object", s.object},
-                      {"aligned_after_s", s.aligned_after_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.aligned_after_s)},
-                      {"object_position_m", {s.X_BO_true.p.x(), s.X_BO_true.p.y(), s.X_BO_true.p.z()}},
-                      {"estimate_error_mm", s.estimate_err_m * 1e3},
-                      {"estimate_error_rad", s.estimate_err_rad},
-                      {"camera_image_px", {{"left", {s.camera_intrinsics[0].width_px, s.camera_intrinsics[0].height_px}},
-                                           {"right", {s.camera_intrinsics[1].width_px, s.camera_intrinsics[1].height_px}}}},
-                      {"vision_rate_hz", s.vision_rate_hz},
-                      {"vision_latency_ms", s.vision_latency_ms},
-                      {"vision_wall_ms_per_frame", s.processing_ms_mean},
-                      {"frames", s.frames},
-                      {"measurements", s.measurements},
-                      {"search_legs", s.search_legs},
-                      {"potentials_active_cycles", {{"fov", s.fov_active_cycles}, {"object", s.object_active_cycles},
-                                                    {"body", s.body_active_cycles}}},
-                      {"simulated_time_s", s.simulated_time_s},
-                      {"wall_time_s", s.wall_time_s},
-                      {"cycles", s.cycles}};
+  nlohmann::json j = {
+      {"status", s.status},
+      {"scenario", "locate"},
+      {"object", s.object},
+      {"aligned_after_s", s.aligned_after_s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s.aligned_after_s)},
+      {"object_position_m", {s.X_BO_true.p.x(), s.X_BO_true.p.y(), s.X_BO_true.p.z()}},
+      {"estimate_error_mm", s.estimate_err_m * 1e3},
+      {"estimate_error_rad", s.estimate_err_rad},
+      {"camera_image_px",
+       {{"left", {s.camera_intrinsics[0].width_px, s.camera_intrinsics[0].height_px}},
+        {"right", {s.camera_intrinsics[1].width_px, s.camera_intrinsics[1].height_px}}}},
+      {"vision_rate_hz", s.vision_rate_hz},
+      {"vision_latency_ms", s.vision_latency_ms},
+      {"vision_wall_ms_per_frame", s.processing_ms_mean},
+      {"frames", s.frames},
+      {"measurements", s.measurements},
+      {"search_legs", s.search_legs},
+      {"potentials_active_cycles",
+       {{"fov", s.fov_active_cycles}, {"object", s.object_active_cycles}, {"body", s.body_active_cycles}}},
+      {"simulated_time_s", s.simulated_time_s},
+      {"wall_time_s", s.wall_time_s},
+      {"cycles", s.cycles}};
   for (control::Arm arm : control::kArms) {
     const auto& a = s.arms[static_cast<std::size_t>(control::arm_index(arm))];
     j["arms"][control::arm_name(arm)] = {{"position_error_mm", a.pos_err_m * 1e3},
@@ -238,7 +248,8 @@ control::Transform parse_object_pose(const std::string& text) {
       used = 0;
     }
     if (used == 0 || used != item.size() || !std::isfinite(x))
-      throw std::invalid_argument("--object-pose '" + text + "': six numbers x,y,z [m],roll,pitch,yaw [deg], or random");
+      throw std::invalid_argument("--object-pose '" + text +
+                                  "': six numbers x,y,z [m],roll,pitch,yaw [deg], or random");
     v.push_back(x);
     if (comma == std::string::npos) break;
     pos = comma + 1;
@@ -247,7 +258,8 @@ control::Transform parse_object_pose(const std::string& text) {
     throw std::invalid_argument("--object-pose '" + text + "': six numbers x,y,z [m],roll,pitch,yaw [deg], or random");
   const double d = std::numbers::pi / 180.0;
   control::Transform X;
-  X.R = (Eigen::AngleAxisd(v[5] * d, control::Vector3d::UnitZ()) * Eigen::AngleAxisd(v[4] * d, control::Vector3d::UnitY()) *
+  X.R = (Eigen::AngleAxisd(v[5] * d, control::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(v[4] * d, control::Vector3d::UnitY()) *
          Eigen::AngleAxisd(v[3] * d, control::Vector3d::UnitX()))
             .toRotationMatrix();
   X.p = control::Vector3d(v[0], v[1], v[2]);
@@ -306,7 +318,8 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   o.cycle.squeeze.setpoint_n = args.squeeze_n > 0.0 ? args.squeeze_n : 20.0;
   o.cycle.squeeze.gain_m_s_n = args.squeeze_gain;
   o.cycle.squeeze.open_loop = args.squeeze_gain == 0.0;
-  o.cycle.load.mode = args.load_estimate == "online" ? control::LoadEstimatorMode::kOnline : control::LoadEstimatorMode::kConstant;
+  o.cycle.load.mode = args.load_estimate == "online" ? control::LoadEstimatorMode::kOnline
+                                                     : control::LoadEstimatorMode::kConstant;
   o.cycle.cycle.control.joint_velocity_limit_rad_s = args.joint_speed_deg_s * std::numbers::pi / 180.0;
   o.world.plant.dead_time_min_s = args.dead_time_min_ms * 1e-3;
   o.world.plant.dead_time_max_s = args.dead_time_max_ms * 1e-3;
@@ -329,14 +342,17 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   } else if (!f.empty() && f.size() > 4 && f.compare(f.size() - 4, 4, ".csv") == 0) {
     replayed = std::make_unique<hostsim::ReplayedOperator>(hostsim::load_skeleton_recording(f));
     const auto& rec = replayed->recording();
-    o.operator_feed = {replayed.get(), [p = replayed.get()](std::int64_t t) { p->advance_to(t); },
-                       rec.t_available_ns.empty() ? 0.0 : static_cast<double>(rec.t_available_ns.back() - rec.start_ns) * 1e-9, f};
+    o.operator_feed = {
+        replayed.get(), [p = replayed.get()](std::int64_t t) { p->advance_to(t); },
+        rec.t_available_ns.empty() ? 0.0 : static_cast<double>(rec.t_available_ns.back() - rec.start_ns) * 1e-9, f};
   } else {
-    hostsim::OperatorScript script = f.empty() ? hostsim::parse_operator_script(kBuiltInMissionOperatorYaml, "built-in operator (config/operators/mission.yaml)")
+    hostsim::OperatorScript script = f.empty() ? hostsim::parse_operator_script(
+                                                     kBuiltInMissionOperatorYaml,
+                                                     "built-in operator (config/operators/mission.yaml)")
                                                : hostsim::load_operator_script(f);
     simulated = std::make_unique<hostsim::SimulatedOperator>(script);
-    o.operator_feed = {simulated.get(), [p = simulated.get()](std::int64_t t) { p->advance_to(t); }, simulated->duration_s(),
-                       f.empty() ? std::string("built-in") : f};
+    o.operator_feed = {simulated.get(), [p = simulated.get()](std::int64_t t) { p->advance_to(t); },
+                       simulated->duration_s(), f.empty() ? std::string("built-in") : f};
     if (!args.record_operator.empty()) hostsim::write_skeleton_recording(args.record_operator, simulated->record());
   }
   const MissionSummary s = run_mission_sim(model, o);
@@ -350,10 +366,13 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
   for (std::size_t i = 0; i < control::kNumMissionStates; ++i)
     j["time_in_state_s"][control::to_string(static_cast<control::MissionState>(i))] = s.time_in_state_s[i];
   for (const auto& tr : s.transitions)
-    j["transitions"].push_back({{"t_s", tr.t_s}, {"from", tr.from}, {"to", tr.to}, {"gesture", tr.event}, {"cause", tr.cause}});
+    j["transitions"].push_back(
+        {{"t_s", tr.t_s}, {"from", tr.from}, {"to", tr.to}, {"gesture", tr.event}, {"cause", tr.cause}});
   j["squeeze_error_n"] = {{"rms", s.squeeze_error_rms_n}, {"max", s.squeeze_error_max_n}};
-  j["tracking_error"] = {{"rms_m", s.tracking_error_rms_m}, {"max_m", s.tracking_error_max_m},
-                         {"rms_rad", s.tracking_error_rms_rad}, {"max_rad", s.tracking_error_max_rad},
+  j["tracking_error"] = {{"rms_m", s.tracking_error_rms_m},
+                         {"max_m", s.tracking_error_max_m},
+                         {"rms_rad", s.tracking_error_rms_rad},
+                         {"max_rad", s.tracking_error_max_rad},
                          {"commanded_travel_m", s.operator_travel_m}};
   for (std::size_t i = 1; i < s.gestures.size(); ++i)
     j["gestures"][control::to_string(static_cast<control::OperatorEvent>(i))] = s.gestures[i];
@@ -376,8 +395,9 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     if (o.pick)
-      std::printf("dualarm sim --scenario pick --object %s (locate, grasp, the setpoints sequence): %s, final state %s\n",
-                  s.object.c_str(), s.status.c_str(), s.final_state.c_str());
+      std::printf(
+          "dualarm sim --scenario pick --object %s (locate, grasp, the setpoints sequence): %s, final state %s\n",
+          s.object.c_str(), s.status.c_str(), s.final_state.c_str());
     else
       std::printf("dualarm sim --object %s (the whole scenario, operator %s): %s, final state %s\n", s.object.c_str(),
                   s.operator_name.c_str(), s.status.c_str(), s.final_state.c_str());
@@ -390,9 +410,12 @@ int run_mission(const SimArgs& args, const control::DualArmModel& model) {
     for (const auto& tr : s.transitions)
       std::printf("  %7.2f s  %-9s -> %-9s%s%s\n", tr.t_s, tr.from.c_str(), tr.to.c_str(),
                   tr.event != "none" ? "  gesture " : "", tr.event != "none" ? tr.event.c_str() : "");
-    std::printf("  squeeze error        rms %.2f N, max %.2f N (while carried)\n", s.squeeze_error_rms_n, s.squeeze_error_max_n);
-    std::printf("  tracking error       rms %.1f mm / %.3f rad, max %.1f mm / %.3f rad (object against the operator's command)\n",
-                s.tracking_error_rms_m * 1e3, s.tracking_error_rms_rad, s.tracking_error_max_m * 1e3, s.tracking_error_max_rad);
+    std::printf("  squeeze error        rms %.2f N, max %.2f N (while carried)\n", s.squeeze_error_rms_n,
+                s.squeeze_error_max_n);
+    std::printf(
+        "  tracking error       rms %.1f mm / %.3f rad, max %.1f mm / %.3f rad (object against the operator's "
+        "command)\n",
+        s.tracking_error_rms_m * 1e3, s.tracking_error_rms_rad, s.tracking_error_max_m * 1e3, s.tracking_error_max_rad);
     std::printf("  weight               estimate %.2f N, true %.2f N\n", s.weight_estimate_n, s.weight_true_n);
     for (const auto& fault : s.faults) std::printf("  FAULT %-14s at %.3f s\n", fault.code.c_str(), fault.t_s);
     std::printf("  %.1f s simulated in %.1f s, %llu cycles\n", s.simulated_time_s, s.wall_time_s,
@@ -411,10 +434,12 @@ int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
   if (!is_file && args.scenario == "tilt") o.object = config::with_plate(o.object);
   if (!is_file && args.scenario == "sinusoid") o.object = config::with_loose_ball(o.object);
   o.compensation = args.compensation == "on";
-  o.cycle.load.mode = args.load_estimate == "online" ? control::LoadEstimatorMode::kOnline : control::LoadEstimatorMode::kConstant;
+  o.cycle.load.mode = args.load_estimate == "online" ? control::LoadEstimatorMode::kOnline
+                                                     : control::LoadEstimatorMode::kConstant;
   // Heavy loads (the plate, the loose ball) need a firmer squeeze, as the paper raised it to 60 N.
-  o.cycle.squeeze.setpoint_n = args.squeeze_n > 0.0 ? args.squeeze_n
-                               : (args.scenario == "tilt" || args.scenario == "sinusoid") ? 40.0 : 20.0;
+  o.cycle.squeeze.setpoint_n = args.squeeze_n > 0.0                                       ? args.squeeze_n
+                               : (args.scenario == "tilt" || args.scenario == "sinusoid") ? 40.0
+                                                                                          : 20.0;
   o.cycle.cycle.control.joint_velocity_limit_rad_s = args.joint_speed_deg_s * std::numbers::pi / 180.0;
   o.cycle.squeeze.gain_m_s_n = args.squeeze_gain;
   o.cycle.squeeze.open_loop = args.squeeze_gain == 0.0;
@@ -437,16 +462,18 @@ int run_scenario(const SimArgs& args, const control::DualArmModel& model) {
     std::printf("%s\n", to_json(s).dump(2).c_str());
   } else {
     std::printf("dualarm sim --scenario %s --object %s: %s\n", s.scenario.c_str(), s.object.c_str(), s.status.c_str());
-    std::printf("  grasped %s at %.2f s, lifted %s, completed %s, %.1f s simulated in %.2f s\n", s.grasped ? "yes" : "no",
-                s.t_grasp_s, s.lifted ? "yes" : "no", s.completed ? "yes" : "no", s.simulated_time_s, s.wall_time_s);
+    std::printf("  grasped %s at %.2f s, lifted %s, completed %s, %.1f s simulated in %.2f s\n",
+                s.grasped ? "yes" : "no", s.t_grasp_s, s.lifted ? "yes" : "no", s.completed ? "yes" : "no",
+                s.simulated_time_s, s.wall_time_s);
     std::printf("  squeeze error        rms %.2f N, max %.2f N\n", s.squeeze_error_rms_n, s.squeeze_error_max_n);
-    std::printf("  object pose error    %.2f mm, %.4f rad (true object against its target)\n", s.pose_error_final_m * 1e3,
-                s.pose_error_final_rad);
+    std::printf("  object pose error    %.2f mm, %.4f rad (true object against its target)\n",
+                s.pose_error_final_m * 1e3, s.pose_error_final_rad);
     std::printf("  slip in the grasp    %.2f mm\n", s.slip_m * 1e3);
     std::printf("  weight               estimate %.2f N, true %.2f N\n", s.weight_estimate_n, s.weight_true_n);
     for (const auto& f : s.faults)
-      std::printf("  FAULT %-14s at %.3f s%s\n", f.code.c_str(), f.t_s,
-                  f.detected_after_ms >= 0.0 ? (", " + std::to_string(f.detected_after_ms) + " ms after onset").c_str() : "");
+      std::printf(
+          "  FAULT %-14s at %.3f s%s\n", f.code.c_str(), f.t_s,
+          f.detected_after_ms >= 0.0 ? (", " + std::to_string(f.detected_after_ms) + " ms after onset").c_str() : "");
     if (s.cycle_fault != "none") std::printf("  cycle fault          %s\n", s.cycle_fault.c_str());
     if (s.wire) {
       std::printf("  deadline misses      %llu\n", static_cast<unsigned long long>(s.deadline_misses));
@@ -563,51 +590,64 @@ int run_with_report(SimArgs& a) {
 void add_sim_command(CLI::App& app, CommandContext& ctx) {
   auto a = std::make_shared<SimArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "sim", "The paper's whole scenario through the real 500 Hz cycle against the simulated robot, object, "
-             "sensors, cameras and operator (lockstep); or one part of it with --scenario");
-  cmd->add_option("--target", a->target, "target YAML file: left/right tool poses in the base frame (default: built-in)")
+      "sim",
+      "The paper's whole scenario through the real 500 Hz cycle against the simulated robot, object, "
+      "sensors, cameras and operator (lockstep); or one part of it with --scenario");
+  cmd->add_option("--target", a->target,
+                  "target YAML file: left/right tool poses in the base frame (default: built-in)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--robot", a->robot, "robot model YAML file (default: the built-in Motoman SDA10)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--json", a->json, "print the summary as JSON on stdout");
   cmd->add_option("--log", a->log, "write the per-cycle CSV telemetry to this file");
   cmd->add_flag("--realtime", a->realtime, "run against the wall clock at 500 Hz instead of lockstep");
-  cmd->add_option("--duration-s", a->duration_s, "give up after this much simulated time [s]")->capture_default_str()
+  cmd->add_option("--duration-s", a->duration_s, "give up after this much simulated time [s]")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--settle-s", a->settle_s, "converged = within 1 mm / 0.01 rad for this long [s]")->capture_default_str()
+  cmd->add_option("--settle-s", a->settle_s, "converged = within 1 mm / 0.01 rad for this long [s]")
+      ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--dead-time-min-ms", a->dead_time_min_ms, "robot dead time, arms folded [ms]")->capture_default_str();
-  cmd->add_option("--dead-time-max-ms", a->dead_time_max_ms, "robot dead time, arms stretched [ms]")->capture_default_str();
-  cmd->add_option("--time-constant-ms", a->time_constant_ms, "robot first-order time constant [ms]")->capture_default_str();
-  cmd->add_option("--noise-rad", a->noise_rad, "joint measurement noise, standard deviation [rad]")->capture_default_str()
+  cmd->add_option("--dead-time-min-ms", a->dead_time_min_ms, "robot dead time, arms folded [ms]")
+      ->capture_default_str();
+  cmd->add_option("--dead-time-max-ms", a->dead_time_max_ms, "robot dead time, arms stretched [ms]")
+      ->capture_default_str();
+  cmd->add_option("--time-constant-ms", a->time_constant_ms, "robot first-order time constant [ms]")
+      ->capture_default_str();
+  cmd->add_option("--noise-rad", a->noise_rad, "joint measurement noise, standard deviation [rad]")
+      ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", a->seed, "seed of the simulator's noise")->capture_default_str();
-  cmd->add_option("--priority", a->priority, "SCHED_FIFO priority of the cycle thread with --realtime")->capture_default_str()
+  cmd->add_option("--priority", a->priority, "SCHED_FIFO priority of the cycle thread with --realtime")
+      ->capture_default_str()
       ->check(CLI::Range(1, 99));
-  cmd->add_option("--cpu", a->cpu, "pin the cycle thread to this CPU with --realtime (-1: no pinning)")->capture_default_str();
+  cmd->add_option("--cpu", a->cpu, "pin the cycle thread to this CPU with --realtime (-1: no pinning)")
+      ->capture_default_str();
   cmd->add_flag("--enforce-rt", a->enforce_rt, "with --realtime: refuse to run if any real-time set-up step fails");
   cmd->add_flag("--quiet", a->quiet, "no progress lines on stderr");
-  cmd->add_option("--scenario", a->scenario,
-                  "default (no --scenario): the paper's whole scenario (locate, grasp, home, the scripted operator's "
-                  "teleoperation, pause, home, release, exit; = mission). Else: reach (home to --target, the default "
-                  "with --target, --realtime or --wire), grasp, setpoints (Fig. 19), tilt (Fig. 21, adds the 2.3 kg plate), "
-                  "sinusoid (Fig. 22, adds the loose 0.9 kg ball), locate (visual servoing to the pre-grasp alignment), "
-                  "pick (locate, grasp and the setpoints sequence end to end, no operator)")
+  cmd->add_option(
+         "--scenario", a->scenario,
+         "default (no --scenario): the paper's whole scenario (locate, grasp, home, the scripted operator's "
+         "teleoperation, pause, home, release, exit; = mission). Else: reach (home to --target, the default "
+         "with --target, --realtime or --wire), grasp, setpoints (Fig. 19), tilt (Fig. 21, adds the 2.3 kg plate), "
+         "sinusoid (Fig. 22, adds the loose 0.9 kg ball), locate (visual servoing to the pre-grasp alignment), "
+         "pick (locate, grasp and the setpoints sequence end to end, no operator)")
       ->check(CLI::IsMember({"mission", "pick", "reach", "grasp", "setpoints", "tilt", "sinusoid", "locate"}));
   cmd->add_option("--operator", a->operator_file,
                   "the whole scenario: the operator, a script (YAML, config/operators/) or a recorded stream (CSV); "
                   "default: the built-in config/operators/mission.yaml");
-  cmd->add_flag("--ground-truth-vision", a->ground_truth_vision,
-                "the whole scenario and pick: locate from the simulator's true plane poses (the planes a camera "
-                "would see) instead of rendered frames through the two vision pipelines; faster, for what comes after locate");
+  cmd->add_flag(
+      "--ground-truth-vision", a->ground_truth_vision,
+      "the whole scenario and pick: locate from the simulator's true plane poses (the planes a camera "
+      "would see) instead of rendered frames through the two vision pipelines; faster, for what comes after locate");
   cmd->add_option("--record-operator", a->record_operator,
                   "the whole scenario: write the scripted operator's stream to this CSV (replay it with --operator)");
   cmd->add_option("--object-pose", a->object_pose,
                   "with --scenario locate: the object pose x,y,z [m],roll,pitch,yaw [deg] in the base frame, or "
                   "'random' (a reachable placement drawn with --seed); default: between the pads at home");
   cmd->add_option("--tags", a->tags, "with --scenario locate: tag layout YAML (default: the built-in object's)");
-  cmd->add_option("--object", a->object,
-                  "object for --scenario: cardboard_box, plastic_tub, large_ball, cooler, plastic_bucket, or a YAML file")
+  cmd->add_option(
+         "--object", a->object,
+         "object for --scenario: cardboard_box, plastic_tub, large_ball, cooler, plastic_bucket, or a YAML file")
       ->capture_default_str();
   cmd->add_option("--compensation", a->compensation, "load compensation (eq. 16) for --scenario")
       ->check(CLI::IsMember({"on", "off"}))
@@ -619,7 +659,8 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--squeeze-n", a->squeeze_n,
                   "squeeze set-point eta_s per pad for --scenario [N] (default 20; 40 for tilt and sinusoid)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--squeeze-gain", a->squeeze_gain, "integral force gain K_f for --scenario [m/s per N], capped for stiff objects; 0 = open loop")
+  cmd->add_option("--squeeze-gain", a->squeeze_gain,
+                  "integral force gain K_f for --scenario [m/s per N], capped for stiff objects; 0 = open loop")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--load-estimate", a->load_estimate,
@@ -629,7 +670,9 @@ void add_sim_command(CLI::App& app, CommandContext& ctx) {
       ->capture_default_str();
   cmd->add_option("--fault", a->faults,
                   "inject a fault at T s, repeatable: world faults (the whole scenario and the grasp scenarios) "
-                  "slip@T, crush@T, ft-stale@T, ft-bias@T, object-gone@T (the object is taken away), robot-silent@T (lockstep: the robot stops answering), ft-nan@T (lockstep: non-finite samples from the left sensor); wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
+                  "slip@T, crush@T, ft-stale@T, ft-bias@T, object-gone@T (the object is taken away), robot-silent@T "
+                  "(lockstep: the robot stops answering), ft-nan@T (lockstep: non-finite samples from the left "
+                  "sensor); wire faults (with --wire) wire-loss@T, wire-delay@T, wire-reorder@T, wire-duplicate@T, "
                   "wire-corrupt@T, wire-spoof@T, rdt-stop@T, can-stop@T, hsc-stop@T");
   cmd->add_flag("--wire", a->wire,
                 "run the simulator behind the real protocols (HSC and ATI RDT over UDP on loopback, in its own "

@@ -69,9 +69,13 @@ int run_vision(const VisionArgs& args) {
   for (const auto& d : dets) {
     nlohmann::json c = nlohmann::json::array();
     for (const auto& p : d.corners_px) c.push_back({p.x(), p.y()});
-    jd.push_back({{"id", d.id}, {"hamming", d.hamming}, {"decision_margin", d.decision_margin},
-                  {"corners_px", c}, {"center_px", {d.center_px.x(), d.center_px.y()}},
-                  {"accepted", d.accepted()}, {"reject", vision::to_string(d.reject)}});
+    jd.push_back({{"id", d.id},
+                  {"hamming", d.hamming},
+                  {"decision_margin", d.decision_margin},
+                  {"corners_px", c},
+                  {"center_px", {d.center_px.x(), d.center_px.y()}},
+                  {"accepted", d.accepted()},
+                  {"reject", vision::to_string(d.reject)}});
   }
   j["detections"] = jd;
 
@@ -94,8 +98,11 @@ int run_vision(const VisionArgs& args) {
           js["reprojection_rms_px"] = v.pose.reprojection_rms_px[static_cast<std::size_t>(s)];
           sols.push_back(js);
         }
-        tags.push_back({{"id", v.id}, {"role", v.layout_index == 0 ? "target" : "support"}, {"solutions_X_CG", sols},
-                        {"voted", v.voted}, {"chosen_solution", v.chosen},
+        tags.push_back({{"id", v.id},
+                        {"role", v.layout_index == 0 ? "target" : "support"},
+                        {"solutions_X_CG", sols},
+                        {"voted", v.voted},
+                        {"chosen_solution", v.chosen},
                         {"best_solution_angle_to_plane_deg", v.best_solution_angle_rad * 180.0 / M_PI}});
         if (v.voted) voters.push_back(v.id);
       }
@@ -129,7 +136,8 @@ int run_vision(const VisionArgs& args) {
   if (j.contains("planes")) {
     for (const auto& p : j["planes"]) {
       std::printf("plane %s: %s, %d accepted tags, voters %s\n", p["plane"].get<std::string>().c_str(),
-                  p["valid"].get<bool>() ? "valid" : "not seen", p["accepted_tags"].get<int>(), p["voters"].dump().c_str());
+                  p["valid"].get<bool>() ? "valid" : "not seen", p["accepted_tags"].get<int>(),
+                  p["voters"].dump().c_str());
       for (const auto& t : p["tags"]) {
         std::printf("  tag %d (%s)%s\n", t["id"].get<int>(), t["role"].get<std::string>().c_str(),
                     t["voted"].get<bool>() ? " voted" : "");
@@ -144,11 +152,13 @@ int run_vision(const VisionArgs& args) {
       }
       if (p["valid"].get<bool>()) {
         const auto& X = p["X_CP"];
-        std::printf("  plane pose X_CP: p [m] % .4f % .4f % .4f  q % .4f % .4f % .4f % .4f  (%s, rms %.3f px, confidence %.2f)\n",
-                    X["position_m"][0].get<double>(), X["position_m"][1].get<double>(), X["position_m"][2].get<double>(),
-                    X["quaternion_wxyz"][0].get<double>(), X["quaternion_wxyz"][1].get<double>(),
-                    X["quaternion_wxyz"][2].get<double>(), X["quaternion_wxyz"][3].get<double>(),
-                    p["refined"].get<bool>() ? "refined" : "voted", p["rms_px"].get<double>(), p["confidence"].get<double>());
+        std::printf(
+            "  plane pose X_CP: p [m] % .4f % .4f % .4f  q % .4f % .4f % .4f % .4f  (%s, rms %.3f px, confidence "
+            "%.2f)\n",
+            X["position_m"][0].get<double>(), X["position_m"][1].get<double>(), X["position_m"][2].get<double>(),
+            X["quaternion_wxyz"][0].get<double>(), X["quaternion_wxyz"][1].get<double>(),
+            X["quaternion_wxyz"][2].get<double>(), X["quaternion_wxyz"][3].get<double>(),
+            p["refined"].get<bool>() ? "refined" : "voted", p["rms_px"].get<double>(), p["confidence"].get<double>());
       }
     }
   }
@@ -159,19 +169,22 @@ int run_vision(const VisionArgs& args) {
 
 void add_vision_command(CLI::App& app, CommandContext& ctx) {
   auto args = std::make_shared<VisionArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "vision", "AprilTag detections in an image; with --camera and --tags also each tag's two pose solutions and the voted plane pose");
+  CLI::App* cmd = app.add_subcommand("vision",
+                                     "AprilTag detections in an image; with --camera and --tags also each tag's two "
+                                     "pose solutions and the voted plane pose");
   auto sweep = std::make_shared<VisionSweepArgs>();
   auto sweep_on = std::make_shared<bool>(false);
   auto* image = cmd->add_option("--image", args->image, "image file (PNG, JPEG, PGM, ...), read as 8-bit grayscale");
-  auto* sw = cmd->add_flag("--sweep", *sweep_on,
-                           "instead of an image: the synthetic accuracy sweep of docs/vision.md (distance, tilt, noise)");
+  auto* sw = cmd->add_flag(
+      "--sweep", *sweep_on,
+      "instead of an image: the synthetic accuracy sweep of docs/vision.md (distance, tilt, noise)");
   image->excludes(sw);
   cmd->add_option("--trials", sweep->trials, "--sweep: random views per row (default 8)")->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", sweep->seed, "--sweep: seed of the views and the noise (default 1)");
   auto* cam = cmd->add_option("--camera", args->camera,
                               "calibration: OpenCV FileStorage YAML or ROS camera_info YAML (needs --tags)");
-  auto* tags = cmd->add_option("--tags", args->tags, "tag-layout file, e.g. config/tags/cardboard_box.yaml (needs --camera)");
+  auto* tags = cmd->add_option("--tags", args->tags,
+                               "tag-layout file, e.g. config/tags/cardboard_box.yaml (needs --camera)");
   cam->needs(tags);
   tags->needs(cam);
   cmd->add_option("--decimate", args->decimate, "quad search on a 1/D image (1 = full resolution; default 2)")

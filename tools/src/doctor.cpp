@@ -74,7 +74,8 @@ std::vector<std::string> list_dir(const DoctorInputs& in, const std::string& p) 
 }
 
 bool all_digits(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; });
+  return !s.empty() &&
+         std::all_of(s.begin(), s.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; });
 }
 
 std::string join_cpus(const std::vector<int>& cpus) {
@@ -109,8 +110,7 @@ int severity(CheckStatus s) {
 }
 CheckStatus worst(CheckStatus a, CheckStatus b) { return severity(b) > severity(a) ? b : a; }
 
-CheckResult make(std::string id, CheckStatus status, std::string found, std::string fix = {},
-                 bool requested = false) {
+CheckResult make(std::string id, CheckStatus status, std::string found, std::string fix = {}, bool requested = false) {
   return CheckResult{std::move(id), status, std::move(found), std::move(fix), requested, {}};
 }
 
@@ -120,7 +120,7 @@ std::optional<std::string> cmdline_value(const std::string& cmdline, const std::
   std::string token;
   std::optional<std::string> value;
   while (s >> token) {
-    if (token == "--") break;  // the rest goes to init
+    if (token == "--") break;                                                  // the rest goes to init
     if (token.rfind(key + "=", 0) == 0) value = token.substr(key.size() + 1);  // the last one wins
   }
   return value;
@@ -130,8 +130,9 @@ std::string rlimit_text(std::uint64_t v) { return v == Rlimit::kUnlimited ? "unl
 
 // The unit directories in systemd's order of precedence (the first that has dualarm.service
 // provides it; drop-ins from every directory's dualarm.service.d apply on top).
-constexpr std::array<const char*, 5> kUnitDirs{"/etc/systemd/system", "/run/systemd/system", "/usr/local/lib/systemd/system",
-                                               "/usr/lib/systemd/system", "/lib/systemd/system"};
+constexpr std::array<const char*, 5> kUnitDirs{"/etc/systemd/system", "/run/systemd/system",
+                                               "/usr/local/lib/systemd/system", "/usr/lib/systemd/system",
+                                               "/lib/systemd/system"};
 
 // The last `key=` line of one unit file (systemd: a later assignment overrides an earlier one).
 std::optional<std::string> last_assignment(const DoctorInputs& in, const std::string& file, const std::string& key) {
@@ -212,13 +213,22 @@ std::string limit_sources(const DoctorInputs& in, const std::string& item, const
       std::istringstream fields(t);
       std::string domain, type, what, value;
       if ((fields >> domain >> type >> what >> value) && what == item) {
-        out.append("; ").append(file).append(": ").append(domain).append(" ").append(type).append(" ").append(what)
-            .append(" ").append(value);
+        out.append("; ")
+            .append(file)
+            .append(": ")
+            .append(domain)
+            .append(" ")
+            .append(type)
+            .append(" ")
+            .append(what)
+            .append(" ")
+            .append(value);
       }
     }
   }
   if (unit.value) out.append("; ").append(unit.source).append(": ").append(unit_key).append("=").append(*unit.value);
-  if (out.empty()) return "; no " + item + " line in limits.conf / limits.d, no " + unit_key + "= in an installed dualarm.service";
+  if (out.empty())
+    return "; no " + item + " line in limits.conf / limits.d, no " + unit_key + "= in an installed dualarm.service";
   return out;
 }
 
@@ -367,11 +377,13 @@ Unnamed unnamed(const DoctorOptions& opt, bool can, const std::string& option) {
   if (opt.config_path.empty()) return {"no " + option + " given", "", false};
   const std::string cfg = "the run configuration " + opt.config_path;
   if (can && opt.ft_transport != "can") {
-    return {cfg + " reads the F/T sensors over " + (opt.ft_transport == "rdt" ? std::string("RDT (UDP)") : opt.ft_transport) +
-                ": no CAN bus to check",
+    return {cfg + " reads the F/T sensors over " +
+                (opt.ft_transport == "rdt" ? std::string("RDT (UDP)") : opt.ft_transport) + ": no CAN bus to check",
             "", false};
   }
-  if (can) return {cfg + " names no CAN interface (ft.left.interface, ft.right.interface)", "name it there, or give --can-iface", true};
+  if (can)
+    return {cfg + " names no CAN interface (ft.left.interface, ft.right.interface)",
+            "name it there, or give --can-iface", true};
   return {cfg + " names no robot NIC (robot.hsc.interface)",
           "add robot.hsc.interface: NAME (the NIC that faces the robot) to it, or give --robot-iface", true};
 }
@@ -400,8 +412,8 @@ void check_device_irqs(const DoctorInputs& in, const DoctorOptions& opt, const s
   }
   const std::vector<int> irqs = interface_irqs(in, iface);
   if (irqs.empty()) {
-    const std::string why = "no IRQ found for " + iface +
-                            " (no /sys/class/net/" + iface + "/device/{msi_irqs,irq}, no /proc/interrupts line naming it:"
+    const std::string why = "no IRQ found for " + iface + " (no /sys/class/net/" + iface +
+                            "/device/{msi_irqs,irq}, no /proc/interrupts line naming it:"
                             " a virtual device, or the driver names its IRQs otherwise)";
     out.push_back(make(aff_id, CheckStatus::kSkip, why, "check /proc/interrupts by hand", true));
     out.push_back(make(thr_id, CheckStatus::kSkip, why, "check `ps -eLo pid,rtprio,comm | grep irq/` by hand", true));
@@ -415,7 +427,10 @@ void check_device_irqs(const DoctorInputs& in, const DoctorOptions& opt, const s
     const auto text = read_text(in, "/proc/irq/" + std::to_string(irq) + "/smp_affinity_list");
     std::vector<int> cpus = cpu_list_or_empty(text);
     affinity[irq] = cpus;
-    found.append(found.empty() ? "" : ", ").append("IRQ ").append(std::to_string(irq)).append(" -> CPU ")
+    found.append(found.empty() ? "" : ", ")
+        .append("IRQ ")
+        .append(std::to_string(irq))
+        .append(" -> CPU ")
         .append(text ? join_cpus(cpus) : std::string("?"));
     if (opt.cpu >= 0 && (!text || has_cpu(cpus, opt.cpu))) on_cycle_cpu.push_back(irq);
   }
@@ -433,22 +448,30 @@ void check_device_irqs(const DoctorInputs& in, const DoctorOptions& opt, const s
   // IRQ threads.
   const std::vector<IrqThread> threads = irq_threads(in, irqs);
   if (threads.empty()) {
-    out.push_back(make(thr_id, CheckStatus::kSkip,
-                       "no irq/N-" + iface + " thread: interrupts are not threaded here (not PREEMPT_RT, no threadirqs)",
-                       "boot a PREEMPT_RT kernel (docs/realtime.md)", true));
+    out.push_back(
+        make(thr_id, CheckStatus::kSkip,
+             "no irq/N-" + iface + " thread: interrupts are not threaded here (not PREEMPT_RT, no threadirqs)",
+             "boot a PREEMPT_RT kernel (docs/realtime.md)", true));
     return;
   }
   CheckStatus status = CheckStatus::kPass;
   std::string tfound;
   std::string fix;
   for (const IrqThread& t : threads) {
-    tfound.append(tfound.empty() ? "" : ", ").append(t.comm).append(" (pid ").append(std::to_string(t.pid))
-        .append(") FIFO ").append(std::to_string(t.rt_priority));
+    tfound.append(tfound.empty() ? "" : ", ")
+        .append(t.comm)
+        .append(" (pid ")
+        .append(std::to_string(t.pid))
+        .append(") FIFO ")
+        .append(std::to_string(t.rt_priority));
     const int irq = std::stoi(t.comm.substr(4));
     const bool shares_cpu = std::find(on_cycle_cpu.begin(), on_cycle_cpu.end(), irq) != on_cycle_cpu.end();
     if (t.rt_priority <= opt.priority && (shares_cpu || opt.cpu < 0)) {
       status = CheckStatus::kWarn;
-      fix.append(fix.empty() ? "" : "; ").append("chrt -f -p ").append(std::to_string(opt.priority + 1)).append(" ")
+      fix.append(fix.empty() ? "" : "; ")
+          .append("chrt -f -p ")
+          .append(std::to_string(opt.priority + 1))
+          .append(" ")
           .append(std::to_string(t.pid));
     }
   }
@@ -723,8 +746,9 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
   std::vector<CheckResult> out;
   const Isolation iso = read_isolation(in);
   const std::string c = cycle_cpu_text(opt);
-  const std::string boot_fix = "boot with isolcpus=managed_irq,domain,N nohz_full=N rcu_nocbs=N (N = the cycle CPU), "
-                               "see docs/realtime.md";
+  const std::string boot_fix =
+      "boot with isolcpus=managed_irq,domain,N nohz_full=N rcu_nocbs=N (N = the cycle CPU), "
+      "see docs/realtime.md";
   // Isolation as such.
   if (iso.isolcpus.empty()) {
     out.push_back(make("cpus.isolation", CheckStatus::kWarn, "no isolated CPU: " + iso.text, boot_fix));
@@ -743,9 +767,9 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
     out.push_back(make("cpus.cycle_cpu", CheckStatus::kFail,
                        "CPU " + c + " is not online (online: " + join_cpus(*online) + ")", "choose an online CPU"));
   } else if (!has_cpu(iso.isolcpus, opt.cpu)) {
-    out.push_back(make("cpus.cycle_cpu", CheckStatus::kWarn, "CPU " + c + " is not isolated (isolated: " +
-                                                                 join_cpus(iso.isolcpus) + "): other tasks share it",
-                       boot_fix));
+    out.push_back(make(
+        "cpus.cycle_cpu", CheckStatus::kWarn,
+        "CPU " + c + " is not isolated (isolated: " + join_cpus(iso.isolcpus) + "): other tasks share it", boot_fix));
   } else if (!has_cpu(iso.nohz_full, opt.cpu) || !has_cpu(iso.rcu_nocbs, opt.cpu)) {
     out.push_back(make("cpus.cycle_cpu", CheckStatus::kWarn,
                        "CPU " + c + " is isolated but not in both nohz_full and rcu_nocbs", boot_fix));
@@ -792,8 +816,11 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
       const auto latency = read_text(in, dir + "/latency");
       const auto disabled = read_text(in, dir + "/disable");
       if (!latency || !all_digits(*latency) || std::stoi(*latency) <= 10 || (disabled && *disabled == "1")) continue;
-      deep.append(deep.empty() ? "" : ", ").append(read_text(in, dir + "/name").value_or(state)).append(" (")
-          .append(*latency).append(" us)");
+      deep.append(deep.empty() ? "" : ", ")
+          .append(read_text(in, dir + "/name").value_or(state))
+          .append(" (")
+          .append(*latency)
+          .append(" us)");
     }
     const bool qos = path_exists(in, "/dev/cpu_dma_latency");
     // Reading the device gives the current PM QoS target [us] (int32): what the holders ask for.
@@ -818,27 +845,30 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
         "the executive with its cpu_dma_latency step (dualarm jitter and dualarm run do)";
     if (target && *target <= 10) {
       out.push_back(make(id, CheckStatus::kPass,
-                         where + (deep.empty() ? std::string(": no enabled deep state") : " deep states " + deep) + now + held +
-                             ": held off while that process runs"));
+                         where + (deep.empty() ? std::string(": no enabled deep state") : " deep states " + deep) +
+                             now + held + ": held off while that process runs"));
     } else if (!any_state) {
-      const std::string driver = read_text(in, "/sys/devices/system/cpu/cpuidle/current_driver").value_or("not readable");
+      const std::string driver =
+          read_text(in, "/sys/devices/system/cpu/cpuidle/current_driver").value_or("not readable");
       out.push_back(make(id, CheckStatus::kSkip,
                          where + ": no " + cpu_dir(cpu) + "/cpuidle states (cpuidle driver: " + driver +
                              "): the idle states cannot be read here" + now + held));
     } else if (deep.empty()) {
-      out.push_back(make(id, CheckStatus::kPass, where + ": no enabled idle state with exit latency > 10 us" + now + held));
+      out.push_back(
+          make(id, CheckStatus::kPass, where + ": no enabled idle state with exit latency > 10 us" + now + held));
     } else if (qos && !target) {
-      out.push_back(make(id, CheckStatus::kWarn,
-                         where + " deep states " + deep +
-                             "; /dev/cpu_dma_latency cannot be read (root only): whether a process holds it low is unknown" +
-                             held,
-                         "run dualarm doctor as root (as the service runs), or " + boot_cstate_fix));
+      out.push_back(make(
+          id, CheckStatus::kWarn,
+          where + " deep states " + deep +
+              "; /dev/cpu_dma_latency cannot be read (root only): whether a process holds it low is unknown" + held,
+          "run dualarm doctor as root (as the service runs), or " + boot_cstate_fix));
     } else if (qos) {
-      out.push_back(make(id, CheckStatus::kWarn,
-                         where + " deep states " + deep + now + held +
-                             (holders.empty() ? ": kept off only while a process holds /dev/cpu_dma_latency (nobody does now)"
-                                              : ": the holders' target is above 10 us"),
-                         boot_cstate_fix));
+      out.push_back(
+          make(id, CheckStatus::kWarn,
+               where + " deep states " + deep + now + held +
+                   (holders.empty() ? ": kept off only while a process holds /dev/cpu_dma_latency (nobody does now)"
+                                    : ": the holders' target is above 10 us"),
+               boot_cstate_fix));
     } else {
       out.push_back(make(id, CheckStatus::kWarn, where + " deep states " + deep + "; no /dev/cpu_dma_latency",
                          "boot with intel_idle.max_cstate=1 processor.max_cstate=1 (or write 1 to "
@@ -864,8 +894,8 @@ std::vector<CheckResult> check_cpus(const DoctorInputs& in, const DoctorOptions&
                              "), or turn SMT off (nosmt, or echo off > /sys/devices/system/cpu/smt/control)"));
     }
   } else {
-    out.push_back(make("cpus.smt_sibling", CheckStatus::kSkip,
-                       "no " + cpu_dir(opt.cpu) + "/topology/thread_siblings_list"));
+    out.push_back(
+        make("cpus.smt_sibling", CheckStatus::kSkip, "no " + cpu_dir(opt.cpu) + "/topology/thread_siblings_list"));
   }
   return out;
 }
@@ -887,11 +917,11 @@ namespace {
 
 // can.iface and can.bitrate for one interface.
 void check_can(const DoctorInputs& in, const std::string& iface, std::vector<CheckResult>& out) {
-  const std::string up_fix =
-      "ip link set " + iface + " up type can bitrate 500000 restart-ms 100";
+  const std::string up_fix = "ip link set " + iface + " up type can bitrate 500000 restart-ms 100";
   if (!in.calls.af_can_available()) {
     const std::string why = "no AF_CAN here (socket(PF_CAN, SOCK_RAW, CAN_RAW) fails)";
-    out.push_back(make("can.iface", CheckStatus::kSkip, why, "modprobe can can_raw (CONFIG_CAN, CONFIG_CAN_RAW)", true));
+    out.push_back(
+        make("can.iface", CheckStatus::kSkip, why, "modprobe can can_raw (CONFIG_CAN, CONFIG_CAN_RAW)", true));
     out.push_back(make("can.bitrate", CheckStatus::kSkip, why, "modprobe can can_raw", true));
     return;
   }
@@ -906,18 +936,16 @@ void check_can(const DoctorInputs& in, const std::string& iface, std::vector<Che
   } else if (!flags->up) {
     out.push_back(make("can.iface", CheckStatus::kFail, iface + " is down", up_fix));
   } else {
-    out.push_back(make("can.iface", CheckStatus::kPass,
-                       iface + " is up" + (flags->running ? "" : " (not running)")));
+    out.push_back(make("can.iface", CheckStatus::kPass, iface + " is up" + (flags->running ? "" : " (not running)")));
   }
   const auto info = flags ? in.calls.can_link_info(iface) : std::nullopt;
   if (!info) {
     out.push_back(make("can.bitrate", CheckStatus::kSkip,
-                       "cannot read " + iface + "'s CAN settings (`ip -details -json link show dev " +
-                           iface + "`)",
+                       "cannot read " + iface + "'s CAN settings (`ip -details -json link show dev " + iface + "`)",
                        "check by hand: ip -details link show " + iface, true));
   } else if (info->bitrate == 0) {
-    out.push_back(make("can.bitrate", CheckStatus::kSkip,
-                       iface + " has no bit timing (a virtual CAN, vcan)", "", true));
+    out.push_back(
+        make("can.bitrate", CheckStatus::kSkip, iface + " has no bit timing (a virtual CAN, vcan)", "", true));
   } else {
     CheckStatus status = CheckStatus::kPass;
     std::string found = "bitrate " + std::to_string(info->bitrate) + " bit/s, restart-ms " +
@@ -1007,8 +1035,9 @@ CheckResult judge_jitter(const JitterReport& report, const DoctorOptions& opt) {
     found.append("; set-up step failed: ").append(report.realtime.first_failure());
   }
   return make("jitter.run", status, found,
-              status == CheckStatus::kPass ? "" : "work through the failed checks above; compare with cyclictest "
-                                                  "(docs/realtime.md)");
+              status == CheckStatus::kPass ? ""
+                                           : "work through the failed checks above; compare with cyclictest "
+                                             "(docs/realtime.md)");
 }
 
 int DoctorReport::count(CheckStatus status) const noexcept {
@@ -1123,7 +1152,9 @@ std::string format_doctor_json(const DoctorReport& report, const DoctorInputs& i
     j["jitter"] = {{"cycles", report.jitter->cycles},
                    {"misses", st.misses},
                    {"wake_latency_us",
-                    {{"p50", pct(st.wake, 50)}, {"p99", pct(st.wake, 99)}, {"p99_9", pct(st.wake, 99.9)},
+                    {{"p50", pct(st.wake, 50)},
+                     {"p99", pct(st.wake, 99)},
+                     {"p99_9", pct(st.wake, 99.9)},
                      {"max", us(st.wake.max_ns())}}}};
   }
   j["exit_status"] = report.exit_status();

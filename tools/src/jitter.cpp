@@ -165,8 +165,7 @@ JitterReport run_jitter(const JitterOptions& options, CyclePayload& payload) {
       const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
       if (elapsed >= next_progress_s && elapsed < options.duration_s) {
         std::fprintf(options.log, "jitter: %.0f/%.0f s, %llu cycles, wake max %.1f us, misses %llu\n", elapsed,
-                     options.duration_s,
-                     static_cast<unsigned long long>(shared.cycles.load(std::memory_order_relaxed)),
+                     options.duration_s, static_cast<unsigned long long>(shared.cycles.load(std::memory_order_relaxed)),
                      us(shared.max_wake_ns.load(std::memory_order_relaxed)),
                      static_cast<unsigned long long>(shared.misses.load(std::memory_order_relaxed)));
         std::fflush(options.log);
@@ -187,8 +186,7 @@ std::string format_jitter_text(const JitterReport& report, const JitterOptions& 
   std::snprintf(line, sizeof line, "dualarm jitter: period %.1f us, %.1f s requested, payload %s\n",
                 us(options.period_ns), options.duration_s, options.payload_name.c_str());
   o << line;
-  o << "kernel: " << kernel_description() << (kernel_is_preempt_rt() ? " (PREEMPT_RT)" : " (not PREEMPT_RT)")
-    << "\n";
+  o << "kernel: " << kernel_description() << (kernel_is_preempt_rt() ? " (PREEMPT_RT)" : " (not PREEMPT_RT)") << "\n";
   o << "real-time set-up (policy " << to_string(report.realtime.policy) << "):\n";
   for (const StepResult& s : report.realtime.steps) {
     std::snprintf(line, sizeof line, "  %-16s %-8s %s\n", to_string(s.step), to_string(s.status), s.detail.c_str());
@@ -204,18 +202,18 @@ std::string format_jitter_text(const JitterReport& report, const JitterOptions& 
   o << line;
   std::snprintf(line, sizeof line,
                 "wake latency [us]: p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f  (min %.1f, mean %.1f, >%d us: %llu)\n",
-                pct(st.wake, 50), pct(st.wake, 99), pct(st.wake, 99.9),
-                us(st.wake.max_ns()), us(st.wake.min_ns()), st.wake.mean_ns() / kNsPerUs, LatencyHistogram::kBins,
+                pct(st.wake, 50), pct(st.wake, 99), pct(st.wake, 99.9), us(st.wake.max_ns()), us(st.wake.min_ns()),
+                st.wake.mean_ns() / kNsPerUs, LatencyHistogram::kBins,
                 static_cast<unsigned long long>(st.wake.overflows()));
   o << line;
   std::snprintf(line, sizeof line, "compute      [us]: p50 %.0f  p99 %.0f  max %.1f  (mean %.1f)\n",
-                pct(st.compute, 50), pct(st.compute, 99), us(st.compute.max_ns()),
-                st.compute.mean_ns() / kNsPerUs);
+                pct(st.compute, 50), pct(st.compute, 99), us(st.compute.max_ns()), st.compute.mean_ns() / kNsPerUs);
   o << line;
   std::snprintf(line, sizeof line, "period       [us]: min %.1f  max %.1f  (mean %.1f)\n", us(st.period.min_ns()),
                 us(st.period.max_ns()), st.period.mean_ns() / kNsPerUs);
   o << line;
-  std::snprintf(line, sizeof line, "misses: %llu (deadlines skipped %llu, cycles finished after the next deadline %llu)\n",
+  std::snprintf(line, sizeof line,
+                "misses: %llu (deadlines skipped %llu, cycles finished after the next deadline %llu)\n",
                 static_cast<unsigned long long>(st.misses), static_cast<unsigned long long>(report.skipped),
                 static_cast<unsigned long long>(st.late));
   o << line;
@@ -256,12 +254,14 @@ std::string format_jitter_json(const JitterReport& report, const JitterOptions& 
   j["misses"] = st.misses;
   j["skipped"] = report.skipped;
   j["late"] = st.late;
-  j["wake_latency_us"] = {{"p50", pct(st.wake, 50)},      {"p99", pct(st.wake, 99)},
-                          {"p99_9", pct(st.wake, 99.9)},  {"max", us(st.wake.max_ns())},
-                          {"min", us(st.wake.min_ns())},           {"mean", st.wake.mean_ns() / kNsPerUs},
+  j["wake_latency_us"] = {{"p50", pct(st.wake, 50)},         {"p99", pct(st.wake, 99)},
+                          {"p99_9", pct(st.wake, 99.9)},     {"max", us(st.wake.max_ns())},
+                          {"min", us(st.wake.min_ns())},     {"mean", st.wake.mean_ns() / kNsPerUs},
                           {"overflows", st.wake.overflows()}};
-  j["compute_us"] = {{"p50", pct(st.compute, 50)}, {"p99", pct(st.compute, 99)},
-                     {"max", us(st.compute.max_ns())},       {"min", us(st.compute.min_ns())},
+  j["compute_us"] = {{"p50", pct(st.compute, 50)},
+                     {"p99", pct(st.compute, 99)},
+                     {"max", us(st.compute.max_ns())},
+                     {"min", us(st.compute.min_ns())},
                      {"mean", st.compute.mean_ns() / kNsPerUs}};
   j["period_us"] = {
       {"min", us(st.period.min_ns())}, {"max", us(st.period.max_ns())}, {"mean", st.period.mean_ns() / kNsPerUs}};

@@ -265,8 +265,8 @@ std::uint64_t UdpFloodLoad::received() const noexcept { return state_->received.
 std::string UdpFloodLoad::description() const {
   const State& s = *state_;
   char line[256];
-  std::snprintf(line, sizeof line, "loopback UDP flood: %d sender thread(s), 1 receiver, 1472-byte datagrams to 127.0.0.1",
-                s.senders);
+  std::snprintf(line, sizeof line,
+                "loopback UDP flood: %d sender thread(s), 1 receiver, 1472-byte datagrams to 127.0.0.1", s.senders);
   std::string d = line;
   if (!s.running && s.ran_s > 0.0) {
     std::snprintf(line, sizeof line, " (%llu sent, %llu received in %.1f s: %.0f datagrams/s)",

@@ -104,10 +104,11 @@ std::string probe_ft_rdt_json(const ProbeFtRdtResult& r) {
                       {"foreign", c.foreign},
                       {"restarts", c.restarts},
                       {"transport_errors", c.transport_errors},
-                      {"sensor_status", {{"raw", r.last_status.raw},
-                                         {"error", r.last_status.error},
-                                         {"saturation", r.last_status.saturation},
-                                         {"monitor_latched", r.last_status.monitor_latched}}},
+                      {"sensor_status",
+                       {{"raw", r.last_status.raw},
+                        {"error", r.last_status.error},
+                        {"saturation", r.last_status.saturation},
+                        {"monitor_latched", r.last_status.monitor_latched}}},
                       {"last_rdt_sequence", r.last_rdt_sequence},
                       {"last_ft_sequence", r.last_ft_sequence},
                       {"mean_wrench", wrench_json(r.mean_wrench_S)},
@@ -137,9 +138,12 @@ std::string probe_ft_rdt_text(const ProbeFtRdtResult& r) {
 
 std::string hsc_status_names(std::uint32_t status) {
   static constexpr std::pair<std::uint32_t, const char*> kBits[] = {
-      {drivers::kHscStatusServoOn, "servo_on"},   {drivers::kHscStatusHscActive, "hsc_active"},
-      {drivers::kHscStatusError, "error"},        {drivers::kHscStatusEstop, "estop"},
-      {drivers::kHscStatusHold, "hold"},          {drivers::kHscStatusLimit, "limit"},
+      {drivers::kHscStatusServoOn, "servo_on"},
+      {drivers::kHscStatusHscActive, "hsc_active"},
+      {drivers::kHscStatusError, "error"},
+      {drivers::kHscStatusEstop, "estop"},
+      {drivers::kHscStatusHold, "hold"},
+      {drivers::kHscStatusLimit, "limit"},
       {drivers::kHscStatusCommandTimeout, "command_timeout"}};
   std::string s;
   for (const auto& [bit, name] : kBits) {
@@ -151,7 +155,8 @@ std::string hsc_status_names(std::uint32_t status) {
 }
 
 ProbeRobotResult probe_robot(const ProbeRobotOptions& o) {
-  if (!(o.duration_s > 0.0) || !(o.period_s > 0.0)) throw std::invalid_argument("--duration-s and the period must be > 0");
+  if (!(o.duration_s > 0.0) || !(o.period_s > 0.0))
+    throw std::invalid_argument("--duration-s and the period must be > 0");
   drivers::HscLinkConfig lc;
   lc.local = o.local;
   lc.robot = o.robot;
@@ -193,23 +198,27 @@ std::string probe_robot_json(const ProbeRobotResult& r) {
   const bool alarm = (r.status & (drivers::kHscStatusError | drivers::kHscStatusEstop)) != 0;
   // "missed" (no state in the very last period) is not a failure; loss or a dropped session is.
   const bool link_ok = r.link_state == "ok" || r.link_state == "missed";
-  nlohmann::json j = {{"status", !link_ok ? "link_" + r.link_state : (alarm ? "robot_alarm" : "ok")},
-                      {"robot", r.robot},
-                      {"keepalives_sent", r.keepalives_sent},
-                      {"states", r.states},
-                      {"state_rate_hz", r.state_rate_hz},
-                      {"round_trip_us", {{"mean", r.round_trip.mean_us()}, {"min", r.round_trip.min_us},
-                                         {"max", r.round_trip.max_us}, {"count", r.round_trip.count}}},
-                      {"lost", c.lost},
-                      {"missed_cycles", c.missed_cycles},
-                      {"duplicates", c.duplicates},
-                      {"old", c.old},
-                      {"malformed", c.malformed},
-                      {"foreign", c.foreign},
-                      {"link_state", r.link_state},
-                      {"robot_status", {{"raw", r.status}, {"bits", hsc_status_names(r.status)}, {"alarm_code", r.alarm_code}}},
-                      {"q_rad", r.q_rad},
-                      {"max_applied_increment_rad", r.max_applied_increment_rad}};
+  nlohmann::json j = {
+      {"status", !link_ok ? "link_" + r.link_state : (alarm ? "robot_alarm" : "ok")},
+      {"robot", r.robot},
+      {"keepalives_sent", r.keepalives_sent},
+      {"states", r.states},
+      {"state_rate_hz", r.state_rate_hz},
+      {"round_trip_us",
+       {{"mean", r.round_trip.mean_us()},
+        {"min", r.round_trip.min_us},
+        {"max", r.round_trip.max_us},
+        {"count", r.round_trip.count}}},
+      {"lost", c.lost},
+      {"missed_cycles", c.missed_cycles},
+      {"duplicates", c.duplicates},
+      {"old", c.old},
+      {"malformed", c.malformed},
+      {"foreign", c.foreign},
+      {"link_state", r.link_state},
+      {"robot_status", {{"raw", r.status}, {"bits", hsc_status_names(r.status)}, {"alarm_code", r.alarm_code}}},
+      {"q_rad", r.q_rad},
+      {"max_applied_increment_rad", r.max_applied_increment_rad}};
   return j.dump(2);
 }
 
@@ -217,19 +226,19 @@ std::string probe_robot_text(const ProbeRobotResult& r) {
   std::string s;
   char buf[512];
   const auto& c = r.counters;
-  std::snprintf(buf, sizeof buf,
-                "dualarm probe robot --hsc %s: link %s\n"
-                "  keep-alives  %llu sent (no motion), %llu states = %.1f Hz\n"
-                "  round trip   mean %.0f us, min %.0f us, max %.0f us (%llu)\n"
-                "  loss         %llu lost, %llu missed cycles, %llu duplicates, %llu old, %llu malformed, %llu foreign\n"
-                "  robot status 0x%08x (%s), alarm %u\n  q [rad]     ",
-                r.robot.c_str(), r.link_state.c_str(), static_cast<unsigned long long>(r.keepalives_sent),
-                static_cast<unsigned long long>(r.states), r.state_rate_hz, r.round_trip.mean_us(), r.round_trip.min_us,
-                r.round_trip.max_us, static_cast<unsigned long long>(r.round_trip.count),
-                static_cast<unsigned long long>(c.lost), static_cast<unsigned long long>(c.missed_cycles),
-                static_cast<unsigned long long>(c.duplicates), static_cast<unsigned long long>(c.old),
-                static_cast<unsigned long long>(c.malformed), static_cast<unsigned long long>(c.foreign), r.status,
-                hsc_status_names(r.status).c_str(), r.alarm_code);
+  std::snprintf(
+      buf, sizeof buf,
+      "dualarm probe robot --hsc %s: link %s\n"
+      "  keep-alives  %llu sent (no motion), %llu states = %.1f Hz\n"
+      "  round trip   mean %.0f us, min %.0f us, max %.0f us (%llu)\n"
+      "  loss         %llu lost, %llu missed cycles, %llu duplicates, %llu old, %llu malformed, %llu foreign\n"
+      "  robot status 0x%08x (%s), alarm %u\n  q [rad]     ",
+      r.robot.c_str(), r.link_state.c_str(), static_cast<unsigned long long>(r.keepalives_sent),
+      static_cast<unsigned long long>(r.states), r.state_rate_hz, r.round_trip.mean_us(), r.round_trip.min_us,
+      r.round_trip.max_us, static_cast<unsigned long long>(r.round_trip.count), static_cast<unsigned long long>(c.lost),
+      static_cast<unsigned long long>(c.missed_cycles), static_cast<unsigned long long>(c.duplicates),
+      static_cast<unsigned long long>(c.old), static_cast<unsigned long long>(c.malformed),
+      static_cast<unsigned long long>(c.foreign), r.status, hsc_status_names(r.status).c_str(), r.alarm_code);
   s = buf;
   for (double q : r.q_rad) {
     std::snprintf(buf, sizeof buf, " %.4f", q);

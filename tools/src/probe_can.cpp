@@ -200,17 +200,16 @@ std::string probe_ft_can_text(const ProbeFtCanResult& r) {
   std::snprintf(buf, sizeof buf,
                 "  samples           %llu of %llu polls, lost %llu (%.2f %%), late %llu, stale cycles %llu\n",
                 static_cast<unsigned long long>(r.samples), static_cast<unsigned long long>(r.polls),
-                static_cast<unsigned long long>(r.lost), 100.0 * r.loss_ratio,
-                static_cast<unsigned long long>(r.late), static_cast<unsigned long long>(r.stale_cycles));
+                static_cast<unsigned long long>(r.lost), 100.0 * r.loss_ratio, static_cast<unsigned long long>(r.late),
+                static_cast<unsigned long long>(r.stale_cycles));
   out.append(buf);
   std::snprintf(buf, sizeof buf,
                 "  errors            malformed %llu, orphans %llu, incomplete %llu, status %llu, saturated %llu, "
                 "error frames %llu, bus-off %llu, transport %llu\n",
                 static_cast<unsigned long long>(r.malformed), static_cast<unsigned long long>(r.orphans),
                 static_cast<unsigned long long>(r.incomplete), static_cast<unsigned long long>(r.status_errors),
-                static_cast<unsigned long long>(r.saturated_samples),
-                static_cast<unsigned long long>(r.error_frames), static_cast<unsigned long long>(r.bus_off_events),
-                static_cast<unsigned long long>(r.transport_errors));
+                static_cast<unsigned long long>(r.saturated_samples), static_cast<unsigned long long>(r.error_frames),
+                static_cast<unsigned long long>(r.bus_off_events), static_cast<unsigned long long>(r.transport_errors));
   out.append(buf);
   const drivers::AtiCanStatusBits& s = r.last_status;
   std::string bits;
@@ -226,8 +225,8 @@ std::string probe_ft_can_text(const ProbeFtCanResult& r) {
   add(s.hardware_fault, "hardware");
   add(s.temperature_out_of_range, "temperature");
   add(s.can_bus_error, "CAN bus");
-  std::snprintf(buf, sizeof buf, "  status            0x%04X%s%s\n", static_cast<unsigned>(s.raw), bits.empty() ? "" : " ",
-                bits.c_str());
+  std::snprintf(buf, sizeof buf, "  status            0x%04X%s%s\n", static_cast<unsigned>(s.raw),
+                bits.empty() ? "" : " ", bits.c_str());
   out.append(buf);
   auto wrench = [&](const char* label, const control::Vector6d& w) {
     std::snprintf(buf, sizeof buf, "  %-17s F [%9.3f %9.3f %9.3f] N   T [%8.4f %8.4f %8.4f] N m\n", label, w[3], w[4],

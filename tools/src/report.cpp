@@ -150,10 +150,13 @@ const std::vector<double>& TelemetryTable::col(const std::string& name) const {
 std::vector<std::string> required_report_columns() {
   std::vector<std::string> r{"cycle", "t_s"};
   for (const char* prefix : {"q_meas", "q_cmd"})
-    for (int i = 0; i < control::kNumJoints; ++i) r.push_back(std::string(prefix).append("_").append(std::to_string(i)));
+    for (int i = 0; i < control::kNumJoints; ++i)
+      r.push_back(std::string(prefix).append("_").append(std::to_string(i)));
   for (const char* side : {"l", "r"})
-    for (const char* c : {"rx", "ry", "rz", "px", "py", "pz"}) r.push_back(std::string("e_").append(side).append("_").append(c));
-  for (const char* c : {"pos_err_l_m", "pos_err_r_m", "rot_err_l_rad", "rot_err_r_rad", "control_status", "link_status"})
+    for (const char* c : {"rx", "ry", "rz", "px", "py", "pz"})
+      r.push_back(std::string("e_").append(side).append("_").append(c));
+  for (const char* c :
+       {"pos_err_l_m", "pos_err_r_m", "rot_err_l_rad", "rot_err_r_rad", "control_status", "link_status"})
     r.emplace_back(c);
   return r;
 }
@@ -270,7 +273,8 @@ std::optional<RunMetadata> read_run_metadata(const std::string& log_path) {
     m.seed = j.value("seed", std::uint64_t{0});
     m.faults = j.value("faults", std::vector<std::string>{});
     if (j.contains("gains"))
-      for (const auto& g : j.at("gains")) m.gains.emplace_back(g.at("name").get<std::string>(), g.at("value").get<std::string>());
+      for (const auto& g : j.at("gains"))
+        m.gains.emplace_back(g.at("name").get<std::string>(), g.at("value").get<std::string>());
     m.version = j.value("dualarm_version", std::string("unknown"));
     m.command_line = j.value("command_line", std::string());
     return m;
@@ -298,7 +302,12 @@ std::string current_command_line() {
 std::string describe(const RunMetadata& m) {
   std::string s;
   if (!m.object.empty()) s.append("object ").append(m.object).append(" | ");
-  s.append("scenario ").append(m.scenario).append(" | ").append(m.mode).append(" | seed ").append(std::to_string(m.seed));
+  s.append("scenario ")
+      .append(m.scenario)
+      .append(" | ")
+      .append(m.mode)
+      .append(" | seed ")
+      .append(std::to_string(m.seed));
   if (!m.faults.empty()) {
     s.append(" | faults");
     for (const auto& f : m.faults) s.append(" ").append(f);
@@ -331,64 +340,109 @@ namespace {
 void append_markers(std::string& s, const Figure& f, const Panel& p) {
   std::vector<TimeMarker> detected = f.markers;
   detected.insert(detected.end(), p.markers.begin(), p.markers.end());
-  std::stable_sort(detected.begin(), detected.end(), [](const TimeMarker& a, const TimeMarker& b) { return a.t_s < b.t_s; });
+  std::stable_sort(detected.begin(), detected.end(),
+                   [](const TimeMarker& a, const TimeMarker& b) { return a.t_s < b.t_s; });
   const bool have_range = std::isfinite(f.t_min_s) && std::isfinite(f.t_max_s) && f.t_max_s > f.t_min_s;
   const auto frac = [&](double t) { return have_range ? (t - f.t_min_s) / (f.t_max_s - f.t_min_s) : 0.0; };
   int tag = 1;
-  const auto draw = [&](double t_s, const std::string& label, const char* colour, const char* dash, double y0, double dy,
-                        std::vector<double>& last_in_row) {
-    s.append("set arrow ").append(std::to_string(tag)).append(" from ").append(num(t_s)).append(", graph 0 to ")
-        .append(num(t_s)).append(", graph 1 nohead lc rgb \"").append(colour).append("\" ").append(dash).append(" lw 1\n");
+  const auto draw = [&](double t_s, const std::string& label, const char* colour, const char* dash, double y0,
+                        double dy, std::vector<double>& last_in_row) {
+    s.append("set arrow ")
+        .append(std::to_string(tag))
+        .append(" from ")
+        .append(num(t_s))
+        .append(", graph 0 to ")
+        .append(num(t_s))
+        .append(", graph 1 nohead lc rgb \"")
+        .append(colour)
+        .append("\" ")
+        .append(dash)
+        .append(" lw 1\n");
     const double x = frac(t_s);
     std::size_t row = 0;
     while (row < last_in_row.size() && std::abs(x - last_in_row[row]) < 0.12) ++row;
     if (row == last_in_row.size()) last_in_row.push_back(x);
     else last_in_row[row] = x;
     const bool right = have_range && x > 0.85;
-    s.append("set label ").append(std::to_string(100 + tag)).append(" ").append(gq(label)).append(" at ").append(num(t_s))
-        .append(", graph ").append(num(y0 + dy * static_cast<double>(row))).append(right ? " right offset -0.5,0" : " left offset 0.5,0")
-        .append(" boxed front tc rgb \"").append(colour).append("\" font \",7\"\n");
+    s.append("set label ")
+        .append(std::to_string(100 + tag))
+        .append(" ")
+        .append(gq(label))
+        .append(" at ")
+        .append(num(t_s))
+        .append(", graph ")
+        .append(num(y0 + dy * static_cast<double>(row)))
+        .append(right ? " right offset -0.5,0" : " left offset 0.5,0")
+        .append(" boxed front tc rgb \"")
+        .append(colour)
+        .append("\" font \",7\"\n");
     ++tag;
   };
   std::vector<double> rows_top, rows_bottom;
   for (const TimeMarker& m : detected) draw(m.t_s, m.label, "#d62728", "dt 3", 0.93, -0.08, rows_top);
-  for (const InjectedMarker& m : f.injections) draw(m.t_s, "inj: " + m.kind, "#7f7f7f", "dt 2", 0.06, 0.08, rows_bottom);
+  for (const InjectedMarker& m : f.injections)
+    draw(m.t_s, "inj: " + m.kind, "#7f7f7f", "dt 2", 0.06, 0.08, rows_bottom);
 }
 
 }  // namespace
 
 std::string gnuplot_script(const Figure& f) {
   std::string s;
-  s.append("# ").append(f.name).append(": made by dualarm ").append(kDualarmVersion).append(". Re-run: gnuplot ")
-      .append(f.name).append(".gp (in this folder)\n");
+  s.append("# ")
+      .append(f.name)
+      .append(": made by dualarm ")
+      .append(kDualarmVersion)
+      .append(". Re-run: gnuplot ")
+      .append(f.name)
+      .append(".gp (in this folder)\n");
   s.append("set datafile missing 'NaN'\n");
   s.append("set style textbox opaque noborder margins 0.5,0.5\n");
   s.append("do for [fmt in ").append(f.svg ? "\"png svg\"" : "\"png\"").append("] {\n");
-  s.append("if (fmt eq \"png\") {\n  set terminal pngcairo size ").append(std::to_string(f.width_px)).append(",")
-      .append(std::to_string(f.height_px)).append(" noenhanced font \"sans,9\"\n  set output ")
-      .append(gq(f.name + ".png")).append("\n} else {\n  set terminal svg size ").append(std::to_string(f.width_px))
-      .append(",").append(std::to_string(f.height_px)).append(" noenhanced font \"sans,9\" dynamic\n  set output ")
-      .append(gq(f.name + ".svg")).append("\n}\n");
+  s.append("if (fmt eq \"png\") {\n  set terminal pngcairo size ")
+      .append(std::to_string(f.width_px))
+      .append(",")
+      .append(std::to_string(f.height_px))
+      .append(" noenhanced font \"sans,9\"\n  set output ")
+      .append(gq(f.name + ".png"))
+      .append("\n} else {\n  set terminal svg size ")
+      .append(std::to_string(f.width_px))
+      .append(",")
+      .append(std::to_string(f.height_px))
+      .append(" noenhanced font \"sans,9\" dynamic\n  set output ")
+      .append(gq(f.name + ".svg"))
+      .append("\n}\n");
   std::string title = f.title;
   if (!f.subtitle.empty()) title.append("\n").append(f.subtitle);
-  s.append("set multiplot layout ").append(std::to_string(f.rows)).append(",").append(std::to_string(f.cols))
-      .append(" title ").append(gq(title)).append("\n");
+  s.append("set multiplot layout ")
+      .append(std::to_string(f.rows))
+      .append(",")
+      .append(std::to_string(f.cols))
+      .append(" title ")
+      .append(gq(title))
+      .append("\n");
   const bool have_range = std::isfinite(f.t_min_s) && std::isfinite(f.t_max_s) && f.t_max_s > f.t_min_s;
   // Keys go outside, below the plot, so they cover no curve and no marker label; every panel gets
   // the same left and right margins, so the plot areas of stacked panels line up and a time sits at
   // one horizontal position in each.
   for (const Panel& p : f.panels) {
-    s.append("unset arrow; unset label; unset logscale; set autoscale; set border; set tics; set grid; "
-             "set key outside below center horizontal font \",8\"; set lmargin 11; set rmargin 4\n");
-    s.append("set title ").append(gq(p.title)).append("\nset xlabel ").append(gq(p.xlabel)).append("\nset ylabel ")
-        .append(gq(p.ylabel)).append("\n");
+    s.append(
+        "unset arrow; unset label; unset logscale; set autoscale; set border; set tics; set grid; "
+        "set key outside below center horizontal font \",8\"; set lmargin 11; set rmargin 4\n");
+    s.append("set title ")
+        .append(gq(p.title))
+        .append("\nset xlabel ")
+        .append(gq(p.xlabel))
+        .append("\nset ylabel ")
+        .append(gq(p.ylabel))
+        .append("\n");
     if (p.time_axis) {
       if (have_range) s.append("set xrange [").append(num(f.t_min_s)).append(":").append(num(f.t_max_s)).append("]\n");
       append_markers(s, f, p);
     }
     if (p.series.empty()) {
       s.append("unset border; unset tics; unset grid; set xlabel \"\"; set ylabel \"\"\n");
-      s.append("set label 99 ").append(gq(p.empty_note.empty() ? "no data" : p.empty_note))
+      s.append("set label 99 ")
+          .append(gq(p.empty_note.empty() ? "no data" : p.empty_note))
           .append(" at graph 0.5, graph 0.5 center\nplot [0:1][0:1] 2 notitle\n");
       continue;
     }
@@ -397,8 +451,14 @@ std::string gnuplot_script(const Figure& f) {
     for (std::size_t i = 0; i < p.series.size(); ++i) {
       const Series& x = p.series[i];
       if (i > 0) s.append(", \\\n     ");
-      s.append(gq(x.data_file)).append(" using ").append(std::to_string(x.x)).append(":").append(std::to_string(x.y))
-          .append(" with ").append(x.style).append(x.title.empty() ? " notitle" : " title " + gq(x.title));
+      s.append(gq(x.data_file))
+          .append(" using ")
+          .append(std::to_string(x.x))
+          .append(":")
+          .append(std::to_string(x.y))
+          .append(" with ")
+          .append(x.style)
+          .append(x.title.empty() ? " notitle" : " title " + gq(x.title));
     }
     s.append("\n");
   }
@@ -423,8 +483,10 @@ std::string find_gnuplot() {
 void render_figure(const std::string& dir, const Figure& figure) {
   const std::string exe = find_gnuplot();
   if (exe.empty())
-    throw std::runtime_error("gnuplot not found on PATH (install the Debian package gnuplot-nox: scripts/setup.sh, "
-                             "or set DUALARM_GNUPLOT); the data files and scripts are in " + dir);
+    throw std::runtime_error(
+        "gnuplot not found on PATH (install the Debian package gnuplot-nox: scripts/setup.sh, "
+        "or set DUALARM_GNUPLOT); the data files and scripts are in " +
+        dir);
   const std::string script = figure.name + ".gp";
   {
     std::ofstream out(fs::path(dir) / script);
@@ -495,7 +557,9 @@ std::vector<TimeMarker> fault_markers(const TelemetryTable& t) {
   for (std::size_t r = 0; r < n; ++r) {
     if (std::isfinite(cs[r]) && cs[r] != prev_c) {
       if (cs[r] != 0.0)
-        out.push_back({time[r], std::string("control ").append(control::to_string(static_cast<control::Status>(static_cast<int>(cs[r]))))});
+        out.push_back(
+            {time[r], std::string("control ")
+                          .append(control::to_string(static_cast<control::Status>(static_cast<int>(cs[r]))))});
       prev_c = cs[r];
     }
     if (std::isfinite(ls[r]) && ls[r] != prev_l) {
@@ -552,7 +616,8 @@ std::string png_data_uri(const std::string& path) {
   return "data:image/png;base64," + base64_encode(slurp(in));
 }
 
-std::vector<InjectedMarker> injected_markers(const std::vector<std::string>& faults, std::vector<std::string>* warnings) {
+std::vector<InjectedMarker> injected_markers(const std::vector<std::string>& faults,
+                                             std::vector<std::string>* warnings) {
   std::vector<InjectedMarker> out;
   for (const std::string& f : faults) {
     const auto at = f.rfind('@');
@@ -561,12 +626,14 @@ std::vector<InjectedMarker> injected_markers(const std::vector<std::string>& fau
     const double t_s = t.empty() ? kNaN : std::strtod(t.c_str(), &end);
     if (at == std::string::npos || at == 0 || t.empty() || *end != '\0' || !std::isfinite(t_s) || t_s < 0.0) {
       if (warnings != nullptr)
-        warnings->push_back("metadata fault '" + f + "' is not KIND@T (T in seconds): not drawn as an injection marker");
+        warnings->push_back("metadata fault '" + f +
+                            "' is not KIND@T (T in seconds): not drawn as an injection marker");
       continue;
     }
     out.push_back({t_s, f.substr(0, at)});
   }
-  std::stable_sort(out.begin(), out.end(), [](const InjectedMarker& a, const InjectedMarker& b) { return a.t_s < b.t_s; });
+  std::stable_sort(out.begin(), out.end(),
+                   [](const InjectedMarker& a, const InjectedMarker& b) { return a.t_s < b.t_s; });
   return out;
 }
 
@@ -587,11 +654,13 @@ SqueezeWindow squeeze_window(const TelemetryTable& t) {
     });
     if (mission) {
       w.name = "while_carried";
-      w.rule = "while carried: supervisor state lift, home, ready, teleop or pause, grasp phase grasp (as dualarm sim's "
-               "whole-scenario summary)";
+      w.rule =
+          "while carried: supervisor state lift, home, ready, teleop or pause, grasp phase grasp (as dualarm sim's "
+          "whole-scenario summary)";
       for (std::size_t r = 0; r < n; ++r) {
         const double v = st[r];
-        const bool carried = ph[r] == kGraspPhase && v >= static_cast<double>(static_cast<int>(control::MissionState::kLift)) &&
+        const bool carried = ph[r] == kGraspPhase &&
+                             v >= static_cast<double>(static_cast<int>(control::MissionState::kLift)) &&
                              v <= static_cast<double>(static_cast<int>(control::MissionState::kPause));
         w.in[r] = carried ? 1 : 0;
       }
@@ -599,8 +668,9 @@ SqueezeWindow squeeze_window(const TelemetryTable& t) {
   }
   if (!mission) {
     w.name = "after_squeeze_settled";
-    w.rule = "from the lift start (both |f - f_d| < 1 N held 0.3 s after contact, or 4 s after contact: dualarm sim's "
-             "lift rule) to the end of the grasp phase";
+    w.rule =
+        "from the lift start (both |f - f_d| < 1 N held 0.3 s after contact, or 4 s after contact: dualarm sim's "
+        "lift rule) to the end of the grasp phase";
     const auto& fL = t.col("squeeze_l_n");
     const auto& fR = t.col("squeeze_r_n");
     const auto& sL = t.col("squeeze_setpoint_l_n");
@@ -725,7 +795,8 @@ ReportResult write_report(const ReportOptions& o) {
   }
   const SqueezeWindow sq_window = squeeze_window(t);
   const std::string subtitle =
-      meta ? describe(*meta) : std::string("no metadata (").append(file_name(metadata_path(o.log_path))).append(" not found)");
+      meta ? describe(*meta)
+           : std::string("no metadata (").append(file_name(metadata_path(o.log_path))).append(" not found)");
   const std::size_t n = t.rows();
   // Dense curves (15 joints) are thinned to at most ~20000 points; forces and poses keep every row.
   const std::size_t stride = std::max<std::size_t>(1, (n + 19999) / 20000);
@@ -816,7 +887,13 @@ ReportResult write_report(const ReportOptions& o) {
                     {"arm_errors.dat", 1, c0 + 1, "y", style(2)},
                     {"arm_errors.dat", 1, c0 + 2, "z", style(3)},
                     {"arm_errors.dat", 1, 14 + arm, "|e_p|", style(8, true)}};
-      Panel rot{std::string(name).append(" tool: orientation error"), "time [s]", "2 sigma ~ rotation vector [rad]", {}, true, {}, {}};
+      Panel rot{std::string(name).append(" tool: orientation error"),
+                "time [s]",
+                "2 sigma ~ rotation vector [rad]",
+                {},
+                true,
+                {},
+                {}};
       rot.series = {{"arm_errors.dat", 1, c0 + 3, "x", style(1)},
                     {"arm_errors.dat", 1, c0 + 4, "y", style(2)},
                     {"arm_errors.dat", 1, c0 + 5, "z", style(3)},
@@ -830,8 +907,10 @@ ReportResult write_report(const ReportOptions& o) {
 
   // 3. Squeeze (Figs. 20-22).
   {
-    Built b = base("squeeze", "Squeeze forces against their set-points, and the squeeze error (Figs. 20-22)", 2, 1, 700);
-    const std::vector<std::string> need{"grasp_phase", "squeeze_l_n", "squeeze_r_n", "squeeze_setpoint_l_n", "squeeze_setpoint_r_n"};
+    Built b = base("squeeze", "Squeeze forces against their set-points, and the squeeze error (Figs. 20-22)", 2, 1,
+                   700);
+    const std::vector<std::string> need{"grasp_phase", "squeeze_l_n", "squeeze_r_n", "squeeze_setpoint_l_n",
+                                        "squeeze_setpoint_r_n"};
     std::string missing;
     for (const auto& c : need)
       if (!t.has(c)) missing.append(missing.empty() ? "" : ", ").append(c);
@@ -861,21 +940,28 @@ ReportResult write_report(const ReportOptions& o) {
           sLg[r] = g ? sL[r] : kNaN;
           sRg[r] = g ? sR[r] : kNaN;
         }
-        write_data_file(o.out_dir, "squeeze.dat",
-                        "t_s f_L_n f_L_setpoint_n f_R_n f_R_setpoint_n e_L_n e_R_n (set-points while grasping; errors " +
-                            (windowed ? "over the window: " + sq_window.rule : std::string("while grasping")) + ")",
-                        {time, fL, sLg, fR, sRg, eL, eR});
+        write_data_file(
+            o.out_dir, "squeeze.dat",
+            "t_s f_L_n f_L_setpoint_n f_R_n f_R_setpoint_n e_L_n e_R_n (set-points while grasping; errors " +
+                (windowed ? "over the window: " + sq_window.rule : std::string("while grasping")) + ")",
+            {time, fL, sLg, fR, sRg, eL, eR});
         b.data_files.push_back("squeeze.dat");
         Panel f{"squeeze force per pad", "time [s]", "force [N]", {}, true, {}, {}};
         f.series = {{"squeeze.dat", 1, 2, "f_L", style(1)},
                     {"squeeze.dat", 1, 3, "f_L set-point", style(1, true)},
                     {"squeeze.dat", 1, 4, "f_R", style(2)},
                     {"squeeze.dat", 1, 5, "f_R set-point", style(2, true)}};
-        Panel e{windowed ? (sq_window.name == "while_carried" ? "squeeze error f - f_d while carried (lift to release), from t = "
-                                                               : "squeeze error f - f_d from the lift start (the squeeze settled) at t = ") +
+        Panel e{windowed ? (sq_window.name == "while_carried"
+                                ? "squeeze error f - f_d while carried (lift to release), from t = "
+                                : "squeeze error f - f_d from the lift start (the squeeze settled) at t = ") +
                                num(sq_window.t_start_s) + " s: the window of summary.json"
                          : std::string("squeeze error f - f_d while grasping (the squeeze never settled)"),
-                "time [s]", "error [N]", {}, true, {}, {}};
+                "time [s]",
+                "error [N]",
+                {},
+                true,
+                {},
+                {}};
         e.series = {{"squeeze.dat", 1, 6, "e_L", style(1)}, {"squeeze.dat", 1, 7, "e_R", style(2)}};
         b.figure.panels = {f, e};
         b.info.made = true;
@@ -908,9 +994,12 @@ ReportResult write_report(const ReportOptions& o) {
         b.data_files.push_back("object_pose.dat");
         const std::array<const char*, 6> ax{"x", "y", "z", "roll", "pitch", "yaw"};
         for (int k = 0; k < 6; ++k) {
-          Panel p{ax[static_cast<std::size_t>(k)], "time [s]", k < 3 ? "position [mm]" : "angle [deg]", {}, true, {}, {}};
-          if (any_finite(tru[static_cast<std::size_t>(k)])) p.series.push_back({"object_pose.dat", 1, 2 + k, "true", style(1)});
-          if (any_finite(est[static_cast<std::size_t>(k)])) p.series.push_back({"object_pose.dat", 1, 8 + k, "estimated", style(2, true)});
+          Panel p{
+              ax[static_cast<std::size_t>(k)], "time [s]", k < 3 ? "position [mm]" : "angle [deg]", {}, true, {}, {}};
+          if (any_finite(tru[static_cast<std::size_t>(k)]))
+            p.series.push_back({"object_pose.dat", 1, 2 + k, "true", style(1)});
+          if (any_finite(est[static_cast<std::size_t>(k)]))
+            p.series.push_back({"object_pose.dat", 1, 8 + k, "estimated", style(2, true)});
           b.figure.panels.push_back(p);
         }
         b.info.made = true;
@@ -923,8 +1012,9 @@ ReportResult write_report(const ReportOptions& o) {
   {
     Built b = base("operator", "Operator command (dashed) against the object (solid) (Fig. 23)", 2, 3, 700);
     if (!has_all(t, "obj_cmd")) {
-      b.info.note = "not plotted: the log has no obj_cmd_* columns (the operator's commanded object pose; logs of "
-                    "runs with the operator have them)";
+      b.info.note =
+          "not plotted: the log has no obj_cmd_* columns (the operator's commanded object pose; logs of "
+          "runs with the operator have them)";
     } else {
       const auto cmd = pose_columns(t, "obj_cmd");
       std::array<std::vector<double>, 6> obj;
@@ -944,14 +1034,18 @@ ReportResult write_report(const ReportOptions& o) {
         for (const auto& v : obj) cols.push_back(v);
         write_data_file(o.out_dir, "operator.dat",
                         "t_s cmd_x_mm cmd_y_mm cmd_z_mm cmd_roll_deg cmd_pitch_deg cmd_yaw_deg obj_x_mm obj_y_mm "
-                        "obj_z_mm obj_roll_deg obj_pitch_deg obj_yaw_deg (object: " + which + ")",
+                        "obj_z_mm obj_roll_deg obj_pitch_deg obj_yaw_deg (object: " +
+                            which + ")",
                         cols);
         b.data_files.push_back("operator.dat");
         const std::array<const char*, 6> ax{"x", "y", "z", "roll", "pitch", "yaw"};
         for (int k = 0; k < 6; ++k) {
-          Panel p{ax[static_cast<std::size_t>(k)], "time [s]", k < 3 ? "position [mm]" : "angle [deg]", {}, true, {}, {}};
-          if (any_finite(obj[static_cast<std::size_t>(k)])) p.series.push_back({"operator.dat", 1, 8 + k, "object (" + which + ")", style(1)});
-          if (any_finite(cmd[static_cast<std::size_t>(k)])) p.series.push_back({"operator.dat", 1, 2 + k, "command", style(2, true)});
+          Panel p{
+              ax[static_cast<std::size_t>(k)], "time [s]", k < 3 ? "position [mm]" : "angle [deg]", {}, true, {}, {}};
+          if (any_finite(obj[static_cast<std::size_t>(k)]))
+            p.series.push_back({"operator.dat", 1, 8 + k, "object (" + which + ")", style(1)});
+          if (any_finite(cmd[static_cast<std::size_t>(k)]))
+            p.series.push_back({"operator.dat", 1, 2 + k, "command", style(2, true)});
           b.figure.panels.push_back(p);
         }
         b.info.made = true;
@@ -987,27 +1081,42 @@ ReportResult write_report(const ReportOptions& o) {
       for (std::size_t k = 0; k < 3; ++k) {
         const auto h = histogram(t.col(names[k]));
         const std::string file = std::string("timing_").append(names[k]).append(".dat");
-        Panel p{titles[k], xlabels[k], "cycles", {}, false,
-                {"set style fill solid 0.6", "set boxwidth 0.9 relative", "set logscale y", "set yrange [0.8:*]"}, {}};
+        Panel p{titles[k],
+                xlabels[k],
+                "cycles",
+                {},
+                false,
+                {"set style fill solid 0.6", "set boxwidth 0.9 relative", "set logscale y", "set yrange [0.8:*]"},
+                {}};
         const Stats st = stats_of(t.col(names[k]));
-        timing_json[names[k]] = {{"p50", finite_or_null(st.p50)}, {"p99", finite_or_null(st.p99)}, {"max", finite_or_null(st.max)}, {"n", st.n}};
+        timing_json[names[k]] = {{"p50", finite_or_null(st.p50)},
+                                 {"p99", finite_or_null(st.p99)},
+                                 {"max", finite_or_null(st.max)},
+                                 {"n", st.n}};
         if (h[0].empty()) {
-          p.empty_note = std::string(names[k]).append(": not measured\n(lockstep runs have no wall-clock compute time)");
+          p.empty_note = std::string(names[k]).append(
+              ": not measured\n(lockstep runs have no wall-clock compute time)");
         } else {
           write_data_file(o.out_dir, file, std::string("bin_centre_us cycles (").append(names[k]).append(")"), h);
           b.data_files.push_back(file);
           // The numbers go in the panel title (a key this long overflows the panel).
-          p.title.append("\np50 ").append(num(st.p50)).append(", p99 ").append(num(st.p99)).append(", max ")
-              .append(num(st.max)).append(" us");
+          p.title.append("\np50 ")
+              .append(num(st.p50))
+              .append(", p99 ")
+              .append(num(st.p99))
+              .append(", max ")
+              .append(num(st.max))
+              .append(" us");
           if (!wall && k != 1) p.title.append(" (lockstep: simulated clock)");
           p.series.push_back({file, 1, 2, "", "boxes lc 3"});
         }
         b.figure.panels.push_back(p);
       }
-      write_data_file(o.out_dir, "timing_missed.dat", "t_s cumulative_missed_deadlines", {thin(time, 1.0), thin(cum, 1.0)});
+      write_data_file(o.out_dir, "timing_missed.dat", "t_s cumulative_missed_deadlines",
+                      {thin(time, 1.0), thin(cum, 1.0)});
       b.data_files.push_back("timing_missed.dat");
       // No miss: a flat zero line, and an explicit range (gnuplot warns about an empty one).
-      Panel m{"missed deadlines (cumulative): " + num(total), "time [s]", "deadlines missed", {}, true,
+      Panel m{"missed deadlines (cumulative): " + num(total),          "time [s]", "deadlines missed", {}, true,
               {total > 0.0 ? "set yrange [0:*]" : "set yrange [0:1]"}, {}};
       m.series.push_back({"timing_missed.dat", 1, 2, "", "steps lw 1.5 lc 7"});
       b.figure.panels.push_back(m);
@@ -1020,11 +1129,13 @@ ReportResult write_report(const ReportOptions& o) {
 
   for (Built& b : figs) {
     if (!b.info.made) {
-      if (o.progress != nullptr) std::fprintf(o.progress, "dualarm report: %s: %s\n", b.info.name.c_str(), b.info.note.c_str());
+      if (o.progress != nullptr)
+        std::fprintf(o.progress, "dualarm report: %s: %s\n", b.info.name.c_str(), b.info.note.c_str());
       continue;
     }
     render_figure(o.out_dir, b.figure);
-    if (o.progress != nullptr) std::fprintf(o.progress, "dualarm report: %s.png, %s.svg\n", b.info.name.c_str(), b.info.name.c_str());
+    if (o.progress != nullptr)
+      std::fprintf(o.progress, "dualarm report: %s.png, %s.svg\n", b.info.name.c_str(), b.info.name.c_str());
   }
   for (const Built& b : figs) res.figures.push_back(b.info);
 
@@ -1036,8 +1147,13 @@ ReportResult write_report(const ReportOptions& o) {
   sj["warnings"] = res.warnings;
   sj["metadata"] = nullptr;
   if (meta) {
-    sj["metadata"] = {{"scenario", meta->scenario}, {"object", meta->object}, {"mode", meta->mode}, {"seed", meta->seed},
-                      {"faults", meta->faults}, {"dualarm_version", meta->version}, {"command_line", meta->command_line}};
+    sj["metadata"] = {{"scenario", meta->scenario},
+                      {"object", meta->object},
+                      {"mode", meta->mode},
+                      {"seed", meta->seed},
+                      {"faults", meta->faults},
+                      {"dualarm_version", meta->version},
+                      {"command_line", meta->command_line}};
     for (const auto& [k, v] : meta->gains) sj["metadata"]["gains"][k] = v;
   }
   nlohmann::json mk = nlohmann::json::array();
@@ -1054,7 +1170,8 @@ ReportResult write_report(const ReportOptions& o) {
     double s2 = 0.0, mx = 0.0;
     std::size_t k = 0;
     const std::array<std::pair<const std::vector<double>*, const std::vector<double>*>, 2> pads{
-        {{&t.col("squeeze_l_n"), &t.col("squeeze_setpoint_l_n")}, {&t.col("squeeze_r_n"), &t.col("squeeze_setpoint_r_n")}}};
+        {{&t.col("squeeze_l_n"), &t.col("squeeze_setpoint_l_n")},
+         {&t.col("squeeze_r_n"), &t.col("squeeze_setpoint_r_n")}}};
     for (std::size_t r = 0; r < n; ++r) {
       if (!sq_window.in[r]) continue;
       for (const auto& [f, d] : pads) {
@@ -1069,12 +1186,14 @@ ReportResult write_report(const ReportOptions& o) {
       res.squeeze_window = sq_window.name;
       res.squeeze_error_rms_n = std::sqrt(s2 / static_cast<double>(k));
       res.squeeze_error_peak_n = mx;
-      sj["squeeze_error"] = {{"window", sq_window.name}, {"rule", sq_window.rule}, {"t_start_s", sq_window.t_start_s},
-                             {"samples", k}, {"rms_n", res.squeeze_error_rms_n}, {"peak_n", mx}};
+      sj["squeeze_error"] = {{"window", sq_window.name},         {"rule", sq_window.rule},
+                             {"t_start_s", sq_window.t_start_s}, {"samples", k},
+                             {"rms_n", res.squeeze_error_rms_n}, {"peak_n", mx}};
     }
   }
   nlohmann::json uc = nlohmann::json::array();
-  for (const auto& u : t.unparsable) uc.push_back({{"column", u.column}, {"count", u.count}, {"first_line", u.first_line}});
+  for (const auto& u : t.unparsable)
+    uc.push_back({{"column", u.column}, {"count", u.count}, {"first_line", u.first_line}});
   sj["unparsable_cells"] = uc;
   nlohmann::json inj = nlohmann::json::array();
   for (const auto& m : res.injections) inj.push_back({{"t_s", m.t_s}, {"kind", m.kind}});
@@ -1090,47 +1209,83 @@ ReportResult write_report(const ReportOptions& o) {
   // The page.
   const std::string title = o.title.empty() ? "dualarm run report: " + file_name(o.log_path) : o.title;
   std::string h;
-  h.append("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>").append(html_escape(title))
-      .append("</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
-              "img{max-width:100%;border:1px solid #ccc}table{border-collapse:collapse}td,th{border:1px solid #ccc;"
-              "padding:2px 8px;text-align:left}.skip{color:#a40}.warn{color:#b00}</style></head><body>\n");
-  h.append("<h1>").append(html_escape(title)).append("</h1>\n<p>Log <code>").append(html_escape(o.log_path))
-      .append("</code>: ").append(std::to_string(res.rows)).append(" rows, ").append(num(res.duration_s))
-      .append(" s. Made by dualarm ").append(kDualarmVersion).append(" (<code>dualarm report</code>); numbers in <a href=\"summary.json\">summary.json</a>. "
-              "The figures are embedded in this page; their SVG, gnuplot scripts and data are files beside it.</p>\n");
+  h.append("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>")
+      .append(html_escape(title))
+      .append(
+          "</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
+          "img{max-width:100%;border:1px solid #ccc}table{border-collapse:collapse}td,th{border:1px solid #ccc;"
+          "padding:2px 8px;text-align:left}.skip{color:#a40}.warn{color:#b00}</style></head><body>\n");
+  h.append("<h1>")
+      .append(html_escape(title))
+      .append("</h1>\n<p>Log <code>")
+      .append(html_escape(o.log_path))
+      .append("</code>: ")
+      .append(std::to_string(res.rows))
+      .append(" rows, ")
+      .append(num(res.duration_s))
+      .append(" s. Made by dualarm ")
+      .append(kDualarmVersion)
+      .append(
+          " (<code>dualarm report</code>); numbers in <a href=\"summary.json\">summary.json</a>. "
+          "The figures are embedded in this page; their SVG, gnuplot scripts and data are files beside it.</p>\n");
   if (meta) {
-    h.append("<table><tr><th>scenario</th><td>").append(html_escape(meta->scenario)).append("</td></tr><tr><th>object</th><td>")
-        .append(html_escape(meta->object.empty() ? "-" : meta->object)).append("</td></tr><tr><th>mode</th><td>")
-        .append(html_escape(meta->mode)).append("</td></tr><tr><th>seed</th><td>").append(std::to_string(meta->seed))
+    h.append("<table><tr><th>scenario</th><td>")
+        .append(html_escape(meta->scenario))
+        .append("</td></tr><tr><th>object</th><td>")
+        .append(html_escape(meta->object.empty() ? "-" : meta->object))
+        .append("</td></tr><tr><th>mode</th><td>")
+        .append(html_escape(meta->mode))
+        .append("</td></tr><tr><th>seed</th><td>")
+        .append(std::to_string(meta->seed))
         .append("</td></tr><tr><th>faults</th><td>");
     for (const auto& f : meta->faults) h.append(html_escape(f)).append(" ");
     if (meta->faults.empty()) h.append("none");
     h.append("</td></tr>");
-    for (const auto& [k, v] : meta->gains) h.append("<tr><th>").append(html_escape(k)).append("</th><td>").append(html_escape(v)).append("</td></tr>");
-    h.append("<tr><th>command</th><td><code>").append(html_escape(meta->command_line)).append("</code></td></tr><tr><th>version</th><td>")
-        .append(html_escape(meta->version)).append("</td></tr></table>\n");
+    for (const auto& [k, v] : meta->gains)
+      h.append("<tr><th>").append(html_escape(k)).append("</th><td>").append(html_escape(v)).append("</td></tr>");
+    h.append("<tr><th>command</th><td><code>")
+        .append(html_escape(meta->command_line))
+        .append("</code></td></tr><tr><th>version</th><td>")
+        .append(html_escape(meta->version))
+        .append("</td></tr></table>\n");
   } else {
-    h.append("<p class=\"skip\">No metadata: <code>").append(html_escape(metadata_path(o.log_path)))
-        .append("</code> not found (it is written by <code>dualarm sim --log</code>); object, scenario, gains and seed unknown.</p>\n");
+    h.append("<p class=\"skip\">No metadata: <code>")
+        .append(html_escape(metadata_path(o.log_path)))
+        .append(
+            "</code> not found (it is written by <code>dualarm sim --log</code>); object, scenario, gains and seed "
+            "unknown.</p>\n");
   }
   for (const auto& w : res.warnings) h.append("<p class=\"warn\">Warning: ").append(html_escape(w)).append("</p>\n");
   h.append("<h2>Fault markers</h2>\n");
   if (res.markers.empty()) {
     h.append("<p>Detected: none (no grasp fault latched, control and link stayed ok).</p>\n");
   } else {
-    h.append("<p>Detected faults, drawn as red dotted lines (labels at the top) on every time axis.</p><table><tr><th>t [s]</th><th>event</th></tr>");
-    for (const auto& m : res.markers) h.append("<tr><td>").append(num(m.t_s)).append("</td><td>").append(html_escape(m.label)).append("</td></tr>");
+    h.append(
+        "<p>Detected faults, drawn as red dotted lines (labels at the top) on every time axis.</p><table><tr><th>t "
+        "[s]</th><th>event</th></tr>");
+    for (const auto& m : res.markers)
+      h.append("<tr><td>").append(num(m.t_s)).append("</td><td>").append(html_escape(m.label)).append("</td></tr>");
     h.append("</table>\n");
   }
   if (!res.injections.empty()) {
-    h.append("<p>Injected faults (the metadata's <code>faults</code>), drawn as grey dashed lines labelled <code>inj: KIND</code> "
-             "(labels at the bottom) on every time axis.</p><table><tr><th>t [s]</th><th>injected</th></tr>");
-    for (const auto& m : res.injections) h.append("<tr><td>").append(num(m.t_s)).append("</td><td>").append(html_escape(m.kind)).append("</td></tr>");
+    h.append(
+        "<p>Injected faults (the metadata's <code>faults</code>), drawn as grey dashed lines labelled <code>inj: "
+        "KIND</code> "
+        "(labels at the bottom) on every time axis.</p><table><tr><th>t [s]</th><th>injected</th></tr>");
+    for (const auto& m : res.injections)
+      h.append("<tr><td>").append(num(m.t_s)).append("</td><td>").append(html_escape(m.kind)).append("</td></tr>");
     h.append("</table>\n");
   }
   if (std::isfinite(res.squeeze_error_rms_n))
-    h.append("<p>Squeeze error ").append(html_escape(sq_window.rule)).append(" (from t = ").append(num(sq_window.t_start_s))
-        .append(" s): rms ").append(num(res.squeeze_error_rms_n)).append(" N, peak ").append(num(res.squeeze_error_peak_n)).append(" N.</p>\n");
+    h.append("<p>Squeeze error ")
+        .append(html_escape(sq_window.rule))
+        .append(" (from t = ")
+        .append(num(sq_window.t_start_s))
+        .append(" s): rms ")
+        .append(num(res.squeeze_error_rms_n))
+        .append(" N, peak ")
+        .append(num(res.squeeze_error_peak_n))
+        .append(" N.</p>\n");
   for (const Built& b : figs) {
     h.append("<h2>").append(html_escape(b.info.title)).append("</h2>\n");
     if (!b.info.made) {
@@ -1139,10 +1294,17 @@ ReportResult write_report(const ReportOptions& o) {
     }
     // The PNG is embedded (the page shows its figures away from its folder); the SVG, the script
     // and the data are links to the files beside it.
-    h.append("<img src=\"").append(png_data_uri((fs::path(o.out_dir) / (b.info.name + ".png")).string())).append("\" alt=\"")
-        .append(html_escape(b.info.title)).append("\">\n<p><a href=\"")
-        .append(b.info.name).append(".svg\">SVG</a> &middot; <a href=\"").append(b.info.name).append(".gp\">gnuplot script</a>");
-    for (const auto& d : b.data_files) h.append(" &middot; <a href=\"").append(d).append("\">").append(d).append("</a>");
+    h.append("<img src=\"")
+        .append(png_data_uri((fs::path(o.out_dir) / (b.info.name + ".png")).string()))
+        .append("\" alt=\"")
+        .append(html_escape(b.info.title))
+        .append("\">\n<p><a href=\"")
+        .append(b.info.name)
+        .append(".svg\">SVG</a> &middot; <a href=\"")
+        .append(b.info.name)
+        .append(".gp\">gnuplot script</a>");
+    for (const auto& d : b.data_files)
+      h.append(" &middot; <a href=\"").append(d).append("\">").append(d).append("</a>");
     h.append("</p>\n");
   }
   h.append("</body></html>\n");

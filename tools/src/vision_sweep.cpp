@@ -23,7 +23,8 @@ constexpr double kDeg = M_PI / 180.0;
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size() - 1), std::floor(q * static_cast<double>(v.size() - 1) + 0.5)));
+  const auto i = static_cast<std::size_t>(
+      std::min<double>(static_cast<double>(v.size() - 1), std::floor(q * static_cast<double>(v.size() - 1) + 0.5)));
   return v[i];
 }
 
@@ -32,12 +33,12 @@ struct Cell {
   double tilt_deg = 0.0;
   double noise = 0.0;
   int views = 0;
-  int found = 0;       // plane estimate valid
-  int plane_flips = 0; // voted normal > 5 deg from the truth
-  int views_3plus = 0; // target + >= 3 supports accepted
+  int found = 0;        // plane estimate valid
+  int plane_flips = 0;  // voted normal > 5 deg from the truth
+  int views_3plus = 0;  // target + >= 3 supports accepted
   int flips_3plus = 0;
   int tag_solutions = 0;
-  int tag_flips = 0;   // a tag's best solution is the mirrored one (against the voted plane)
+  int tag_flips = 0;  // a tag's best solution is the mirrored one (against the voted plane)
   std::vector<double> pos_mm;
   std::vector<double> rot_deg;
 };
@@ -126,25 +127,33 @@ int run_vision_sweep(const VisionSweepArgs& args) {
   if (args.json) {
     nlohmann::json j = nlohmann::json::array();
     for (const auto& c : cells)
-      j.push_back({{"distance_m", c.distance_m}, {"tilt_deg", c.tilt_deg}, {"noise_sigma", c.noise},
-                   {"views", c.views}, {"found", c.found},
-                   {"position_error_mm_median", percentile(c.pos_mm, 0.5)},
-                   {"position_error_mm_max", percentile(c.pos_mm, 1.0)},
-                   {"rotation_error_deg_median", percentile(c.rot_deg, 0.5)},
-                   {"rotation_error_deg_max", percentile(c.rot_deg, 1.0)},
-                   {"plane_flips", c.plane_flips}, {"views_with_3plus_supports", c.views_3plus},
-                   {"plane_flips_with_3plus_supports", c.flips_3plus},
-                   {"single_tag_flip_rate", c.tag_solutions > 0 ? static_cast<double>(c.tag_flips) / c.tag_solutions : 0.0}});
+      j.push_back(
+          {{"distance_m", c.distance_m},
+           {"tilt_deg", c.tilt_deg},
+           {"noise_sigma", c.noise},
+           {"views", c.views},
+           {"found", c.found},
+           {"position_error_mm_median", percentile(c.pos_mm, 0.5)},
+           {"position_error_mm_max", percentile(c.pos_mm, 1.0)},
+           {"rotation_error_deg_median", percentile(c.rot_deg, 0.5)},
+           {"rotation_error_deg_max", percentile(c.rot_deg, 1.0)},
+           {"plane_flips", c.plane_flips},
+           {"views_with_3plus_supports", c.views_3plus},
+           {"plane_flips_with_3plus_supports", c.flips_3plus},
+           {"single_tag_flip_rate", c.tag_solutions > 0 ? static_cast<double>(c.tag_flips) / c.tag_solutions : 0.0}});
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
-  std::printf("object %s (left plane: target %.0f mm, %zu supports %.0f mm), 640x480, f = %.0f px, "
-              "blur 0.6 px, %d views per row, decimate %g, seed %u\n\n",
-              args.object.c_str(), 1e3 * plane.target.size_m, plane.support.size(),
-              plane.support.empty() ? 0.0 : 1e3 * plane.support[0].size_m, K.fx_px, args.trials,
-              static_cast<double>(args.decimate), args.seed);
-  std::printf("| noise [grey] | distance [m] | tilt [deg] | found | pos. err. median / max [mm] | rot. err. median / max [deg] | "
-              "voted flips (>= 3 supports) | single-tag flip rate |\n");
+  std::printf(
+      "object %s (left plane: target %.0f mm, %zu supports %.0f mm), 640x480, f = %.0f px, "
+      "blur 0.6 px, %d views per row, decimate %g, seed %u\n\n",
+      args.object.c_str(), 1e3 * plane.target.size_m, plane.support.size(),
+      plane.support.empty() ? 0.0 : 1e3 * plane.support[0].size_m, K.fx_px, args.trials,
+      static_cast<double>(args.decimate), args.seed);
+  std::printf(
+      "| noise [grey] | distance [m] | tilt [deg] | found | pos. err. median / max [mm] | rot. err. median / max [deg] "
+      "| "
+      "voted flips (>= 3 supports) | single-tag flip rate |\n");
   std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& c : cells) {
     std::printf("| %.0f | %.1f | %.0f | %d/%d | %.2f / %.2f | %.2f / %.2f | %d (%d of %d) | %.0f %% |\n", c.noise,

@@ -5,7 +5,7 @@
 namespace dualarm::tools {
 
 struct VisionSweepArgs {
-  int trials = 8;            ///< random views per (distance, tilt, noise) cell
+  int trials = 8;  ///< random views per (distance, tilt, noise) cell
   unsigned seed = 1;
   float decimate = 2.0F;
   std::string object = "cardboard_box";

@@ -28,7 +28,8 @@ control::CameraIntrinsics make_intrinsics(const std::string& file, int width, in
   if (k[1] != 0.0 || k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0)
     fail(file, "camera_matrix", "must be [fx 0 cx; 0 fy cy; 0 0 1] (no skew)");
   if (d.size() != 4 && d.size() != 5)
-    fail(file, "distortion_coefficients", "must have 4 or 5 numbers (k1 k2 p1 p2 [k3]), got " + std::to_string(d.size()));
+    fail(file, "distortion_coefficients",
+         "must have 4 or 5 numbers (k1 k2 p1 p2 [k3]), got " + std::to_string(d.size()));
   for (double v : d)
     if (!std::isfinite(v)) fail(file, "distortion_coefficients", "non-finite number");
   control::CameraIntrinsics K;
@@ -98,7 +99,9 @@ std::vector<double> ros_matrix(const std::string& path, const YAML::Node& root, 
   }
   std::vector<double> v;
   for (const auto& x : n["data"]) v.push_back(x.as<double>());
-  if (static_cast<int>(v.size()) != r * c) fail(path, std::string(key) + ".data", "has " + std::to_string(v.size()) + " numbers, rows x cols = " + std::to_string(r * c));
+  if (static_cast<int>(v.size()) != r * c)
+    fail(path, std::string(key) + ".data",
+         "has " + std::to_string(v.size()) + " numbers, rows x cols = " + std::to_string(r * c));
   return v;
 }
 

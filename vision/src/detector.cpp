@@ -123,8 +123,7 @@ void TagDetector::detect(const ImageView& image, std::vector<TagDetection>& out)
   apriltag_detections_destroy(detections);
 }
 
-void TagDetector::detect(const ImageView& image, const RejectionParams& rejection,
-                         std::vector<TagDetection>& out) {
+void TagDetector::detect(const ImageView& image, const RejectionParams& rejection, std::vector<TagDetection>& out) {
   detect(image, out);
   for (auto& d : out) apply_rejection(rejection, image.width, image.height, d);
 }

@@ -12,8 +12,8 @@ using J = SkeletonJoint;
 
 namespace {
 
-constexpr std::array<J, 8> kKeyJoints = {J::kHandLeft,  J::kHandRight, J::kShoulderLeft, J::kShoulderRight,
-                                         J::kHipLeft,   J::kHipRight,  J::kAnkleLeft,    J::kAnkleRight};
+constexpr std::array<J, 8> kKeyJoints = {J::kHandLeft, J::kHandRight, J::kShoulderLeft, J::kShoulderRight,
+                                         J::kHipLeft,  J::kHipRight,  J::kAnkleLeft,    J::kAnkleRight};
 
 double seconds(std::int64_t t_ns) noexcept { return static_cast<double>(t_ns) * 1e-9; }
 
@@ -103,10 +103,10 @@ GestureUpdate GestureRecognizer::update(const SkeletonFrame& f) noexcept {
   const double hands = hand_distance_m(f);
   const double shoulders = shoulder_width_m(f);
   const bool fire_kick = advance(kick_, kick > p_.kick_on_m, kick < p_.kick_off_m, t, p_.kick_dwell_s);
-  const bool fire_together =
-      advance(together_, hands < p_.together_on_m, hands > p_.together_off_m, t, p_.together_dwell_s);
-  const bool fire_apart = advance(apart_, hands > p_.apart_on_ratio * shoulders,
-                                  hands < p_.apart_off_ratio * shoulders, t, p_.apart_dwell_s);
+  const bool fire_together = advance(together_, hands<p_.together_on_m, hands> p_.together_off_m, t,
+                                     p_.together_dwell_s);
+  const bool fire_apart = advance(apart_, hands > p_.apart_on_ratio * shoulders, hands < p_.apart_off_ratio * shoulders,
+                                  t, p_.apart_dwell_s);
   control::OperatorEvent e = control::OperatorEvent::kNone;
   if (fire_kick) e = control::OperatorEvent::kKick;
   else if (fire_together) e = control::OperatorEvent::kHandsTogether;

@@ -19,8 +19,8 @@ using control::Transform;
 // Normal of a pose's plane (its z axis) in C.
 control::Vector3d normal_of(const Transform& X) { return X.R.col(2); }
 
-double corner_rms_px(const std::vector<cv::Point3d>& obj, const std::vector<cv::Point2d>& img,
-                     const Transform& X_CA, const control::CameraIntrinsics& K) {
+double corner_rms_px(const std::vector<cv::Point3d>& obj, const std::vector<cv::Point2d>& img, const Transform& X_CA,
+                     const control::CameraIntrinsics& K) {
   double se = 0.0;
   for (std::size_t i = 0; i < obj.size(); ++i) {
     const control::Vector3d p_C = X_CA * control::Vector3d(obj[i].x, obj[i].y, obj[i].z);
@@ -73,8 +73,8 @@ bool solve_tag_pose(const TagDetection& det, double size_m, const control::Camer
   cv::Mat errors;
   int n = 0;
   try {
-    n = cv::solvePnPGeneric(obj, img, camera_matrix(K), distortion(K), rvecs, tvecs, false,
-                            cv::SOLVEPNP_IPPE_SQUARE, cv::noArray(), cv::noArray(), errors);
+    n = cv::solvePnPGeneric(obj, img, camera_matrix(K), distortion(K), rvecs, tvecs, false, cv::SOLVEPNP_IPPE_SQUARE,
+                            cv::noArray(), cv::noArray(), errors);
   } catch (const cv::Exception&) {
     return false;
   }
@@ -117,7 +117,8 @@ PlaneEstimate estimate_plane(const control::TagPlane& plane, int plane_index, st
   if (est.num_tags == 0) return est;
 
   auto X_CP_of = [&](const PlaneTagVote& v, int sol) {
-    return v.pose.X_CG[static_cast<std::size_t>(sol)] * plane.tag(static_cast<std::size_t>(v.layout_index)).X_PG().inverse();
+    return v.pose.X_CG[static_cast<std::size_t>(sol)] *
+           plane.tag(static_cast<std::size_t>(v.layout_index)).X_PG().inverse();
   };
 
   // The vote: every solution proposes a normal; count the tags that agree with it.
@@ -135,7 +136,10 @@ PlaneEstimate estimate_plane(const control::TagPlane& plane, int plane_index, st
         int best_s = -1;
         for (int t = 0; t < pj.num_solutions; ++t) {
           const double a = std::acos(std::clamp(normal_of(pj.X_CG[static_cast<std::size_t>(t)]).dot(n), -1.0, 1.0));
-          if (a < best_angle) { best_angle = a; best_s = t; }
+          if (a < best_angle) {
+            best_angle = a;
+            best_s = t;
+          }
         }
         if (best_s >= 0 && best_angle <= params.agree_angle_rad) {
           ++votes;
@@ -159,7 +163,10 @@ PlaneEstimate estimate_plane(const control::TagPlane& plane, int plane_index, st
     double best_angle = 10.0;
     for (int t = 0; t < v.pose.num_solutions; ++t) {
       const double a = std::acos(std::clamp(normal_of(v.pose.X_CG[static_cast<std::size_t>(t)]).dot(n_win), -1.0, 1.0));
-      if (a < best_angle) { best_angle = a; v.chosen = t; }
+      if (a < best_angle) {
+        best_angle = a;
+        v.chosen = t;
+      }
     }
     v.voted = best_angle <= params.agree_angle_rad;
     if (!v.voted) {
@@ -175,7 +182,8 @@ PlaneEstimate estimate_plane(const control::TagPlane& plane, int plane_index, st
     for (int k = 0; k < 4; ++k) {
       const control::Vector3d p_P = X_PG * spec.corner_G(k);
       obj.emplace_back(p_P.x(), p_P.y(), p_P.z());
-      img.emplace_back(det->corners_px[static_cast<std::size_t>(k)].x(), det->corners_px[static_cast<std::size_t>(k)].y());
+      img.emplace_back(det->corners_px[static_cast<std::size_t>(k)].x(),
+                       det->corners_px[static_cast<std::size_t>(k)].y());
     }
   }
   est.num_votes = static_cast<int>(voter_poses.size());

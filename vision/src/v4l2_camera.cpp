@@ -42,7 +42,8 @@ V4l2Camera::V4l2Camera(const V4l2CameraParams& params) : params_(params), impl_(
   const bool is_index = !params.device.empty() && params.device.find_first_not_of("0123456789") == std::string::npos;
   if (!is_index) {
     struct stat st {};
-    if (::stat(params.device.c_str(), &st) != 0) fail(params.device, std::string("cannot open (") + std::strerror(errno) + ")");
+    if (::stat(params.device.c_str(), &st) != 0)
+      fail(params.device, std::string("cannot open (") + std::strerror(errno) + ")");
     if (!S_ISCHR(st.st_mode)) fail(params.device, "not a video device (not a character device)");
   }
   cv::VideoCapture cap;

@@ -27,8 +27,8 @@ struct GraspSettings {
 /// `setpoint_n`; so a rigid cooler gets a lower K_f than a soft ball. Without it, gain_m_s_n.
 /// Uses the data sheet as an operator would (beyond the paper, which switched to open loop for
 /// the cooler). @pre object.stiffness passes validate().
-[[nodiscard]] double squeeze_gain_m_s_n(const GraspSettings& settings, const ObjectParams& object,
-                                        double setpoint_n, double gain_m_s_n) noexcept;
+[[nodiscard]] double squeeze_gain_m_s_n(const GraspSettings& settings, const ObjectParams& object, double setpoint_n,
+                                        double gain_m_s_n) noexcept;
 
 /// The object's data-sheet weight [N]: (composite_inertia(object).mass_kg + the sliding mass, if
 /// any) * |g_B|.

@@ -64,10 +64,10 @@ struct SlidingMass {
   double mass_kg = 0.0;                                   ///< [kg], > 0
   control::Vector3d axis_O = control::Vector3d::UnitY();  ///< unit direction of travel in O
   control::Vector3d p_O = control::Vector3d::Zero();      ///< centre of its travel in O [m]
-  double half_travel_m = 0.0;        ///< free travel either side of p_O [m], > 0
-  double wall_stiffness_n_m = 2e4;   ///< wall contact stiffness [N/m], > 0
-  double restitution = 0.3;          ///< coefficient of restitution of a wall impact, in (0, 1]
-  double damping_n_s_m = 0.5;        ///< viscous rolling resistance along the axis [N s/m], >= 0
+  double half_travel_m = 0.0;                             ///< free travel either side of p_O [m], > 0
+  double wall_stiffness_n_m = 2e4;                        ///< wall contact stiffness [N/m], > 0
+  double restitution = 0.3;                               ///< coefficient of restitution of a wall impact, in (0, 1]
+  double damping_n_s_m = 0.5;                             ///< viscous rolling resistance along the axis [N s/m], >= 0
 };
 
 /// Everything that defines an object. Units in the names; checked by validate().
@@ -77,14 +77,14 @@ struct ObjectParams {
   /// Inertia about the centre of mass, in O [kg m^2]; symmetric positive definite.
   control::Matrix3d I_Cm_O = control::Matrix3d::Identity() * 1e-2;
   control::Vector3d p_OCm_O = control::Vector3d::Zero();  ///< centre of mass in O [m]
-  std::array<ContactPlane, 2> contacts{};  ///< index 0: the left pad's, 1: the right pad's
-  StiffnessCurve stiffness;                ///< normal force vs penetration of each contact
-  double damping_n_s_m = 20.0;             ///< normal damping of each pad contact [N s/m]
-  double friction_mu = 0.6;                ///< Coulomb coefficient pad-object, > 0
-  double pad_radius_m = 0.03;              ///< pad disc radius (torsion, tilt resistance) [m]
+  std::array<ContactPlane, 2> contacts{};                 ///< index 0: the left pad's, 1: the right pad's
+  StiffnessCurve stiffness;                               ///< normal force vs penetration of each contact
+  double damping_n_s_m = 20.0;                            ///< normal damping of each pad contact [N s/m]
+  double friction_mu = 0.6;                               ///< Coulomb coefficient pad-object, > 0
+  double pad_radius_m = 0.03;                             ///< pad disc radius (torsion, tilt resistance) [m]
   /// Points of the object that rest on the table, in O [m] (the lowest of them touch the table).
   std::array<control::Vector3d, kMaxSupportPoints> support_points_O{};
-  std::size_t num_support_points = 0;  ///< in [1, kMaxSupportPoints]
+  std::size_t num_support_points = 0;       ///< in [1, kMaxSupportPoints]
   std::optional<FixedMass> fixed_mass;      ///< e.g. with_plate()
   std::optional<SlidingMass> sliding_mass;  ///< e.g. with_loose_ball()
 };
@@ -92,8 +92,8 @@ struct ObjectParams {
 /// The rigid body the physics integrates: the container plus its fixed mass.
 struct RigidBodyInertia {
   double mass_kg = 0.0;
-  control::Vector3d p_OCm_O = control::Vector3d::Zero();        ///< composite COM in O [m]
-  control::Matrix3d I_Cm_O = control::Matrix3d::Identity();     ///< about the composite COM, in O
+  control::Vector3d p_OCm_O = control::Vector3d::Zero();     ///< composite COM in O [m]
+  control::Matrix3d I_Cm_O = control::Matrix3d::Identity();  ///< about the composite COM, in O
 };
 
 /// Mass, COM and inertia of the container with `fixed_mass` folded in (a point mass: parallel-axis
@@ -138,8 +138,7 @@ struct RigidBodyInertia {
 [[nodiscard]] ObjectParams load_object_file(const std::string& path);
 
 /// As load_object_file() on the text of a file; `file_name_for_errors` labels the errors.
-[[nodiscard]] ObjectParams parse_object_yaml(const std::string& text,
-                                             const std::string& file_name_for_errors);
+[[nodiscard]] ObjectParams parse_object_yaml(const std::string& text, const std::string& file_name_for_errors);
 
 /// `params` in the object-file format, numbers in the shortest form that parses back to the
 /// identical double (so parse_object_yaml(object_to_yaml(p)) == p exactly).

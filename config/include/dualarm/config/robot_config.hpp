@@ -55,7 +55,6 @@ struct TargetPair {
 
 /// As load_target_file() on the text of a file; `file_name_for_errors` only labels the errors.
 /// @throws ConfigLoadError
-[[nodiscard]] TargetPair parse_target_yaml(const std::string& text,
-                                           const std::string& file_name_for_errors);
+[[nodiscard]] TargetPair parse_target_yaml(const std::string& text, const std::string& file_name_for_errors);
 
 }  // namespace dualarm::config

@@ -42,7 +42,8 @@ namespace dualarm::config {
 [[nodiscard]] control::TagLayout load_tag_layout_file(const std::string& path);
 
 /// As load_tag_layout_file() on the file's text.
-[[nodiscard]] control::TagLayout parse_tag_layout_yaml(const std::string& text, const std::string& file_name_for_errors);
+[[nodiscard]] control::TagLayout parse_tag_layout_yaml(const std::string& text,
+                                                       const std::string& file_name_for_errors);
 
 /// The layout in the file format (numbers round-trip exactly).
 [[nodiscard]] std::string tag_layout_to_yaml(const control::TagLayout& layout);

@@ -144,8 +144,8 @@ class Parser {
   /// text_setting(), a relative path resolved against the base directory.
   [[nodiscard]] std::string path_setting(const YAML::Node& node, const std::string& field, bool required) const;
   /// An integer (strtoll, base 0: 0x20 is 32) in [lo, hi]; absent: `def`.
-  [[nodiscard]] long long integer_setting(const YAML::Node& node, const std::string& field, long long lo,
-                                          long long hi, long long def) const;
+  [[nodiscard]] long long integer_setting(const YAML::Node& node, const std::string& field, long long lo, long long hi,
+                                          long long def) const;
   /// A finite number (strtod), > 0 if `positive`; absent: `def`.
   [[nodiscard]] double number_setting(const YAML::Node& node, const std::string& field, double def,
                                       bool positive = false) const;

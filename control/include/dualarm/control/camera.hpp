@@ -55,8 +55,7 @@ struct CameraMount {
 };
 
 /// Applies the distortion model to normalised coordinates (x / z, y / z). @note Real-time safe.
-[[nodiscard]] inline Eigen::Vector2d distort_normalized(const CameraIntrinsics& K,
-                                                        const Eigen::Vector2d& xy) noexcept {
+[[nodiscard]] inline Eigen::Vector2d distort_normalized(const CameraIntrinsics& K, const Eigen::Vector2d& xy) noexcept {
   const double x = xy.x();
   const double y = xy.y();
   const double r2 = x * x + y * y;
@@ -68,8 +67,7 @@ struct CameraMount {
 
 /// Projects a point given in C to pixels (convention above). @pre p_CQ_C.z() > 0.
 /// @note Real-time safe.
-[[nodiscard]] inline Eigen::Vector2d project_to_pixels(const CameraIntrinsics& K,
-                                                       const Vector3d& p_CQ_C) noexcept {
+[[nodiscard]] inline Eigen::Vector2d project_to_pixels(const CameraIntrinsics& K, const Vector3d& p_CQ_C) noexcept {
   const Eigen::Vector2d xd = distort_normalized(K, {p_CQ_C.x() / p_CQ_C.z(), p_CQ_C.y() / p_CQ_C.z()});
   return {K.fx_px * xd.x() + K.cx_px, K.fy_px * xd.y() + K.cy_px};
 }
@@ -79,10 +77,10 @@ struct CameraMount {
 struct GrayFrame {
   int width = 0;
   int height = 0;
-  int stride = 0;                     ///< bytes per row, >= width
-  std::vector<std::uint8_t> pixels;   ///< height * stride bytes
-  std::int64_t t_ns = 0;              ///< capture time (mid-exposure) on the robot clock [ns]
-  std::uint32_t sequence = 0;         ///< camera frame counter (gaps = dropped frames)
+  int stride = 0;                    ///< bytes per row, >= width
+  std::vector<std::uint8_t> pixels;  ///< height * stride bytes
+  std::int64_t t_ns = 0;             ///< capture time (mid-exposure) on the robot clock [ns]
+  std::uint32_t sequence = 0;        ///< camera frame counter (gaps = dropped frames)
 
   /// Sizes the buffer (start-up; allocates). Pixels are zeroed.
   void allocate(int w, int h) {
@@ -91,9 +89,7 @@ struct GrayFrame {
     stride = w;
     pixels.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
   }
-  [[nodiscard]] std::uint8_t* row(int r) noexcept {
-    return pixels.data() + static_cast<std::ptrdiff_t>(r) * stride;
-  }
+  [[nodiscard]] std::uint8_t* row(int r) noexcept { return pixels.data() + static_cast<std::ptrdiff_t>(r) * stride; }
   [[nodiscard]] const std::uint8_t* row(int r) const noexcept {
     return pixels.data() + static_cast<std::ptrdiff_t>(r) * stride;
   }

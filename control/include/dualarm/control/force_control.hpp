@@ -57,14 +57,14 @@ namespace dualarm::control {
 
 /// Squeeze-control parameters. Defaults are the paper's where it gives them (zeta_f = 0.15).
 struct SqueezeParams {
-  double setpoint_n = 20.0;        ///< eta_s: nominal squeeze force per pad [N]
-  double upper_offset_n = 10.0;    ///< eta1_d - eta_d: width of the back-off band of eq. 7 [N]
-  double zeta_f = 0.15;            ///< back-off gain factor of eq. 7, in [0, 1)
-  double gain_m_s_n = 4e-4;        ///< K_f: pad speed per newton of force error [m/s per N]
-  double dead_zone_n = 0.3;        ///< half-width of the dead zone g(.) [N]
-  double max_speed_m_s = 0.03;     ///< clamp on each pad's squeeze speed [m/s]
-  bool open_loop = false;          ///< K_f = 0 mode for very rigid objects (no squeeze motion)
-  double partition_delta = 0.3;    ///< delta of eq. 17 (on x = h_LR . h_g, dimensionless), (0, 1]
+  double setpoint_n = 20.0;      ///< eta_s: nominal squeeze force per pad [N]
+  double upper_offset_n = 10.0;  ///< eta1_d - eta_d: width of the back-off band of eq. 7 [N]
+  double zeta_f = 0.15;          ///< back-off gain factor of eq. 7, in [0, 1)
+  double gain_m_s_n = 4e-4;      ///< K_f: pad speed per newton of force error [m/s per N]
+  double dead_zone_n = 0.3;      ///< half-width of the dead zone g(.) [N]
+  double max_speed_m_s = 0.03;   ///< clamp on each pad's squeeze speed [m/s]
+  bool open_loop = false;        ///< K_f = 0 mode for very rigid objects (no squeeze motion)
+  double partition_delta = 0.3;  ///< delta of eq. 17 (on x = h_LR . h_g, dimensionless), (0, 1]
 };
 
 /// Checks every field (finite; setpoint, offset, max speed > 0; zeta_f in [0, 1); gain and dead
@@ -86,8 +86,8 @@ struct SqueezeSetpoints {
 /// The set-points are not clamped: with a heavy object and a small eta_s the top pad's set-point
 /// can go below zero (contact lost); choose eta_s large enough (or check f_L_n/f_R_n).
 /// @note Real-time safe: no allocation, no locks, no throw.
-[[nodiscard]] SqueezeSetpoints squeeze_setpoints(const SqueezeParams& params, const Vector3d& h_LR,
-                                                 const Vector3d& h_g, double weight_n) noexcept;
+[[nodiscard]] SqueezeSetpoints squeeze_setpoints(const SqueezeParams& params, const Vector3d& h_LR, const Vector3d& h_g,
+                                                 double weight_n) noexcept;
 
 /// Result of one squeeze-control evaluation.
 struct SqueezeOutput {
@@ -123,10 +123,10 @@ enum class LoadEstimatorMode : std::uint8_t {
 
 struct LoadEstimatorParams {
   LoadEstimatorMode mode = LoadEstimatorMode::kConstant;
-  int window_samples = 250;           ///< kConstant: samples averaged after latch() (0.5 s at 500 Hz)
-  double time_constant_s = 0.5;       ///< kOnline: low-pass time constant tau [s]
-  double accel_limit_m_s2 = 0.5;      ///< kOnline: frozen while |a_object| exceeds this [m/s^2]
-  double initial_weight_n = 0.0;      ///< weight_n() before any estimate [N]
+  int window_samples = 250;       ///< kConstant: samples averaged after latch() (0.5 s at 500 Hz)
+  double time_constant_s = 0.5;   ///< kOnline: low-pass time constant tau [s]
+  double accel_limit_m_s2 = 0.5;  ///< kOnline: frozen while |a_object| exceeds this [m/s^2]
+  double initial_weight_n = 0.0;  ///< weight_n() before any estimate [N]
 };
 
 /// Checks every field (window >= 1, tau > 0, accel limit > 0, finite initial weight >= 0).

@@ -36,8 +36,8 @@ struct ToolLoad {
 /// The force the pad exerts ON the object, in B, from a sensor sample: remove the tool's weight
 /// and change sign and frame. @param R_BS sensor orientation in B. @param g_B gravity [m/s^2].
 /// @note Real-time safe.
-[[nodiscard]] inline Vector3d pad_force_on_object_B(const FtMeasurement& m, const Matrix3d& R_BS,
-                                                    const ToolLoad& tool, const Vector3d& g_B) noexcept {
+[[nodiscard]] inline Vector3d pad_force_on_object_B(const FtMeasurement& m, const Matrix3d& R_BS, const ToolLoad& tool,
+                                                    const Vector3d& g_B) noexcept {
   // Sensor force = force of the object on the pad + tool weight (both on the tool side).
   const Vector3d f_object_on_pad_B = R_BS * m.wrench_S.tail<3>() - tool.mass_kg * g_B;
   return -f_object_on_pad_B;

@@ -88,8 +88,8 @@ struct ObjectTaskRhs {
   double eta = 1.0;
 };
 [[nodiscard]] ObjectTaskRhs rigid_object_task_rhs(const Transform& X_BO_hat, const Transform& X_BO_desired,
-                                                  const std::array<Transform, kNumArms>& X_BT, double k_r,
-                                                  double k_p, const Vector6d& e_max) noexcept;
+                                                  const std::array<Transform, kNumArms>& X_BT, double k_r, double k_p,
+                                                  const Vector6d& e_max) noexcept;
 
 /// As above, with the error taken from X_BO_hat but the object rate carried to the tools about
 /// the lever arms p_Ti - p_BO of another configuration (X_BT_map, p_BO_map): the commanded one.

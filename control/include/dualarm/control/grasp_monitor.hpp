@@ -97,7 +97,7 @@ enum class GraspFault : std::uint8_t {
   kContactLost,
   kFtSaturation,
   kFtStale,
-  kInvalidInput,  ///< addition: non-finite input or a non-unit direction
+  kInvalidInput,     ///< addition: non-finite input or a non-unit direction
   kForceRegulation,  ///< the squeeze error stays beyond a bound (Fig. 21's overshoot failure)
   kCount,
 };
@@ -133,52 +133,52 @@ struct GraspFaults {
   void reset() noexcept;
 };
 
-inline constexpr int kMaxFilterSamples = 4;    ///< moving-average length limit
+inline constexpr int kMaxFilterSamples = 4;      ///< moving-average length limit
 inline constexpr int kMaxSlipWindowCycles = 32;  ///< slip (d) window limit
-inline constexpr int kMaxAccelCycles = 16;     ///< slip (e) second-difference span limit
+inline constexpr int kMaxAccelCycles = 16;       ///< slip (e) second-difference span limit
 
 /// Thresholds; defaults tuned for the Table I objects (0.17-1.34 kg, up to +0.9 kg of internal load)
 /// at a 20 N squeeze and a 500 Hz cycle. Raise crush_limit_n with the setpoint (the paper squeezes
 /// the Plastic Bucket at 60 N).
 struct GraspMonitorParams {
-  double period_s = 0.002;                 ///< cycle period T [s]
-  int filter_samples = 4;                  ///< moving-average length for slip rules, 1..4 [samples]
-  double mu_nominal = 0.8;                 ///< friction coefficient of the rubber pads [-]
+  double period_s = 0.002;  ///< cycle period T [s]
+  int filter_samples = 4;   ///< moving-average length for slip rules, 1..4 [samples]
+  double mu_nominal = 0.8;  ///< friction coefficient of the rubber pads [-]
   // crush
-  double crush_limit_n = 60.0;             ///< squeeze limit per pad [N]; > contact_lost_n
-  int crush_cycles = 2;                    ///< consecutive cycles above the limit [cycles]
-  double stiffness_rise_ratio = 3.0;       ///< crush (b) when k > ratio x k_grasp [-], > 1
-  double stiffness_window_m = 1e-4;        ///< closing per stiffness segment [m]
-  double stiffness_window_max_s = 0.2;     ///< a segment taking longer is dropped [s]
+  double crush_limit_n = 60.0;                    ///< squeeze limit per pad [N]; > contact_lost_n
+  int crush_cycles = 2;                           ///< consecutive cycles above the limit [cycles]
+  double stiffness_rise_ratio = 3.0;              ///< crush (b) when k > ratio x k_grasp [-], > 1
+  double stiffness_window_m = 1e-4;               ///< closing per stiffness segment [m]
+  double stiffness_window_max_s = 0.2;            ///< a segment taking longer is dropped [s]
   double stiffness_min_closing_speed_m_s = 5e-4;  ///< "the pads keep closing": faster than this [m/s]
-  double stiffness_ref_fraction = 0.5;     ///< k_grasp from the first segment ending at mean f >= this
-                                           ///< x mean setpoint [-], in (0, 1]
-  int stiffness_segments = 2;              ///< consecutive stiff segments to latch [segments]
+  double stiffness_ref_fraction = 0.5;            ///< k_grasp from the first segment ending at mean f >= this
+                                                  ///< x mean setpoint [-], in (0, 1]
+  int stiffness_segments = 2;                     ///< consecutive stiff segments to latch [segments]
   // contact
-  double contact_lost_n = 2.0;             ///< normal force floor while squeezing [N]
-  int contact_lost_cycles = 3;             ///< consecutive cycles below the floor [cycles]
+  double contact_lost_n = 2.0;  ///< normal force floor while squeezing [N]
+  int contact_lost_cycles = 3;  ///< consecutive cycles below the floor [cycles]
   // slip
-  double squeeze_loss_fraction = 0.5;      ///< slip (a): f_i < fraction x setpoint_i [-], in (0, 1)
-  double slip_ratio_fraction = 0.9;        ///< slip (b): r_i > fraction x mu_nominal [-], in (0, 1]
-  double support_deficit_n = 2.0;          ///< slip (c): D > this [N]
-  int slip_window_cycles = 10;             ///< slip (d) window [cycles], 2..32
-  double slip_closing_m = 1e-4;            ///< slip (d): closing over the window at least [m]
-  double slip_rise_min_n = 0.06;           ///< slip (d): mean squeeze rise over the window below [N]
-  int slip_cycles = 3;                     ///< consecutive cycles for every slip sub-rule [cycles]
-  double gravity_m_s2 = 9.81;              ///< |g| [m/s^2]
-  double balance_deficit_n = 0.2;          ///< slip (e): threshold floor [N]
-  double balance_deficit_fraction = 0.04;  ///< slip (e): threshold part proportional to W_ref [-], in [0, 1)
-  int balance_accel_cycles = 5;            ///< slip (e): second-difference span [cycles], 1..16
-  double balance_ref_time_constant_s = 0.5;  ///< slip (e): the self-made reference weight drifts down [s]
+  double squeeze_loss_fraction = 0.5;              ///< slip (a): f_i < fraction x setpoint_i [-], in (0, 1)
+  double slip_ratio_fraction = 0.9;                ///< slip (b): r_i > fraction x mu_nominal [-], in (0, 1]
+  double support_deficit_n = 2.0;                  ///< slip (c): D > this [N]
+  int slip_window_cycles = 10;                     ///< slip (d) window [cycles], 2..32
+  double slip_closing_m = 1e-4;                    ///< slip (d): closing over the window at least [m]
+  double slip_rise_min_n = 0.06;                   ///< slip (d): mean squeeze rise over the window below [N]
+  int slip_cycles = 3;                             ///< consecutive cycles for every slip sub-rule [cycles]
+  double gravity_m_s2 = 9.81;                      ///< |g| [m/s^2]
+  double balance_deficit_n = 0.2;                  ///< slip (e): threshold floor [N]
+  double balance_deficit_fraction = 0.04;          ///< slip (e): threshold part proportional to W_ref [-], in [0, 1)
+  int balance_accel_cycles = 5;                    ///< slip (e): second-difference span [cycles], 1..16
+  double balance_ref_time_constant_s = 0.5;        ///< slip (e): the self-made reference weight drifts down [s]
   double balance_ref_rise_time_constant_s = 0.02;  ///< ... and follows a rising support [s]
-  double balance_settle_s = 0.05;          ///< slip (e) arms after |D_e| < threshold / 2 this long [s]
-  double balance_lift_speed_m_s = 0.005;   ///< slip (e) watches while lifted or rising faster than this [m/s]
+  double balance_settle_s = 0.05;                  ///< slip (e) arms after |D_e| < threshold / 2 this long [s]
+  double balance_lift_speed_m_s = 0.005;           ///< slip (e) watches while lifted or rising faster than this [m/s]
   // force regulation
-  double regulation_error_n = 10.0;        ///< |f_i - f_i^d| beyond this ... [N]
-  double regulation_s = 0.5;               ///< ... for this long latches force_regulation [s]
-  double regulation_settle_s = 0.3;        ///< armed after the squeeze stays within 1 N this long [s]
+  double regulation_error_n = 10.0;  ///< |f_i - f_i^d| beyond this ... [N]
+  double regulation_s = 0.5;         ///< ... for this long latches force_regulation [s]
+  double regulation_settle_s = 0.3;  ///< armed after the squeeze stays within 1 N this long [s]
   // sensor health
-  double ft_stale_s = 0.01;                ///< maximum sample age [s], >= period_s
+  double ft_stale_s = 0.01;  ///< maximum sample age [s], >= period_s
 };
 
 /// Checks every field (finite, positive, ranges above, crush_limit_n > contact_lost_n,
@@ -187,29 +187,29 @@ struct GraspMonitorParams {
 
 /// One cycle of measurements and context.
 struct GraspMonitorInput {
-  double t_s = 0.0;                            ///< cycle time [s]
-  Vector3d F_L_B = Vector3d::Zero();           ///< measured force of the left pad on the object [N]
-  Vector3d F_R_B = Vector3d::Zero();           ///< measured force of the right pad on the object [N]
-  Vector3d n_L_B = Vector3d::UnitX();          ///< left pad normal, into the object (unit)
-  Vector3d n_R_B = -Vector3d::UnitX();         ///< right pad normal, into the object (unit)
-  Vector3d h_LR_B = Vector3d::UnitX();         ///< unit vector left contact -> right contact
-  Vector3d h_g_B = -Vector3d::UnitZ();         ///< unit gravity direction
-  double f_L_setpoint_n = 0.0;                 ///< squeeze setpoint of the left pad [N]
-  double f_R_setpoint_n = 0.0;                 ///< squeeze setpoint of the right pad [N]
-  double weight_estimate_n = 0.0;              ///< |F_g| estimate, 0 before lift [N]
-  bool lifted = false;                         ///< object carried by the pads (after lift-off), latched or not
-  Vector3d p_object_B = Vector3d::Zero();      ///< object position from the pads' kinematics (eq. 12) [m]
+  double t_s = 0.0;                        ///< cycle time [s]
+  Vector3d F_L_B = Vector3d::Zero();       ///< measured force of the left pad on the object [N]
+  Vector3d F_R_B = Vector3d::Zero();       ///< measured force of the right pad on the object [N]
+  Vector3d n_L_B = Vector3d::UnitX();      ///< left pad normal, into the object (unit)
+  Vector3d n_R_B = -Vector3d::UnitX();     ///< right pad normal, into the object (unit)
+  Vector3d h_LR_B = Vector3d::UnitX();     ///< unit vector left contact -> right contact
+  Vector3d h_g_B = -Vector3d::UnitZ();     ///< unit gravity direction
+  double f_L_setpoint_n = 0.0;             ///< squeeze setpoint of the left pad [N]
+  double f_R_setpoint_n = 0.0;             ///< squeeze setpoint of the right pad [N]
+  double weight_estimate_n = 0.0;          ///< |F_g| estimate, 0 before lift [N]
+  bool lifted = false;                     ///< object carried by the pads (after lift-off), latched or not
+  Vector3d p_object_B = Vector3d::Zero();  ///< object position from the pads' kinematics (eq. 12) [m]
   /// Time of the joint measurement p_object_B was computed from [s] (on the robot's clock; NaN:
   /// t_s).
   /// Slip (e) differentiates over these times and takes a position only when it is newer than the
   /// last one, so a held measurement (no new robot state this cycle) or two states arriving in one
   /// cycle, as on a real UDP link, make no spurious acceleration.
   double p_object_t_s = std::numeric_limits<double>::quiet_NaN();
-  double pad_separation_m = 0.0;               ///< |p_TR - p_TL| from kinematics [m]
-  double pad_closing_speed_m_s = 0.0;          ///< d/dt of the separation (negative when closing) [m/s]
-  std::array<bool, 2> ft_saturated{};          ///< sensor status, [left, right]
-  std::array<double, 2> ft_sample_age_s{};     ///< now - sample time, [left, right] [s]
-  bool squeezing = false;                      ///< the squeeze controller is active (contact established)
+  double pad_separation_m = 0.0;            ///< |p_TR - p_TL| from kinematics [m]
+  double pad_closing_speed_m_s = 0.0;       ///< d/dt of the separation (negative when closing) [m/s]
+  std::array<bool, 2> ft_saturated{};       ///< sensor status, [left, right]
+  std::array<double, 2> ft_sample_age_s{};  ///< now - sample time, [left, right] [s]
+  bool squeezing = false;                   ///< the squeeze controller is active (contact established)
 };
 
 /// What the monitor computed on the last cycle (telemetry).

@@ -11,11 +11,11 @@ namespace dualarm::control {
 
 /// Result of a link call on the cycle. Never thrown; always returned.
 enum class LinkStatus : std::uint8_t {
-  kOk = 0,      ///< fresh data read, or the command accepted
-  kNoData,      ///< nothing new this cycle (the last measurement is still in `out`)
-  kLost,        ///< the link declared loss (too many missed cycles); the executive must stop
-  kRejected,    ///< the command was refused (e.g. non-finite values); nothing was sent
-  kError,       ///< a transport error
+  kOk = 0,    ///< fresh data read, or the command accepted
+  kNoData,    ///< nothing new this cycle (the last measurement is still in `out`)
+  kLost,      ///< the link declared loss (too many missed cycles); the executive must stop
+  kRejected,  ///< the command was refused (e.g. non-finite values); nothing was sent
+  kError,     ///< a transport error
 };
 
 constexpr const char* to_string(LinkStatus s) noexcept {

@@ -18,12 +18,12 @@ namespace dualarm::control {
 
 /// One revolute joint at q = 0. Units: m, rad, rad/s.
 struct JointParams {
-  std::string name;                   ///< e.g. "torso", "left_s"
-  Vector3d h_B = Vector3d::UnitZ();   ///< unit axis of rotation in B at q = 0
-  Vector3d p_B = Vector3d::Zero();    ///< a point on the axis in B at q = 0 [m]
-  double lower_rad = -3.14;           ///< position limit, lower [rad]
-  double upper_rad = 3.14;            ///< position limit, upper [rad]
-  double velocity_max_rad_s = 1.0;    ///< velocity limit of the robot's own controller [rad/s]
+  std::string name;                  ///< e.g. "torso", "left_s"
+  Vector3d h_B = Vector3d::UnitZ();  ///< unit axis of rotation in B at q = 0
+  Vector3d p_B = Vector3d::Zero();   ///< a point on the axis in B at q = 0 [m]
+  double lower_rad = -3.14;          ///< position limit, lower [rad]
+  double upper_rad = 3.14;           ///< position limit, upper [rad]
+  double velocity_max_rad_s = 1.0;   ///< velocity limit of the robot's own controller [rad/s]
 };
 
 /// Everything that defines a robot; plain data, filled from the built-in default or a YAML file
@@ -37,7 +37,7 @@ struct RobotModelParams {
                                                  ///< y down) in the flange frame
   /// Each wrist camera's pinhole intrinsics and distortion (camera.hpp conventions).
   std::array<CameraIntrinsics, kNumArms> camera_intrinsics{default_wrist_camera(), default_wrist_camera()};
-  Vector15d q_home = Vector15d::Zero();          ///< home configuration [rad]
+  Vector15d q_home = Vector15d::Zero();  ///< home configuration [rad]
 };
 
 /// A rejected configuration: which field and why. `field` is a dotted path such as

@@ -37,26 +37,22 @@ inline constexpr int kNumSkeletonJoints = 16;
 /// @return the joint's snake_case name ("hand_left"), as used in YAML scripts and the wire docs.
 [[nodiscard]] constexpr std::string_view skeleton_joint_name(SkeletonJoint j) noexcept {
   constexpr std::array<std::string_view, kNumSkeletonJoints> kNames = {
-      "head",     "neck",      "shoulder_left", "shoulder_right", "elbow_left", "elbow_right",
-      "wrist_left", "wrist_right", "hand_left",   "hand_right",     "hip_left",   "hip_right",
-      "knee_left", "knee_right", "ankle_left",  "ankle_right"};
+      "head",       "neck",        "shoulder_left", "shoulder_right", "elbow_left", "elbow_right",
+      "wrist_left", "wrist_right", "hand_left",     "hand_right",     "hip_left",   "hip_right",
+      "knee_left",  "knee_right",  "ankle_left",    "ankle_right"};
   return kNames[static_cast<std::size_t>(j)];
 }
 
 /// One tracker frame of one body. Plain data (trivially copyable), fixed size.
 struct SkeletonFrame {
-  std::array<Vector3d, kNumSkeletonJoints> p_KJ_K{};  ///< joint positions in the tracker frame [m]
-  std::array<double, kNumSkeletonJoints> confidence{};///< per joint, [0, 1]; 0 = not tracked
-  std::int64_t t_capture_ns = 0;  ///< capture time on the consumer's monotonic clock [ns]
-  std::uint32_t sequence = 0;     ///< tracker frame sequence
-  std::uint32_t body_id = 0;      ///< the tracker's id of the body
+  std::array<Vector3d, kNumSkeletonJoints> p_KJ_K{};    ///< joint positions in the tracker frame [m]
+  std::array<double, kNumSkeletonJoints> confidence{};  ///< per joint, [0, 1]; 0 = not tracked
+  std::int64_t t_capture_ns = 0;                        ///< capture time on the consumer's monotonic clock [ns]
+  std::uint32_t sequence = 0;                           ///< tracker frame sequence
+  std::uint32_t body_id = 0;                            ///< the tracker's id of the body
 
-  [[nodiscard]] const Vector3d& p(SkeletonJoint j) const noexcept {
-    return p_KJ_K[static_cast<std::size_t>(j)];
-  }
-  [[nodiscard]] double c(SkeletonJoint j) const noexcept {
-    return confidence[static_cast<std::size_t>(j)];
-  }
+  [[nodiscard]] const Vector3d& p(SkeletonJoint j) const noexcept { return p_KJ_K[static_cast<std::size_t>(j)]; }
+  [[nodiscard]] double c(SkeletonJoint j) const noexcept { return confidence[static_cast<std::size_t>(j)]; }
 };
 
 /// The operator's tracker. Non-blocking: each read returns the newest frame.

@@ -57,11 +57,11 @@ enum class BreakCause : std::uint8_t {
   kSlip,
   kCrush,
   kContactLost,
-  kSensorFault,     ///< F/T stale, saturated or invalid
-  kForceRegulation, ///< the squeeze error stayed beyond its bound
+  kSensorFault,      ///< F/T stale, saturated or invalid
+  kForceRegulation,  ///< the squeeze error stayed beyond its bound
   kRobotLinkLost,
-  kTargetNotReached,///< lift, home or release did not finish within motion_timeout_s
-  kControlFault,    ///< the controller failed (non-finite or singular solve): stop
+  kTargetNotReached,         ///< lift, home or release did not finish within motion_timeout_s
+  kControlFault,             ///< the controller failed (non-finite or singular solve): stop
   kRobotMeasurementInvalid,  ///< the robot's joint angles came non-finite: stop
   kCount,
 };
@@ -79,23 +79,23 @@ enum class Reaction : std::uint8_t {
 const char* to_string(Reaction r) noexcept;
 
 struct SupervisorParams {
-  double locate_timeout_s = 12.0;   ///< kLocate -> kStopped(object_not_found) after this [s]
-  double approach_timeout_s = 25.0; ///< kApproach -> kSafeHold(grasp_failed) after this [s]
-  double motion_timeout_s = 30.0;   ///< kLift, kHome, kRelease -> kSafeHold(target_not_reached) [s]
-  double ease_fraction = 0.5;       ///< kEaseSqueeze: set-point fraction [-]
+  double locate_timeout_s = 12.0;    ///< kLocate -> kStopped(object_not_found) after this [s]
+  double approach_timeout_s = 25.0;  ///< kApproach -> kSafeHold(grasp_failed) after this [s]
+  double motion_timeout_s = 30.0;    ///< kLift, kHome, kRelease -> kSafeHold(target_not_reached) [s]
+  double ease_fraction = 0.5;        ///< kEaseSqueeze: set-point fraction [-]
 };
 
 /// What the executive saw this cycle. All flags are about the current state's work.
 struct SupervisorInput {
-  double t_s = 0.0;                ///< cycle time [s], non-decreasing
-  bool aligned = false;            ///< kLocate: both tools within tolerance of the pre-grasp poses
-  bool in_contact = false;         ///< kApproach: both pads in contact (the grasp phase began)
-  bool approach_exhausted = false; ///< kApproach: a pad travelled its limit without contact (grasp_failed at once)
-  bool squeeze_settled = false;    ///< kSqueeze: squeeze error within its band long enough
-  bool lifted = false;             ///< kLift: lifted and the weight latched
-  bool at_target = false;          ///< kHome: at home; kRelease: the pads are open
+  double t_s = 0.0;                 ///< cycle time [s], non-decreasing
+  bool aligned = false;             ///< kLocate: both tools within tolerance of the pre-grasp poses
+  bool in_contact = false;          ///< kApproach: both pads in contact (the grasp phase began)
+  bool approach_exhausted = false;  ///< kApproach: a pad travelled its limit without contact (grasp_failed at once)
+  bool squeeze_settled = false;     ///< kSqueeze: squeeze error within its band long enough
+  bool lifted = false;              ///< kLift: lifted and the weight latched
+  bool at_target = false;           ///< kHome: at home; kRelease: the pads are open
   OperatorEvent event = OperatorEvent::kNone;  ///< a gesture recognised since the last cycle
-  bool operator_tracked = true;    ///< the operator's skeleton is tracked (kTeleop needs it)
+  bool operator_tracked = true;                ///< the operator's skeleton is tracked (kTeleop needs it)
   // Loop breaks (latched by the monitors and links; the first one wins).
   bool slip = false, crush = false, contact_lost = false, sensor_fault = false;
   bool force_regulation = false, robot_link_lost = false, control_fault = false;
@@ -105,9 +105,9 @@ struct SupervisorInput {
 struct SupervisorOutput {
   MissionState state = MissionState::kLocate;
   MissionState previous = MissionState::kLocate;
-  bool changed = false;              ///< a transition was committed this cycle
+  bool changed = false;  ///< a transition was committed this cycle
   Reaction reaction = Reaction::kNone;
-  BreakCause cause = BreakCause::kNone;  ///< set once a loop broke
+  BreakCause cause = BreakCause::kNone;           ///< set once a loop broke
   OperatorEvent accepted = OperatorEvent::kNone;  ///< the gesture that made the transition
 };
 

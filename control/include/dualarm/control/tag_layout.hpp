@@ -22,15 +22,14 @@ namespace dualarm::control {
 
 /// One printed tag on a plane.
 struct TagSpec {
-  int id = 0;                                         ///< tag id in the layout's family
-  double size_m = 0.05;                               ///< edge of the black square [m], > 0
-  Eigen::Vector2d p_PG_P = Eigen::Vector2d::Zero();   ///< centre on the plane, (x_P, y_P) [m]
-  double yaw_rad = 0.0;                               ///< rotation of x_G from x_P about z_P [rad]
+  int id = 0;                                        ///< tag id in the layout's family
+  double size_m = 0.05;                              ///< edge of the black square [m], > 0
+  Eigen::Vector2d p_PG_P = Eigen::Vector2d::Zero();  ///< centre on the plane, (x_P, y_P) [m]
+  double yaw_rad = 0.0;                              ///< rotation of x_G from x_P about z_P [rad]
 
   /// X_PG: the tag frame in the plane frame.
   [[nodiscard]] Transform X_PG() const noexcept {
-    return {Eigen::AngleAxisd(yaw_rad, Vector3d::UnitZ()).toRotationMatrix(),
-            Vector3d(p_PG_P.x(), p_PG_P.y(), 0.0)};
+    return {Eigen::AngleAxisd(yaw_rad, Vector3d::UnitZ()).toRotationMatrix(), Vector3d(p_PG_P.x(), p_PG_P.y(), 0.0)};
   }
   /// Corner k (0..3, order in the file comment) in the tag frame [m].
   [[nodiscard]] Vector3d corner_G(int k) const noexcept {
@@ -43,26 +42,24 @@ struct TagSpec {
 
 /// One contact plane with its tags.
 struct TagPlane {
-  std::string name;                 ///< e.g. "left" (the left pad's contact)
-  int contact = -1;                 ///< index into ObjectParams::contacts, or -1 for none
-  Transform X_OP;                   ///< plane frame in the object frame
+  std::string name;                         ///< e.g. "left" (the left pad's contact)
+  int contact = -1;                         ///< index into ObjectParams::contacts, or -1 for none
+  Transform X_OP;                           ///< plane frame in the object frame
   Eigen::Vector2d half_extent_m{0.1, 0.1};  ///< the printed sheet: |x_P|, |y_P| <= these [m]
-  double albedo = 0.85;             ///< reflectance of the sheet (white = 1) for the renderer
-  TagSpec target;                   ///< the tag that marks the contact point
-  std::vector<TagSpec> support;     ///< support tags around it (for the majority vote)
+  double albedo = 0.85;                     ///< reflectance of the sheet (white = 1) for the renderer
+  TagSpec target;                           ///< the tag that marks the contact point
+  std::vector<TagSpec> support;             ///< support tags around it (for the majority vote)
 
   /// Number of tags (target + supports).
   [[nodiscard]] std::size_t num_tags() const noexcept { return 1 + support.size(); }
   /// Tag i: 0 is the target, 1.. the supports.
-  [[nodiscard]] const TagSpec& tag(std::size_t i) const noexcept {
-    return i == 0 ? target : support[i - 1];
-  }
+  [[nodiscard]] const TagSpec& tag(std::size_t i) const noexcept { return i == 0 ? target : support[i - 1]; }
 };
 
 /// The tags of one object.
 struct TagLayout {
-  std::string object;              ///< the object's name
-  std::string family = "tag36h11"; ///< libapriltag family of every tag
+  std::string object;               ///< the object's name
+  std::string family = "tag36h11";  ///< libapriltag family of every tag
   std::vector<TagPlane> planes;
 };
 

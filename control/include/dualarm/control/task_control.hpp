@@ -36,11 +36,11 @@ namespace dualarm::control {
 /// A virtual wall for one or both tool points: the feasible side is where (p - c) . n <= 0
 /// (n points into the forbidden region). Its potential is rho = 1/2 max(0, (p - c) . n + margin)^2.
 struct VirtualWall {
-  Vector3d c_B = Vector3d::Zero();    ///< a point on the wall, base frame [m]
-  Vector3d n_B = Vector3d::UnitZ();   ///< unit normal pointing into the forbidden side
-  double margin_m = 0.03;             ///< the potential starts this far before the wall [m]
-  bool left = true;                   ///< applies to the left tool point
-  bool right = true;                  ///< applies to the right tool point
+  Vector3d c_B = Vector3d::Zero();   ///< a point on the wall, base frame [m]
+  Vector3d n_B = Vector3d::UnitZ();  ///< unit normal pointing into the forbidden side
+  double margin_m = 0.03;            ///< the potential starts this far before the wall [m]
+  bool left = true;                  ///< applies to the left tool point
+  bool right = true;                 ///< applies to the right tool point
 };
 
 inline constexpr int kMaxWalls = 8;
@@ -61,19 +61,19 @@ enum class ClosedChainLimits : std::uint8_t {
 
 /// Parameters of TaskSpaceController; defaults are the ones `dualarm sim` uses.
 struct TaskControlParams {
-  double period_s = 0.002;                                 ///< cycle period [s]
-  double gain_rotation_1_s = 1.6;                          ///< K on the vector-quaternion error [1/s]
-  double gain_position_1_s = 1.2;                          ///< K on the position error [1/s]
-  double error_max_rotation = 0.06;                        ///< saturation per component (vector quaternion)
-  double error_max_position_m = 0.04;                      ///< saturation per component [m]
-  double damping_max = 0.02;                               ///< beta_max [same units as J J^T]
-  double singular_threshold = 0.08;                        ///< s_0: damping starts below this s_min
-  double joint_velocity_limit_rad_s = 20.0 * std::numbers::pi / 180.0;  ///< paper: 20 deg/s
-  double joint_limit_margin_rad = 10.0 * std::numbers::pi / 180.0;      ///< rho_q starts this far inside
-  double gamma_q_1_s = 2.0;                                ///< joint-limit potential gain [1/s]
-  double gamma_p_1_s = 2.0;                                ///< wall potential gain [1/s]
+  double period_s = 0.002;             ///< cycle period [s]
+  double gain_rotation_1_s = 1.6;      ///< K on the vector-quaternion error [1/s]
+  double gain_position_1_s = 1.2;      ///< K on the position error [1/s]
+  double error_max_rotation = 0.06;    ///< saturation per component (vector quaternion)
+  double error_max_position_m = 0.04;  ///< saturation per component [m]
+  double damping_max = 0.02;           ///< beta_max [same units as J J^T]
+  double singular_threshold = 0.08;    ///< s_0: damping starts below this s_min
+  double joint_velocity_limit_rad_s = 20.0 * std::numbers::pi / 180.0;    ///< paper: 20 deg/s
+  double joint_limit_margin_rad = 10.0 * std::numbers::pi / 180.0;        ///< rho_q starts this far inside
+  double gamma_q_1_s = 2.0;                                               ///< joint-limit potential gain [1/s]
+  double gamma_p_1_s = 2.0;                                               ///< wall potential gain [1/s]
   ClosedChainLimits closed_chain_limits = ClosedChainLimits::kNullSpace;  ///< joint limits while holding
-  std::array<VirtualWall, kMaxWalls> walls{};              ///< the first `num_walls` are active
+  std::array<VirtualWall, kMaxWalls> walls{};                             ///< the first `num_walls` are active
   int num_walls = 0;
 };
 
@@ -88,14 +88,14 @@ struct TaskTarget {
 
 /// Everything one step produced, kept for telemetry.
 struct TaskControlOutput {
-  Vector15d dq_rad = Vector15d::Zero();        ///< increments for the next period [rad]
-  Vector15d qdot_rad_s = Vector15d::Zero();    ///< joint velocity before limits [rad/s]
-  Vector12d error = Vector12d::Zero();         ///< e: [sigma_L; e_pL; sigma_R; e_pR] (unsaturated)
-  double sigma_min = 0.0;                      ///< smallest singular value of J_a (estimate)
-  double damping = 0.0;                        ///< beta used this cycle
-  double velocity_scale = 1.0;                 ///< < 1 when the joint velocity limit was active
-  bool position_limited = false;               ///< a joint position limit clipped dq
-  bool wall_limited = false;                   ///< a wall removed part of dq
+  Vector15d dq_rad = Vector15d::Zero();      ///< increments for the next period [rad]
+  Vector15d qdot_rad_s = Vector15d::Zero();  ///< joint velocity before limits [rad/s]
+  Vector12d error = Vector12d::Zero();       ///< e: [sigma_L; e_pL; sigma_R; e_pR] (unsaturated)
+  double sigma_min = 0.0;                    ///< smallest singular value of J_a (estimate)
+  double damping = 0.0;                      ///< beta used this cycle
+  double velocity_scale = 1.0;               ///< < 1 when the joint velocity limit was active
+  bool position_limited = false;             ///< a joint position limit clipped dq
+  bool wall_limited = false;                 ///< a wall removed part of dq
 };
 
 /// Position error [m] and rotation angle error [rad] of one arm from a TaskControlOutput-style
@@ -128,9 +128,8 @@ class TaskSpaceController {
   /// @param target    desired tool poses
   /// @param out       results; out.dq_rad is zero unless the status is kOk
   /// @note Real-time safe: no allocation, no locks, no throw.
-  [[nodiscard]] Status step(const KinematicsData& kin, const Vector15d& q_cmd,
-                            const KinematicsData& kin_cmd, const TaskTarget& target,
-                            TaskControlOutput& out) noexcept;
+  [[nodiscard]] Status step(const KinematicsData& kin, const Vector15d& q_cmd, const KinematicsData& kin_cmd,
+                            const TaskTarget& target, TaskControlOutput& out) noexcept;
 
   /// The solve behind step(), for callers that build their own task: qdot = -J_a^+ (rhs + wall
   /// terms) - gamma_q grad rho_q, then the velocity, wall and position limits as in step().

@@ -38,9 +38,7 @@ constexpr int arm_index(Arm arm) noexcept { return static_cast<int>(arm); }
 constexpr const char* arm_name(Arm arm) noexcept { return arm == Arm::kLeft ? "left" : "right"; }
 
 /// Index in q of joint `j` (0 = torso, 1..7 = arm joints S,L,E,U,R,B,T) of the chain of `arm`.
-constexpr int joint_index(Arm arm, int j) noexcept {
-  return j == 0 ? 0 : 1 + arm_index(arm) * kArmJoints + (j - 1);
-}
+constexpr int joint_index(Arm arm, int j) noexcept { return j == 0 ? 0 : 1 + arm_index(arm) * kArmJoints + (j - 1); }
 
 /// First row of an arm's block in a 12-vector task quantity: [omega(3), v(3)].
 constexpr int task_row(Arm arm) noexcept { return 6 * arm_index(arm); }

@@ -36,28 +36,29 @@ struct ServoContact {
 
 /// What the servo knows of the object (start-up data, from the object and tag-layout files).
 struct ServoObject {
-  std::array<ServoContact, kNumArms> contacts{};     ///< index = arm (0 the left pad's contact)
-  std::array<Transform, kNumArms> X_OG_target{};     ///< each arm's target tag in O (the one its camera keeps in view)
+  std::array<ServoContact, kNumArms> contacts{};  ///< index = arm (0 the left pad's contact)
+  std::array<Transform, kNumArms> X_OG_target{};  ///< each arm's target tag in O (the one its camera keeps in view)
   /// Per arm, the tool's x axis wanted in O (projected onto the pad plane): fixes the roll of the
   /// pad about its normal. Typically the home tool x axis for the object at identity orientation.
   std::array<Vector3d, kNumArms> x_hint_O{Vector3d::UnitX(), Vector3d::UnitX()};
 };
 
 struct VisualServoParams {
-  double standoff_m = 0.025;        ///< pad to contact along the normal at alignment [m] (grasp gap 15 mm + 10 mm)
+  double standoff_m = 0.025;  ///< pad to contact along the normal at alignment [m] (grasp gap 15 mm + 10 mm)
   // Object: feasible where the pad point's height over its contact plane d >= object_min_m.
-  double object_min_m = 0.008;      ///< closest the pad point may come to its contact plane [m]
-  double object_margin_m = 0.010;   ///< the potential starts this far before it [m]
-  double gamma_object_1_s = 4.0;    ///< gain [1/s]
+  double object_min_m = 0.008;     ///< closest the pad point may come to its contact plane [m]
+  double object_margin_m = 0.010;  ///< the potential starts this far before it [m]
+  double gamma_object_1_s = 4.0;   ///< gain [1/s]
   // Body: a vertical cylinder of radius body_radius_m about the torso axis through body_axis_B.
   Vector3d body_axis_B = Vector3d::Zero();  ///< a point on the torso axis (z_B) [m]
-  double body_radius_m = 0.25;      ///< [m]
-  double body_margin_m = 0.08;      ///< [m]
-  double gamma_body_1_s = 2.0;      ///< [1/s]
+  double body_radius_m = 0.25;              ///< [m]
+  double body_margin_m = 0.08;              ///< [m]
+  double gamma_body_1_s = 2.0;              ///< [1/s]
   // View: the target tag's direction within the camera's field of view, per image axis.
-  double fov_inset_rad = 0.02;      ///< limit = half field of view minus this [rad]
-  double fov_band_rad = 0.04;       ///< the potential starts this far inside the limit [rad] (at alignment the SDA10 wrist camera sees the target ~25 deg off axis: the term must be off there)
-  double gamma_fov_1_s = 3.0;       ///< [1/s]
+  double fov_inset_rad = 0.02;  ///< limit = half field of view minus this [rad]
+  double fov_band_rad =
+      0.04;  ///< the potential starts this far inside the limit [rad] (at alignment the SDA10 wrist camera sees the target ~25 deg off axis: the term must be off there)
+  double gamma_fov_1_s = 3.0;  ///< [1/s]
 };
 
 /// Checks the parameters (finite, positive, margins >= 0). @return the first error, or nothing.
@@ -87,13 +88,13 @@ struct VisualServoParams {
 /// inset - band)). Returns the camera's correction angular velocity in B that turns its optical
 /// axis toward the target: omega_C = gamma [-sign(alpha_y) s_y, sign(alpha_x) s_x, 0]. A target
 /// behind the camera (z <= 0) counts as at 90 deg. @note Real-time safe.
-[[nodiscard]] Vector3d fov_angular_velocity(const Transform& X_BC, const Vector3d& p_BG, const Eigen::Vector2d& half_fov,
-                                            const VisualServoParams& params) noexcept;
+[[nodiscard]] Vector3d fov_angular_velocity(const Transform& X_BC, const Vector3d& p_BG,
+                                            const Eigen::Vector2d& half_fov, const VisualServoParams& params) noexcept;
 
 /// What servo_rhs() computed, for telemetry and tests.
 struct ServoTerms {
-  TaskTarget desired{};                ///< the desired tool poses
-  Vector12d error = Vector12d::Zero(); ///< pose error [sigma; p - p_d] per arm (unsaturated)
+  TaskTarget desired{};                      ///< the desired tool poses
+  Vector12d error = Vector12d::Zero();       ///< pose error [sigma; p - p_d] per arm (unsaturated)
   Vector12d correction = Vector12d::Zero();  ///< potential twists [omega; v] per arm (sum of the three)
   std::array<double, kNumArms> pos_err_m{};
   std::array<double, kNumArms> rot_err_rad{};
@@ -106,8 +107,9 @@ struct ServoTerms {
 /// camera (control::half_field_of_view of each arm's intrinsics).
 /// @note Real-time safe: no allocation, no locks, no throw.
 void servo_rhs(const KinematicsData& kin, const Transform& X_BO_estimate, const ServoObject& object,
-               const VisualServoParams& params, const std::array<Eigen::Vector2d, kNumArms>& half_fov, const Vector12d& gains,
-               const Vector12d& error_limits, Matrix12x15d& Ja, Vector12d& rhs, ServoTerms& terms) noexcept;
+               const VisualServoParams& params, const std::array<Eigen::Vector2d, kNumArms>& half_fov,
+               const Vector12d& gains, const Vector12d& error_limits, Matrix12x15d& Ja, Vector12d& rhs,
+               ServoTerms& terms) noexcept;
 
 /// The object pose from two contact planes seen at once (beyond the paper, which places the object
 /// from one plane's tags): X_BO_roll's rotation turned by the smallest rotation that takes the

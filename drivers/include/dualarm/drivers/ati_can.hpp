@@ -86,13 +86,13 @@ inline constexpr std::uint16_t kAtiCanBusError = 1U << 14;
 inline constexpr std::uint16_t kAtiCanAnyError = 1U << 15;
 
 struct AtiCanStatusBits {
-  bool any_error = false;            ///< bit 15: summary; do not use the data
-  bool watchdog_reset = false;       ///< bit 0
-  bool supply_out_of_range = false;  ///< bits 4, 5
-  bool bad_calibration = false;      ///< bits 6, 8 (bad active calibration, invalid configuration)
-  bool hardware_fault = false;       ///< bits 1, 2, 3, 7 (DAC/ADC check, artificial ground, EEPROM)
+  bool any_error = false;                 ///< bit 15: summary; do not use the data
+  bool watchdog_reset = false;            ///< bit 0
+  bool supply_out_of_range = false;       ///< bits 4, 5
+  bool bad_calibration = false;           ///< bits 6, 8 (bad active calibration, invalid configuration)
+  bool hardware_fault = false;            ///< bits 1, 2, 3, 7 (DAC/ADC check, artificial ground, EEPROM)
   bool temperature_out_of_range = false;  ///< bits 11, 12
-  bool can_bus_error = false;        ///< bit 14
+  bool can_bus_error = false;             ///< bit 14
   std::uint16_t raw = 0;
 };
 

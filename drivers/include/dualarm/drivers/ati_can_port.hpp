@@ -38,12 +38,12 @@
 namespace dualarm::drivers {
 
 struct AtiCanPortOptions {
-  std::uint8_t base = kAtiCanDefaultBase;  ///< NETCANOEM base id, 0..0x7F
-  std::uint32_t stale_cycles = 5;          ///< cycles without a sample before kLost, >= 1
-  std::uint32_t max_frames_per_cycle = 32; ///< frames drained per read(), >= 2
+  std::uint8_t base = kAtiCanDefaultBase;          ///< NETCANOEM base id, 0..0x7F
+  std::uint32_t stale_cycles = 5;                  ///< cycles without a sample before kLost, >= 1
+  std::uint32_t max_frames_per_cycle = 32;         ///< frames drained per read(), >= 2
   std::chrono::milliseconds startup_timeout{100};  ///< per start-up request try, > 0
-  std::uint32_t startup_retries = 3;       ///< tries per start-up request, >= 1
-  double max_condition_number = 1e6;       ///< largest accepted cond(M), > 1
+  std::uint32_t startup_retries = 3;               ///< tries per start-up request, >= 1
+  double max_condition_number = 1e6;               ///< largest accepted cond(M), > 1
 };
 
 /// Identity read at start-up.
@@ -56,18 +56,18 @@ struct AtiCanIdentity {
 
 /// CAN-specific counters, beside FtPortCounters.
 struct AtiCanPortCounters {
-  std::uint64_t polls_sent = 0;        ///< SG read requests sent
-  std::uint64_t answered = 0;          ///< polls answered within their cycle (answered + lost =
-                                       ///< polls sent, up to the poll still outstanding)
-  std::uint64_t poll_send_failed = 0;  ///< polls not sent (queue full or error)
-  std::uint64_t error_frames = 0;      ///< error frames seen by this port
-  std::uint64_t bus_off_events = 0;    ///< of them, bus-off
+  std::uint64_t polls_sent = 0;           ///< SG read requests sent
+  std::uint64_t answered = 0;             ///< polls answered within their cycle (answered + lost =
+                                          ///< polls sent, up to the poll still outstanding)
+  std::uint64_t poll_send_failed = 0;     ///< polls not sent (queue full or error)
+  std::uint64_t error_frames = 0;         ///< error frames seen by this port
+  std::uint64_t bus_off_events = 0;       ///< of them, bus-off
   std::uint64_t controller_warnings = 0;  ///< of them, warning or error-passive
-  std::uint64_t status_errors = 0;     ///< complete samples with status bit 15, not delivered
-  std::uint64_t incomplete = 0;        ///< first halves replaced before their second half came
-  std::uint64_t unsolicited = 0;       ///< complete samples with no poll outstanding (late answers)
-  std::uint64_t superseded = 0;        ///< complete samples replaced by a newer one in the same cycle
-  std::uint64_t saturated_samples = 0; ///< delivered samples with a saturated gauge
+  std::uint64_t status_errors = 0;        ///< complete samples with status bit 15, not delivered
+  std::uint64_t incomplete = 0;           ///< first halves replaced before their second half came
+  std::uint64_t unsolicited = 0;          ///< complete samples with no poll outstanding (late answers)
+  std::uint64_t superseded = 0;           ///< complete samples replaced by a newer one in the same cycle
+  std::uint64_t saturated_samples = 0;    ///< delivered samples with a saturated gauge
 };
 
 class AtiCanFtPort final : public FtSensorPort {

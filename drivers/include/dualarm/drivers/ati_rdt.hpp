@@ -109,11 +109,11 @@ void encode_rdt_record(const RdtRecord& record, std::array<std::uint8_t, kRdtRec
 
 /// What on_record() made of one rdt_sequence.
 enum class RdtSeqResult : std::uint8_t {
-  kFirst = 0,    ///< first record (or first after reset/restart): use it
-  kInOrder,      ///< the next one: use it
-  kGap,          ///< ahead with a gap: use it; gap - 1 records counted lost
-  kOutOfOrder,   ///< behind or equal to the newest (late or duplicate): drop it
-  kRestart,      ///< a step beyond restart_threshold either way: the stream restarted; use it
+  kFirst = 0,   ///< first record (or first after reset/restart): use it
+  kInOrder,     ///< the next one: use it
+  kGap,         ///< ahead with a gap: use it; gap - 1 records counted lost
+  kOutOfOrder,  ///< behind or equal to the newest (late or duplicate): drop it
+  kRestart,     ///< a step beyond restart_threshold either way: the stream restarted; use it
 };
 
 struct RdtTrackerConfig {

@@ -50,20 +50,20 @@ constexpr const char* to_string(CanIoStatus s) noexcept {
 
 /// An error frame decoded (linux/can/error.h: the class in can_id, details in data[]).
 struct CanErrorInfo {
-  std::uint32_t error_class = 0;   ///< can_id & CAN_ERR_MASK (CAN_ERR_* class bits)
-  bool bus_off = false;            ///< CAN_ERR_BUSOFF: the controller left the bus
-  bool restarted = false;          ///< CAN_ERR_RESTARTED: the controller is back after bus-off
-  bool error_passive = false;      ///< CAN_ERR_CRTL with RX_PASSIVE or TX_PASSIVE
-  bool error_warning = false;      ///< CAN_ERR_CRTL with RX_WARNING or TX_WARNING
-  bool back_to_active = false;     ///< CAN_ERR_CRTL with CAN_ERR_CRTL_ACTIVE
-  bool rx_overflow = false;        ///< CAN_ERR_CRTL with RX_OVERFLOW (controller lost frames)
-  bool tx_overflow = false;        ///< CAN_ERR_CRTL with TX_OVERFLOW
-  bool tx_timeout = false;         ///< CAN_ERR_TX_TIMEOUT
-  bool no_ack = false;             ///< CAN_ERR_ACK: nobody acknowledged our frame
-  bool protocol_violation = false; ///< CAN_ERR_PROT
-  bool transceiver = false;        ///< CAN_ERR_TRX (wiring)
-  bool bus_error = false;          ///< CAN_ERR_BUSERROR
-  bool lost_arbitration = false;   ///< CAN_ERR_LOSTARB
+  std::uint32_t error_class = 0;     ///< can_id & CAN_ERR_MASK (CAN_ERR_* class bits)
+  bool bus_off = false;              ///< CAN_ERR_BUSOFF: the controller left the bus
+  bool restarted = false;            ///< CAN_ERR_RESTARTED: the controller is back after bus-off
+  bool error_passive = false;        ///< CAN_ERR_CRTL with RX_PASSIVE or TX_PASSIVE
+  bool error_warning = false;        ///< CAN_ERR_CRTL with RX_WARNING or TX_WARNING
+  bool back_to_active = false;       ///< CAN_ERR_CRTL with CAN_ERR_CRTL_ACTIVE
+  bool rx_overflow = false;          ///< CAN_ERR_CRTL with RX_OVERFLOW (controller lost frames)
+  bool tx_overflow = false;          ///< CAN_ERR_CRTL with TX_OVERFLOW
+  bool tx_timeout = false;           ///< CAN_ERR_TX_TIMEOUT
+  bool no_ack = false;               ///< CAN_ERR_ACK: nobody acknowledged our frame
+  bool protocol_violation = false;   ///< CAN_ERR_PROT
+  bool transceiver = false;          ///< CAN_ERR_TRX (wiring)
+  bool bus_error = false;            ///< CAN_ERR_BUSERROR
+  bool lost_arbitration = false;     ///< CAN_ERR_LOSTARB
   std::uint8_t controller_bits = 0;  ///< data[1] (CAN_ERR_CRTL_*)
   std::uint8_t tx_error_count = 0;   ///< data[6] when CAN_ERR_CNT is set, else 0
   std::uint8_t rx_error_count = 0;   ///< data[7] when CAN_ERR_CNT is set, else 0
@@ -78,17 +78,17 @@ struct CanRxFrame {
 
 /// Counters of one endpoint (monotonic since construction).
 struct CanBusCounters {
-  std::uint64_t rx_frames = 0;         ///< data frames received (kOk)
-  std::uint64_t tx_frames = 0;         ///< data frames sent (kOk)
-  std::uint64_t error_frames = 0;      ///< error frames received
-  std::uint64_t bus_off_events = 0;    ///< error frames with CAN_ERR_BUSOFF
+  std::uint64_t rx_frames = 0;            ///< data frames received (kOk)
+  std::uint64_t tx_frames = 0;            ///< data frames sent (kOk)
+  std::uint64_t error_frames = 0;         ///< error frames received
+  std::uint64_t bus_off_events = 0;       ///< error frames with CAN_ERR_BUSOFF
   std::uint64_t controller_warnings = 0;  ///< error frames reporting warning or passive level
-  std::uint64_t rx_overflows = 0;      ///< error frames reporting a controller RX/TX overflow
-  std::uint64_t tx_would_block = 0;    ///< sends refused because the queue was full
-  std::uint64_t dropped = 0;           ///< kDropped frames, plus frames the kernel dropped on
-                                       ///< this socket's full receive queue (SO_RXQ_OVFL)
-  std::uint64_t filtered = 0;          ///< frames rejected by the emulated filter (test transport)
-  std::uint64_t io_errors = 0;         ///< kError results
+  std::uint64_t rx_overflows = 0;         ///< error frames reporting a controller RX/TX overflow
+  std::uint64_t tx_would_block = 0;       ///< sends refused because the queue was full
+  std::uint64_t dropped = 0;              ///< kDropped frames, plus frames the kernel dropped on
+                                          ///< this socket's full receive queue (SO_RXQ_OVFL)
+  std::uint64_t filtered = 0;             ///< frames rejected by the emulated filter (test transport)
+  std::uint64_t io_errors = 0;            ///< kError results
 };
 
 /// linux can_frame -> CanFrame (data frames) or CanErrorInfo (CAN_ERR_FLAG). Standard data frames

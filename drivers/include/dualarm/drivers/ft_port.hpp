@@ -13,13 +13,13 @@ namespace dualarm::drivers {
 
 /// Counters every F/T port keeps (monotonic since construction).
 struct FtPortCounters {
-  std::uint64_t received = 0;    ///< valid samples used
-  std::uint64_t malformed = 0;   ///< datagrams/frames that failed to decode (dropped)
-  std::uint64_t foreign = 0;     ///< packets from an unexpected source (dropped)
-  std::uint64_t lost = 0;        ///< samples missing by sequence
-  std::uint64_t out_of_order = 0;  ///< late or duplicate samples (dropped)
-  std::uint64_t restarts = 0;    ///< stream restarts seen
-  std::uint64_t stale_cycles = 0;  ///< cycles in which the stream was stale
+  std::uint64_t received = 0;          ///< valid samples used
+  std::uint64_t malformed = 0;         ///< datagrams/frames that failed to decode (dropped)
+  std::uint64_t foreign = 0;           ///< packets from an unexpected source (dropped)
+  std::uint64_t lost = 0;              ///< samples missing by sequence
+  std::uint64_t out_of_order = 0;      ///< late or duplicate samples (dropped)
+  std::uint64_t restarts = 0;          ///< stream restarts seen
+  std::uint64_t stale_cycles = 0;      ///< cycles in which the stream was stale
   std::uint64_t transport_errors = 0;  ///< failed socket calls other than "would block"
 };
 

@@ -26,18 +26,18 @@ struct HscLinkConfig {
 
 /// Counters, monotonic since construction.
 struct HscLinkCounters {
-  std::uint64_t datagrams = 0;    ///< everything received
-  std::uint64_t accepted = 0;     ///< states used
-  std::uint64_t foreign = 0;      ///< from a source other than the robot: dropped
-  std::uint64_t malformed = 0;    ///< failed decode (sum of by_code): dropped
+  std::uint64_t datagrams = 0;              ///< everything received
+  std::uint64_t accepted = 0;               ///< states used
+  std::uint64_t foreign = 0;                ///< from a source other than the robot: dropped
+  std::uint64_t malformed = 0;              ///< failed decode (sum of by_code): dropped
   std::array<std::uint64_t, 10> by_code{};  ///< malformed, per HscStatus value
-  std::uint64_t duplicates = 0;   ///< same robot sequence again: dropped
-  std::uint64_t old = 0;          ///< behind the newest (reordered, late): dropped
-  std::uint64_t lost = 0;         ///< gaps in the robot sequence
-  std::uint64_t missed_cycles = 0;  ///< cycles without a fresh state
-  std::uint64_t sent = 0;         ///< commands sent
-  std::uint64_t send_errors = 0;  ///< sendto failures (would-block included)
-  std::uint64_t rejected = 0;     ///< write() calls refused (non-finite increments): nothing sent
+  std::uint64_t duplicates = 0;             ///< same robot sequence again: dropped
+  std::uint64_t old = 0;                    ///< behind the newest (reordered, late): dropped
+  std::uint64_t lost = 0;                   ///< gaps in the robot sequence
+  std::uint64_t missed_cycles = 0;          ///< cycles without a fresh state
+  std::uint64_t sent = 0;                   ///< commands sent
+  std::uint64_t send_errors = 0;            ///< sendto failures (would-block included)
+  std::uint64_t rejected = 0;               ///< write() calls refused (non-finite increments): nothing sent
   std::uint64_t receive_errors = 0;
   std::int64_t max_send_gap_ns = 0;   ///< longest time between two commands sent (cycle stalls)
   std::int64_t max_state_gap_ns = 0;  ///< longest time between two states accepted (link stalls)

@@ -51,15 +51,15 @@ inline constexpr std::uint32_t kHscStatusMask = 0x7FU;
 /// failure: size, magic, version, type, length, checksum, reserved bits/flags, values.
 enum class HscStatus : std::uint8_t {
   kOk = 0,
-  kTruncated,        ///< buffer shorter than the header (decode) or than the packet (encode)
-  kBadMagic,         ///< magic field != kHscMagic
-  kBadVersion,       ///< version != kHscVersion
-  kBadType,          ///< unknown type, or not the type the caller decodes
-  kBadLength,        ///< length field != the type's size, or buffer size != length field
-  kBadChecksum,      ///< CRC-32 mismatch
-  kReservedBits,     ///< reserved header field, flag or status bit not zero
-  kBadKeepAlive,     ///< flags == 0 (keep-alive) with a non-zero increment
-  kNonFinite,        ///< NaN or Inf in a joint value
+  kTruncated,     ///< buffer shorter than the header (decode) or than the packet (encode)
+  kBadMagic,      ///< magic field != kHscMagic
+  kBadVersion,    ///< version != kHscVersion
+  kBadType,       ///< unknown type, or not the type the caller decodes
+  kBadLength,     ///< length field != the type's size, or buffer size != length field
+  kBadChecksum,   ///< CRC-32 mismatch
+  kReservedBits,  ///< reserved header field, flag or status bit not zero
+  kBadKeepAlive,  ///< flags == 0 (keep-alive) with a non-zero increment
+  kNonFinite,     ///< NaN or Inf in a joint value
 };
 
 constexpr const char* to_string(HscStatus s) noexcept {
@@ -80,18 +80,18 @@ constexpr const char* to_string(HscStatus s) noexcept {
 
 /// Controller -> robot, one per 2 ms period.
 struct HscCommand {
-  std::uint32_t sequence = 0;                     ///< controller sequence, +1 per packet (wraps)
-  std::uint32_t flags = 0;                        ///< kHscFlag*; 0 = keep-alive
-  std::array<double, kHscJoints> dq_rad{};        ///< joint increments for this period [rad]
+  std::uint32_t sequence = 0;               ///< controller sequence, +1 per packet (wraps)
+  std::uint32_t flags = 0;                  ///< kHscFlag*; 0 = keep-alive
+  std::array<double, kHscJoints> dq_rad{};  ///< joint increments for this period [rad]
 };
 
 /// Robot -> controller, one per robot period (answering the latest command).
 struct HscState {
-  std::uint32_t echoed_sequence = 0;              ///< sequence of the last command the robot accepted
-  std::uint32_t robot_sequence = 0;               ///< robot-side sequence, +1 per packet (wraps)
-  std::uint32_t status = 0;                       ///< kHscStatus* bits
-  std::uint32_t alarm_code = 0;                   ///< robot controller alarm number, 0 = none
-  std::array<double, kHscJoints> q_rad{};         ///< measured joint angles [rad], order of types.hpp
+  std::uint32_t echoed_sequence = 0;                ///< sequence of the last command the robot accepted
+  std::uint32_t robot_sequence = 0;                 ///< robot-side sequence, +1 per packet (wraps)
+  std::uint32_t status = 0;                         ///< kHscStatus* bits
+  std::uint32_t alarm_code = 0;                     ///< robot controller alarm number, 0 = none
+  std::array<double, kHscJoints> q_rad{};           ///< measured joint angles [rad], order of types.hpp
   std::array<double, kHscJoints> applied_dq_rad{};  ///< increments applied in the last period [rad]
 };
 

@@ -33,29 +33,29 @@ inline constexpr int kSkeletonMaxOffsetWindow = 256;
 
 struct SkeletonLinkConfig {
   UdpEndpoint local{0x7F000001U, kSkeletonDefaultPort};  ///< where this host binds (0: ephemeral)
-  UdpEndpoint source{0x7F000001U, 0};  ///< the only accepted sender: address, and port unless 0
-  std::int64_t timeout_ns = 500'000'000;  ///< no accepted frame for this long -> kLost
-  std::int64_t max_age_ns = 150'000'000;  ///< older frames are dropped as stale
-  int max_datagrams_per_read = 16;        ///< bound on one read() (a 30 Hz tracker gives 1)
-  int offset_window = 64;                 ///< datagrams in the clock-offset window (~2 s at 30 Hz)
-  int rcvbuf_bytes = 0;                   ///< SO_RCVBUF (0: the system's default)
+  UdpEndpoint source{0x7F000001U, 0};                    ///< the only accepted sender: address, and port unless 0
+  std::int64_t timeout_ns = 500'000'000;                 ///< no accepted frame for this long -> kLost
+  std::int64_t max_age_ns = 150'000'000;                 ///< older frames are dropped as stale
+  int max_datagrams_per_read = 16;                       ///< bound on one read() (a 30 Hz tracker gives 1)
+  int offset_window = 64;                                ///< datagrams in the clock-offset window (~2 s at 30 Hz)
+  int rcvbuf_bytes = 0;                                  ///< SO_RCVBUF (0: the system's default)
 };
 
 /// What the link did with the datagrams it saw. Monotonic counts since construction.
 struct SkeletonLinkCounters {
-  std::uint64_t received = 0;          ///< datagrams read from the socket (any source)
-  std::uint64_t accepted = 0;          ///< valid, in order, fresh, from the followed body
-  std::uint64_t foreign = 0;           ///< from another address / port
-  std::uint64_t truncated = 0;         ///< larger than kSkeletonMaxDatagramSize
-  std::uint64_t transport_errors = 0;  ///< socket errors
+  std::uint64_t received = 0;                                 ///< datagrams read from the socket (any source)
+  std::uint64_t accepted = 0;                                 ///< valid, in order, fresh, from the followed body
+  std::uint64_t foreign = 0;                                  ///< from another address / port
+  std::uint64_t truncated = 0;                                ///< larger than kSkeletonMaxDatagramSize
+  std::uint64_t transport_errors = 0;                         ///< socket errors
   std::array<std::uint64_t, kNumSkeletonStatus> malformed{};  ///< per decode code (kOk unused)
-  std::uint64_t malformed_total = 0;   ///< sum of malformed[]
-  std::uint64_t non_finite = 0;        ///< = malformed[kNonFinite]: NaN / Inf values
-  std::uint64_t stale = 0;             ///< age > max_age_ns
-  std::uint64_t out_of_order = 0;      ///< sequence not newer than the last accepted one
-  std::uint64_t body_switch = 0;       ///< a body other than the followed one (dropped)
-  std::uint64_t superseded = 0;        ///< valid but replaced by a newer one in the same read()
-  std::uint64_t lost_events = 0;       ///< transitions into kLost
+  std::uint64_t malformed_total = 0;                          ///< sum of malformed[]
+  std::uint64_t non_finite = 0;                               ///< = malformed[kNonFinite]: NaN / Inf values
+  std::uint64_t stale = 0;                                    ///< age > max_age_ns
+  std::uint64_t out_of_order = 0;                             ///< sequence not newer than the last accepted one
+  std::uint64_t body_switch = 0;                              ///< a body other than the followed one (dropped)
+  std::uint64_t superseded = 0;                               ///< valid but replaced by a newer one in the same read()
+  std::uint64_t lost_events = 0;                              ///< transitions into kLost
 };
 
 class UdpSkeletonSource final : public control::SkeletonSource {

@@ -71,16 +71,16 @@ inline constexpr std::size_t kSkeletonMaxDatagramSize = skeleton_datagram_size(k
 /// flags, finite values, confidence range.
 enum class SkeletonStatus : std::uint8_t {
   kOk = 0,
-  kTooShort,        ///< decode: fewer bytes than the header; encode: buffer smaller than the datagram
-  kBadMagic,        ///< magic != kSkeletonMagic
-  kBadVersion,      ///< version != kSkeletonVersion
-  kUnknownJointSet, ///< joint_set is not a SkeletonJointSet
-  kCountMismatch,   ///< joint_count != skeleton_joint_count(joint_set)
-  kSizeMismatch,    ///< datagram size != skeleton_datagram_size(joint_count)
-  kBadChecksum,     ///< CRC-32 mismatch
-  kReservedFlags,   ///< flags != 0
-  kNonFinite,       ///< NaN or Inf in a coordinate or confidence
-  kBadConfidence,   ///< a confidence outside [0, 1]
+  kTooShort,         ///< decode: fewer bytes than the header; encode: buffer smaller than the datagram
+  kBadMagic,         ///< magic != kSkeletonMagic
+  kBadVersion,       ///< version != kSkeletonVersion
+  kUnknownJointSet,  ///< joint_set is not a SkeletonJointSet
+  kCountMismatch,    ///< joint_count != skeleton_joint_count(joint_set)
+  kSizeMismatch,     ///< datagram size != skeleton_datagram_size(joint_count)
+  kBadChecksum,      ///< CRC-32 mismatch
+  kReservedFlags,    ///< flags != 0
+  kNonFinite,        ///< NaN or Inf in a coordinate or confidence
+  kBadConfidence,    ///< a confidence outside [0, 1]
 };
 inline constexpr int kNumSkeletonStatus = 11;
 
@@ -114,11 +114,11 @@ struct SkeletonJointSample {
 struct SkeletonDatagram {
   SkeletonJointSet joint_set = SkeletonJointSet::kCanonical;
   std::uint16_t joint_count = 16;
-  std::uint16_t flags = 0;         ///< reserved, 0
-  std::uint32_t sequence = 0;      ///< tracker frame sequence, +1 per frame (wraps)
-  std::uint32_t body_id = 0;       ///< the tracker's id of the body
-  std::int64_t capture_ns = 0;     ///< capture time, sender's monotonic clock [ns]
-  std::int64_t send_ns = 0;        ///< send time, sender's monotonic clock [ns]
+  std::uint16_t flags = 0;      ///< reserved, 0
+  std::uint32_t sequence = 0;   ///< tracker frame sequence, +1 per frame (wraps)
+  std::uint32_t body_id = 0;    ///< the tracker's id of the body
+  std::int64_t capture_ns = 0;  ///< capture time, sender's monotonic clock [ns]
+  std::int64_t send_ns = 0;     ///< send time, sender's monotonic clock [ns]
   std::array<SkeletonJointSample, kSkeletonMaxJoints> joints{};
 };
 

@@ -49,7 +49,7 @@ class SocketCanBus final : public CanBus {
  private:
   SocketCanOptions options_;
   int fd_ = -1;
-  std::uint32_t kernel_drops_ = 0;  // last SO_RXQ_OVFL value (cumulative in the kernel)
+  std::uint32_t kernel_drops_ = 0;                       // last SO_RXQ_OVFL value (cumulative in the kernel)
   alignas(8) std::array<unsigned char, 128> control_{};  // cmsg buffer, preallocated
 };
 

@@ -49,9 +49,9 @@ const char* to_string(CycleFault f) noexcept;
 
 /// Clock facts of one cycle, filled by the runner.
 struct CycleClock {
-  std::uint64_t n = 0;        ///< the cycle's index since the runner started
-  double t_s = 0.0;           ///< cycle time [s] (lockstep: n * period; real time: deadline - start)
-  std::int64_t t_ns = 0;      ///< the same in ns
+  std::uint64_t n = 0;    ///< the cycle's index since the runner started
+  double t_s = 0.0;       ///< cycle time [s] (lockstep: n * period; real time: deadline - start)
+  std::int64_t t_ns = 0;  ///< the same in ns
   double wake_latency_us = 0.0;
   double period_us = 0.0;
   std::uint32_t missed = 0;

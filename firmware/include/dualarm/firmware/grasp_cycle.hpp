@@ -27,22 +27,22 @@ enum class GraspPhase : std::uint8_t { kHold = 0, kApproach, kGrasp, kRelease };
 const char* to_string(GraspPhase p) noexcept;
 
 struct GraspCycleOptions {
-  CycleOptions cycle{};                          ///< task-space gains, limits, link staleness
+  CycleOptions cycle{};  ///< task-space gains, limits, link staleness
   control::SqueezeParams squeeze{};
   control::LoadEstimatorParams load{};
   control::GraspMonitorParams monitor{};
-  bool load_compensation = true;                 ///< eq. 16 with the weight estimate; off: eta_g = 0
-  double approach_speed_m_s = 0.004;             ///< along each pad normal until contact [m/s]
-  double contact_force_n = 3.0;                  ///< approach ends per arm at this normal force [N]
+  bool load_compensation = true;      ///< eq. 16 with the weight estimate; off: eta_g = 0
+  double approach_speed_m_s = 0.004;  ///< along each pad normal until contact [m/s]
+  double contact_force_n = 3.0;       ///< approach ends per arm at this normal force [N]
   /// A pad that has moved this far along its normal without contact stops there and the approach
   /// is exhausted (nothing to grasp where vision put it): the pads never close on air. The
   /// locate hand-over leaves 25 mm to the contact (VisualServoParams::standoff_m), the grasp
   /// scenarios 15 mm; a soft object takes up to ~10 mm more to reach contact_force_n [m].
   double approach_travel_max_m = 0.05;
-  double correction_gain_1_s = 0.5;              ///< K_c of eq. 14 [1/s]
-  std::array<control::Transform, control::kNumArms> X_FS{};   ///< sensor frames in the flanges
-  std::array<control::ToolLoad, control::kNumArms> tools{};   ///< tool below each sensor
-  control::Vector3d g_B{0.0, 0.0, -9.81};        ///< gravity [m/s^2]
+  double correction_gain_1_s = 0.5;                          ///< K_c of eq. 14 [1/s]
+  std::array<control::Transform, control::kNumArms> X_FS{};  ///< sensor frames in the flanges
+  std::array<control::ToolLoad, control::kNumArms> tools{};  ///< tool below each sensor
+  control::Vector3d g_B{0.0, 0.0, -9.81};                    ///< gravity [m/s^2]
 };
 
 /// What one step did, for the caller's scenario logic.

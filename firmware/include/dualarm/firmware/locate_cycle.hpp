@@ -22,8 +22,8 @@ inline constexpr std::size_t kLocateMaxPlanes = vision::kMaxPlanes;
 
 /// What the cycle takes from a vision result.
 struct LocateGate {
-  int min_votes = 3;             ///< tags that agreed with the plane's normal
-  double min_confidence = 0.3;   ///< PlaneResult::confidence
+  int min_votes = 3;            ///< tags that agreed with the plane's normal
+  double min_confidence = 0.3;  ///< PlaneResult::confidence
 };
 
 /// The search when no tag plane has been accepted yet (the planes out of the cameras' view from
@@ -39,10 +39,10 @@ struct LocateSearch {
   double delay_s = 0.8;     ///< [s] after the first cycle
   double dwell_s = 0.25;    ///< [s] at each offset after arriving
   double arrive_m = 0.015;  ///< [m] both tools within this of the offset's pose
-  std::array<control::Vector3d, 8> offsets_B_m{
-      control::Vector3d(0.0, 0.0, 0.07),   control::Vector3d(0.08, 0.0, 0.07),  control::Vector3d(0.08, 0.0, 0.0),
-      control::Vector3d(0.08, 0.0, -0.05), control::Vector3d(0.0, 0.0, -0.05),  control::Vector3d(-0.08, 0.0, -0.05),
-      control::Vector3d(-0.08, 0.0, 0.0),  control::Vector3d(-0.08, 0.0, 0.07)};
+  std::array<control::Vector3d, 8> offsets_B_m{control::Vector3d(0.0, 0.0, 0.07),  control::Vector3d(0.08, 0.0, 0.07),
+                                               control::Vector3d(0.08, 0.0, 0.0),  control::Vector3d(0.08, 0.0, -0.05),
+                                               control::Vector3d(0.0, 0.0, -0.05), control::Vector3d(-0.08, 0.0, -0.05),
+                                               control::Vector3d(-0.08, 0.0, 0.0), control::Vector3d(-0.08, 0.0, 0.07)};
 };
 
 /// Per-cycle outcome.
@@ -50,10 +50,10 @@ struct LocateCycleResult {
   control::Status control_status = control::Status::kOk;
   control::LinkStatus read_status = control::LinkStatus::kOk;
   control::LinkStatus write_status = control::LinkStatus::kOk;
-  bool have_estimate = false;   ///< the object has been placed at least once
-  int fresh_results = 0;        ///< fresh results read this cycle (both cameras)
-  int measurements = 0;         ///< plane measurements that passed the gate this cycle
-  bool searching = false;       ///< no plane yet: the tools are moving through LocateSearch
+  bool have_estimate = false;            ///< the object has been placed at least once
+  int fresh_results = 0;                 ///< fresh results read this cycle (both cameras)
+  int measurements = 0;                  ///< plane measurements that passed the gate this cycle
+  bool searching = false;                ///< no plane yet: the tools are moving through LocateSearch
   CycleFault fault = CycleFault::kNone;  ///< the core's latched fault, with its cause
 };
 
@@ -145,9 +145,8 @@ class LocateCycle {
 [[nodiscard]] control::ServoObject servo_object(const control::DualArmModel& model, const config::ObjectParams& object,
                                                 const control::TagLayout& layout);
 
-
 /// The default placement: the object's contact midpoint at the home pads' midpoint, upright.
-[[nodiscard]] control::Transform default_placement(const control::DualArmModel& model, const config::ObjectParams& object);
-
+[[nodiscard]] control::Transform default_placement(const control::DualArmModel& model,
+                                                   const config::ObjectParams& object);
 
 }  // namespace dualarm::firmware

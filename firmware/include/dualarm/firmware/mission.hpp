@@ -24,18 +24,18 @@ namespace dualarm::firmware {
 struct MissionParams {
   control::SupervisorParams supervisor{};
   vision::TeleopParams teleop{};
-  double align_tol_pos_m = 0.003;   ///< locate -> approach: both tools within this of the estimate's pre-grasp poses
+  double align_tol_pos_m = 0.003;  ///< locate -> approach: both tools within this of the estimate's pre-grasp poses
   double align_tol_rot_rad = 0.03;
-  double align_settle_s = 0.3;      ///< ... for this long [s]
-  double squeeze_band_n = 1.0;      ///< squeeze settled: |e| below this for squeeze_settle_s
+  double align_settle_s = 0.3;  ///< ... for this long [s]
+  double squeeze_band_n = 1.0;  ///< squeeze settled: |e| below this for squeeze_settle_s
   double squeeze_settle_s = 0.3;
-  double squeeze_max_s = 4.0;       ///< lift anyway after this long in squeeze (as the grasp scenarios)
-  double lift_m = 0.10;             ///< lift height over the grasp pose [m]
+  double squeeze_max_s = 4.0;  ///< lift anyway after this long in squeeze (as the grasp scenarios)
+  double lift_m = 0.10;        ///< lift height over the grasp pose [m]
   /// Every commanded object motion (lift, home, set-down) moves its command towards the goal at
   /// most this fast; teleoperation has its own limits (vision::TeleopParams).
   double max_speed_m_s = 0.08, max_rate_rad_s = 0.4;
   double at_target_m = 0.004, at_target_rad = 0.015, at_target_settle_s = 0.3;
-  double release_distance_m = 0.03; ///< pads back off this far along their normals [m]
+  double release_distance_m = 0.03;  ///< pads back off this far along their normals [m]
   double release_tol_m = 0.004;
   /// Home: where the object is carried after the lift and between teleoperation sessions.
   control::Transform X_BO_home{};
@@ -51,11 +51,11 @@ struct MissionParams {
 /// Per-cycle result, for the runner's logic and statistics.
 struct MissionStep {
   control::SupervisorOutput sup{};
-  bool grasp_cycle = false;          ///< the grasp cycle ran (else the locate cycle)
+  bool grasp_cycle = false;  ///< the grasp cycle ran (else the locate cycle)
   GraspCycleResult grasp{};
   LocateCycleResult locate{};
-  bool tracked = false;              ///< the operator is tracked (last command)
-  control::Transform X_BO_cmd{};     ///< the object's command (grasp states)
+  bool tracked = false;           ///< the operator is tracked (last command)
+  control::Transform X_BO_cmd{};  ///< the object's command (grasp states)
 };
 
 /// The whole scenario's cycle. Construct at start-up (may throw); step() is real-time safe.
@@ -110,16 +110,16 @@ class MissionCycle {
   vision::HandsPose hands_{};
   bool tracked_ = false;
   control::OperatorEvent pending_event_ = control::OperatorEvent::kNone;
-  control::Transform X_cmd_{};       ///< the object's command in the grasp states (rate-limited)
-  control::Transform X_goal_{};      ///< where the command is going (lift, home, set-down)
+  control::Transform X_cmd_{};   ///< the object's command in the grasp states (rate-limited)
+  control::Transform X_goal_{};  ///< where the command is going (lift, home, set-down)
   control::Transform X_lift_{};
-  double since_s_ = -1.0;            ///< start of the current settle streak [s]
+  double since_s_ = -1.0;  ///< start of the current settle streak [s]
   double release_since_s_ = -1.0;
-  bool release_opening_ = false;     ///< release: set down, now opening
+  bool release_opening_ = false;  ///< release: set down, now opening
   bool lift_latched_ = false;
   double latch_at_s_ = -1.0;
-  bool stopped_ = false;             ///< Reaction::kStop: nothing more is sent
-  bool grasp_active_ = false;        ///< the grasp cycle drives the robot (after locate)
+  bool stopped_ = false;       ///< Reaction::kStop: nothing more is sent
+  bool grasp_active_ = false;  ///< the grasp cycle drives the robot (after locate)
   bool at_goal_ = false;
   std::uint64_t cycles_ = 0;
   std::uint64_t operator_commands_ = 0;

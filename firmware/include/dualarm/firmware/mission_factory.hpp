@@ -33,9 +33,9 @@ struct FtMount {
 /// What the mission reads and commands. The robot's drivers (HSC, RDT or CAN, V4L2 intrinsics) or
 /// the simulator's devices; both links must outlive the mission.
 struct MissionDevices {
-  control::RobotLink* robot = nullptr;                               ///< the joint link
-  control::FtSource* ft = nullptr;                                   ///< both wrists' F/T sensors
-  std::array<FtMount, control::kNumArms> ft_mounts{};                ///< how each sensor is mounted
+  control::RobotLink* robot = nullptr;                                 ///< the joint link
+  control::FtSource* ft = nullptr;                                     ///< both wrists' F/T sensors
+  std::array<FtMount, control::kNumArms> ft_mounts{};                  ///< how each sensor is mounted
   std::array<control::CameraIntrinsics, control::kNumArms> cameras{};  ///< each wrist camera
 };
 
@@ -46,12 +46,12 @@ struct MissionOptions {
   GraspCycleOptions grasp{};
   /// Supervisor, teleoperation, tolerances. The factory sets X_BO_home and table_z_m.
   MissionParams mission{};
-  config::GraspSettings settings{};   ///< gravity, the squeeze-gain rule
-  bool compensation = true;           ///< load compensation (eq. 16)
+  config::GraspSettings settings{};  ///< gravity, the squeeze-gain rule
+  bool compensation = true;          ///< load compensation (eq. 16)
   control::VisualServoParams servo{};
   LocateGate gate{};
-  double period_s = 0.002;            ///< the HSC period [s]
-  int stale_cycles_max = 20;          ///< periods without a fresh robot state before kLinkStale
+  double period_s = 0.002;    ///< the HSC period [s]
+  int stale_cycles_max = 20;  ///< periods without a fresh robot state before kLinkStale
   /// The mission's approach is at least this fast [m/s] (the pads start 25 mm out, after locate).
   double approach_speed_min_m_s = 0.006;
   /// The table's height under the object [m]: where it is set down. Default: the default
@@ -71,7 +71,7 @@ struct MissionOptions {
 
 /// A built mission: the cycle and what it was built with (for summaries and tests).
 struct Mission {
-  control::TagLayout layout{};        ///< the default layout, when an object of known pose had none
+  control::TagLayout layout{};  ///< the default layout, when an object of known pose had none
   GraspCycleOptions grasp{};
   MissionParams params{};
   control::ServoObject servo_object{};

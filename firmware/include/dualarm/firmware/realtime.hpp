@@ -46,11 +46,11 @@ struct StepResult {
 /// What to set up. A step whose field is at its "off" value is reported as kSkipped.
 struct RealtimeRequest {
   RealtimePolicy policy = RealtimePolicy::kWarn;
-  bool lock_memory = true;                          ///< mlockall(MCL_CURRENT | MCL_FUTURE)
-  std::size_t prefault_stack_bytes = 256 * 1024;    ///< [bytes] of stack to touch; 0 = skip
-  int cpu_dma_latency_us = -1;                      ///< [us] PM QoS target; -1 = skip
-  int priority = 0;                                 ///< SCHED_FIFO priority [1, 99]; 0 = skip
-  int cpu = -1;                                     ///< CPU index to pin to; -1 = skip
+  bool lock_memory = true;                        ///< mlockall(MCL_CURRENT | MCL_FUTURE)
+  std::size_t prefault_stack_bytes = 256 * 1024;  ///< [bytes] of stack to touch; 0 = skip
+  int cpu_dma_latency_us = -1;                    ///< [us] PM QoS target; -1 = skip
+  int priority = 0;                               ///< SCHED_FIFO priority [1, 99]; 0 = skip
+  int cpu = -1;                                   ///< CPU index to pin to; -1 = skip
 };
 
 /// Keeps /dev/cpu_dma_latency open: the kernel honours the latency target only while the file

@@ -24,19 +24,19 @@
 namespace dualarm::firmware {
 
 /// Exit codes of `dualarm run` (docs/run.md).
-inline constexpr int kRunExitOk = 0;        ///< check passed; or the run ended cleanly (signal, mission exit)
-inline constexpr int kRunExitFault = 1;     ///< the run ended in a loop break, a stop or a lost link
-inline constexpr int kRunExitRefused = 2;   ///< a device or the real-time set-up refused (or a bad config)
+inline constexpr int kRunExitOk = 0;       ///< check passed; or the run ended cleanly (signal, mission exit)
+inline constexpr int kRunExitFault = 1;    ///< the run ended in a loop break, a stop or a lost link
+inline constexpr int kRunExitRefused = 2;  ///< a device or the real-time set-up refused (or a bad config)
 
 struct RunOptions {
-  bool check_only = false;          ///< --check: start-up checks only, then exit
-  bool no_rt_enforce = false;       ///< --no-rt-enforce: real-time failures are warnings
-  std::string log_override;         ///< --log FILE (overrides log.csv)
-  std::FILE* progress = stderr;     ///< the start-up lines and the summary (nullptr: silent)
+  bool check_only = false;                  ///< --check: start-up checks only, then exit
+  bool no_rt_enforce = false;               ///< --no-rt-enforce: real-time failures are warnings
+  std::string log_override;                 ///< --log FILE (overrides log.csv)
+  std::FILE* progress = stderr;             ///< the start-up lines and the summary (nullptr: silent)
   const std::atomic<bool>* stop = nullptr;  ///< set by the signal handler: stop cleanly
-  double camera_timeout_s = 2.0;    ///< first frame of each camera
-  double max_time_s = 0.0;          ///< stop after this long cycling (0: until stopped)
-  double linger_s = 0.5;            ///< keep cycling after the mission finished [s]
+  double camera_timeout_s = 2.0;            ///< first frame of each camera
+  double max_time_s = 0.0;                  ///< stop after this long cycling (0: until stopped)
+  double linger_s = 0.5;                    ///< keep cycling after the mission finished [s]
   /// Opens camera `arm` (0 left, 1 right). Empty: vision::V4l2Camera (the real cameras). A seam
   /// for tests, which have no /dev/video device; may throw (the step is then FAILED).
   std::function<std::unique_ptr<control::CameraSource>(std::size_t arm, const RunCameraConfig& config,
@@ -45,15 +45,15 @@ struct RunOptions {
 };
 
 struct RunStepReport {
-  std::string name;                 ///< "ft.left (RDT 192.168.1.10:49152)"
-  std::string status;               ///< ok | warning | FAILED
-  std::string detail;               ///< the reason (FAILED, warning)
+  std::string name;    ///< "ft.left (RDT 192.168.1.10:49152)"
+  std::string status;  ///< ok | warning | FAILED
+  std::string detail;  ///< the reason (FAILED, warning)
 };
 
 struct RunReport {
   int exit_code = kRunExitOk;
   std::vector<RunStepReport> steps;
-  std::string refused;              ///< the step that refused (empty: none)
+  std::string refused;  ///< the step that refused (empty: none)
   // The cycle (not with check_only).
   bool cycled = false;
   std::string final_state, cause = "none", reaction = "none";
@@ -66,7 +66,7 @@ struct RunReport {
   /// within budget: no missed deadline, p99 and max at or below theirs.
   double wake_p50_us = 0.0, wake_p99_us = 0.0, wake_max_us = 0.0, wake_budget_p99_us = 0.0, wake_budget_max_us = 0.0;
   bool wake_within_budget = false;
-  std::string stopped_by;           ///< signal | mission | max_time | fault
+  std::string stopped_by;                ///< signal | mission | max_time | fault
   std::uint64_t link_stale_periods = 0;  ///< periods without a new robot state (the last one repeated)
   std::uint64_t link_lost_states = 0;    ///< gaps in the robot's state sequence
 };

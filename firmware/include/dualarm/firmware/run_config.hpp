@@ -20,9 +20,9 @@
 namespace dualarm::firmware {
 
 struct RunHscConfig {
-  std::string address;          ///< the robot bridge, "host:port" (required)
-  std::uint16_t local_port = 0; ///< where the controller binds (0: ephemeral)
-  int link_timeout_ms = 2000;   ///< connect: no valid state within this -> refuse
+  std::string address;           ///< the robot bridge, "host:port" (required)
+  std::uint16_t local_port = 0;  ///< where the controller binds (0: ephemeral)
+  int link_timeout_ms = 2000;    ///< connect: no valid state within this -> refuse
   /// Periods without a state before the link declares loss (20 = 40 ms, the robot's watchdog
   /// budget; set the robot's side to the same).
   std::uint32_t loss_cycles = 20;
@@ -37,45 +37,45 @@ struct RunFtSensorConfig {
   // The mount and the tool below the sensor (load compensation subtracts the tool's weight; the
   // squeeze and the object's weight are read in the sensor frame). Defaults: the paper's set-up
   // as the simulator models it (Mini45 on the flange, 0.12 kg pad); measure your own.
-  double mount_z_m = 0.0157;    ///< sensor origin along the flange's z [m], in [0, 0.3]
-  double mount_yaw_deg = 0.0;   ///< sensor x from the flange's x, about z [deg]
-  double tool_mass_kg = 0.12;   ///< pad and adapter below the sensor [kg], in [0, 10]
+  double mount_z_m = 0.0157;                  ///< sensor origin along the flange's z [m], in [0, 0.3]
+  double mount_yaw_deg = 0.0;                 ///< sensor x from the flange's x, about z [deg]
+  double tool_mass_kg = 0.12;                 ///< pad and adapter below the sensor [kg], in [0, 10]
   control::Vector3d p_SCm_S{0.0, 0.0, 0.03};  ///< the tool's centre of mass in the sensor frame [m]
 };
 
 struct RunFtConfig {
-  std::string transport = "rdt";  ///< rdt | can
-  std::array<RunFtSensorConfig, 2> sensors{};  ///< [left, right]
+  std::string transport = "rdt";                                           ///< rdt | can
+  std::array<RunFtSensorConfig, 2> sensors{};                              ///< [left, right]
   double counts_per_force = 1'000'000.0, counts_per_torque = 1'000'000.0;  ///< rdt scale
-  int timeout_ms = 1000;          ///< first sample within this, each sensor
+  int timeout_ms = 1000;                                                   ///< first sample within this, each sensor
 };
 
 struct RunCameraConfig {
-  std::string device;             ///< "/dev/videoN" (required)
-  std::string calibration;        ///< calibration file (vision/calibration.hpp; required)
+  std::string device;       ///< "/dev/videoN" (required)
+  std::string calibration;  ///< calibration file (vision/calibration.hpp; required)
   int width = 640, height = 480;
   double fps = 30.0;
 };
 
 struct RunSkeletonConfig {
-  std::uint16_t port = 50300;     ///< local UDP port the tracker sends to
-  std::string bind = "0.0.0.0";   ///< local address
-  std::string source;             ///< the tracker's address "host[:port]" (required)
-  int stale_ms = 150;             ///< frames older than this are dropped
-  int timeout_ms = 500;           ///< no frame for this long: the operator is not tracked
+  std::uint16_t port = 50300;    ///< local UDP port the tracker sends to
+  std::string bind = "0.0.0.0";  ///< local address
+  std::string source;            ///< the tracker's address "host[:port]" (required)
+  int stale_ms = 150;            ///< frames older than this are dropped
+  int timeout_ms = 500;          ///< no frame for this long: the operator is not tracked
 };
 
 struct RunObjectConfig {
-  std::string name;               ///< a built-in object (cardboard_box, ...), or
-  std::string file;               ///< an object file (then `tags` is required)
-  std::string tags;               ///< tag layout file (default: the built-in object's)
+  std::string name;  ///< a built-in object (cardboard_box, ...), or
+  std::string file;  ///< an object file (then `tags` is required)
+  std::string tags;  ///< tag layout file (default: the built-in object's)
 };
 
 struct RunRealtimeConfig {
-  int priority = 80;              ///< SCHED_FIFO priority of the cycle thread [1, 99]
-  int cpu = -1;                   ///< CPU to pin the cycle thread to (-1: none)
-  bool enforce = true;            ///< refuse to cycle when a step fails
-  bool lock_memory = true;        ///< mlockall
+  int priority = 80;        ///< SCHED_FIFO priority of the cycle thread [1, 99]
+  int cpu = -1;             ///< CPU to pin the cycle thread to (-1: none)
+  bool enforce = true;      ///< refuse to cycle when a step fails
+  bool lock_memory = true;  ///< mlockall
   /// Wake-latency budget of the cycle (docs/realtime.md, "The budget"): the p99 [us] and the
   /// max [us] of wake - deadline. `dualarm doctor --config` judges its jitter run by them and
   /// `dualarm run` reports its own wake latency against them at the end (a warning, not a stop).
@@ -84,13 +84,13 @@ struct RunRealtimeConfig {
 };
 
 struct RunLogConfig {
-  std::string csv;                ///< telemetry CSV path (empty: no log)
-  bool flush_on_fault = true;     ///< flush the log at once on a loop break
+  std::string csv;             ///< telemetry CSV path (empty: no log)
+  bool flush_on_fault = true;  ///< flush the log at once on a loop break
 };
 
 struct RunConfig {
-  std::string path;               ///< the file it came from
-  std::string robot_model;        ///< empty: the built-in SDA10
+  std::string path;         ///< the file it came from
+  std::string robot_model;  ///< empty: the built-in SDA10
   RunHscConfig hsc{};
   RunFtConfig ft{};
   std::array<RunCameraConfig, 2> cameras{};  ///< [left, right]

@@ -23,7 +23,7 @@
 namespace dualarm::firmware {
 
 struct LockstepRunOptions {
-  double period_s = 0.002;                                          ///< [s], > 0
+  double period_s = 0.002;  ///< [s], > 0
   std::uint64_t max_cycles = std::numeric_limits<std::uint64_t>::max();
   /// With a ring: before each cycle the runner (never the cycle) waits while it is full, so a
   /// lockstep log is complete and deterministic.
@@ -50,7 +50,7 @@ std::uint64_t run_lockstep(const LockstepRunOptions& o, Step&& step) {
 }
 
 struct RealtimeRunOptions {
-  double period_s = 0.002;                                          ///< [s], > 0
+  double period_s = 0.002;  ///< [s], > 0
   std::uint64_t max_cycles = std::numeric_limits<std::uint64_t>::max();
   /// Checked after every wake, before the step: set (by a signal handler) to stop cleanly.
   const std::atomic<bool>* stop = nullptr;

@@ -18,36 +18,36 @@ namespace dualarm::firmware {
 /// One cycle, as logged. Plain data (trivially copyable).
 struct TelemetryRow {
   std::uint64_t cycle = 0;
-  double t_s = 0.0;                              ///< cycle time on the executive's clock [s]
-  std::array<double, control::kNumJoints> q_meas{};   ///< measured joint angles [rad]
-  std::array<double, control::kNumJoints> q_cmd{};    ///< commanded joint positions [rad]
-  std::array<double, control::kNumJoints> dq{};       ///< increments sent this cycle [rad]
-  std::array<double, control::kTaskDim> error{};      ///< [sigma_L, e_pL, sigma_R, e_pR]
-  std::array<double, control::kNumArms> pos_err_m{};  ///< |p - p_d| per arm [m]
-  std::array<double, control::kNumArms> rot_err_rad{};///< rotation angle error per arm [rad]
-  double sigma_min = 0.0;                        ///< smallest singular value of J_a
-  double damping = 0.0;                          ///< DLS damping used
-  double velocity_scale = 1.0;                   ///< joint-velocity-limit scaling (1 = none)
-  std::uint32_t flags = 0;                       ///< CycleFlags bits
-  std::uint8_t control_status = 0;               ///< control::Status
-  std::uint8_t link_status = 0;                  ///< control::LinkStatus of the read
-  double wake_latency_us = 0.0;                  ///< wake - deadline [us] (0 in lockstep)
-  double period_us = 0.0;                        ///< wake - previous wake [us] (nominal in lockstep)
-  double compute_us = 0.0;                       ///< cycle compute time [us]; NaN in lockstep
-  std::uint32_t missed = 0;                      ///< deadlines missed before this cycle
+  double t_s = 0.0;                                     ///< cycle time on the executive's clock [s]
+  std::array<double, control::kNumJoints> q_meas{};     ///< measured joint angles [rad]
+  std::array<double, control::kNumJoints> q_cmd{};      ///< commanded joint positions [rad]
+  std::array<double, control::kNumJoints> dq{};         ///< increments sent this cycle [rad]
+  std::array<double, control::kTaskDim> error{};        ///< [sigma_L, e_pL, sigma_R, e_pR]
+  std::array<double, control::kNumArms> pos_err_m{};    ///< |p - p_d| per arm [m]
+  std::array<double, control::kNumArms> rot_err_rad{};  ///< rotation angle error per arm [rad]
+  double sigma_min = 0.0;                               ///< smallest singular value of J_a
+  double damping = 0.0;                                 ///< DLS damping used
+  double velocity_scale = 1.0;                          ///< joint-velocity-limit scaling (1 = none)
+  std::uint32_t flags = 0;                              ///< CycleFlags bits
+  std::uint8_t control_status = 0;                      ///< control::Status
+  std::uint8_t link_status = 0;                         ///< control::LinkStatus of the read
+  double wake_latency_us = 0.0;                         ///< wake - deadline [us] (0 in lockstep)
+  double period_us = 0.0;                               ///< wake - previous wake [us] (nominal in lockstep)
+  double compute_us = 0.0;                              ///< cycle compute time [us]; NaN in lockstep
+  std::uint32_t missed = 0;                             ///< deadlines missed before this cycle
   // Grasp (zero outside grasp runs).
-  std::uint8_t grasp_phase = 0;                  ///< GraspPhase
-  std::uint32_t grasp_faults = 0;                ///< bit i = control::GraspFault i latched
-  std::array<double, 3> F_L_B{};                 ///< measured force of the left pad on the object [N]
-  std::array<double, 3> F_R_B{};                 ///< measured force of the right pad on the object [N]
-  std::array<double, 2> squeeze_n{};             ///< f_L, f_R [N]
-  std::array<double, 2> squeeze_setpoint_n{};    ///< f_L^d, f_R^d [N]
-  double weight_estimate_n = 0.0;                ///< load estimate |F_g| [N]
-  std::array<double, 7> X_BO_hat{};              ///< estimated object pose: x y z [m], qw qx qy qz
-  std::array<double, 7> X_BO_true{};             ///< true object pose (simulation only)
+  std::uint8_t grasp_phase = 0;                ///< GraspPhase
+  std::uint32_t grasp_faults = 0;              ///< bit i = control::GraspFault i latched
+  std::array<double, 3> F_L_B{};               ///< measured force of the left pad on the object [N]
+  std::array<double, 3> F_R_B{};               ///< measured force of the right pad on the object [N]
+  std::array<double, 2> squeeze_n{};           ///< f_L, f_R [N]
+  std::array<double, 2> squeeze_setpoint_n{};  ///< f_L^d, f_R^d [N]
+  double weight_estimate_n = 0.0;              ///< load estimate |F_g| [N]
+  std::array<double, 7> X_BO_hat{};            ///< estimated object pose: x y z [m], qw qx qy qz
+  std::array<double, 7> X_BO_true{};           ///< true object pose (simulation only)
   // Supervisor (zero outside mission runs).
-  std::uint8_t sup_state = 0;                    ///< control::MissionState
-  std::array<double, 7> X_BO_cmd{};              ///< the object's commanded pose (its target): x y z [m], qw qx qy qz
+  std::uint8_t sup_state = 0;        ///< control::MissionState
+  std::array<double, 7> X_BO_cmd{};  ///< the object's commanded pose (its target): x y z [m], qw qx qy qz
 };
 
 inline constexpr std::size_t kTelemetryCapacity = 8192;  ///< 16 s of rows at 500 Hz

@@ -27,12 +27,12 @@ struct AtiCanServerParams {
   std::uint8_t base = drivers::kAtiCanDefaultBase;
   /// Rows Fx..Tz, columns sg0..sg5 [F/T counts per gauge count]; rounded to float on construction.
   Eigen::Matrix<double, 6, 6> M = Eigen::Matrix<double, 6, 6>::Zero();
-  std::uint32_t counts_per_force = 16;    ///< [counts/N] (Mini45 SI-290-10: 1/16 N)
-  std::uint32_t counts_per_torque = 752;  ///< [counts/(N m)] (Mini45 SI-290-10: 1/752 N m)
+  std::uint32_t counts_per_force = 16;          ///< [counts/N] (Mini45 SI-290-10: 1/16 N)
+  std::uint32_t counts_per_torque = 752;        ///< [counts/(N m)] (Mini45 SI-290-10: 1/752 N m)
   std::array<std::int16_t, 6> gauge_offsets{};  ///< unloaded gauge readings, sg0..sg5
   std::array<char, 8> serial{'F', 'T', '2', '4', '0', '4', '2', '\0'};
   drivers::AtiFirmwareVersion firmware{2, 5, 300};
-  std::uint16_t status = 0;  ///< status word of every SG answer
+  std::uint16_t status = 0;                     ///< status word of every SG answer
   std::uint32_t max_requests_per_service = 64;  ///< bound of one service() call
 };
 
@@ -46,23 +46,23 @@ struct AtiCanServerParams {
 
 /// Faults for tests.
 struct AtiCanServerFaults {
-  bool silent = false;             ///< answer nothing
+  bool silent = false;                   ///< answer nothing
   std::uint16_t unanswered_opcodes = 0;  ///< bit op: requests with that opcode get no answer
-  bool drop_second_frame = false;  ///< SG answers: send only the first frame
-  bool drop_first_frame = false;   ///< SG answers: send only the second frame (orphans)
-  bool wrong_dlc = false;          ///< SG answers: the first frame with dlc 7
-  int saturate_gauge = -1;         ///< 0..5: that gauge reads +32767 in every SG answer
-  std::uint16_t extra_status_bits = 0;  ///< or-ed into the status word
+  bool drop_second_frame = false;        ///< SG answers: send only the first frame
+  bool drop_first_frame = false;         ///< SG answers: send only the second frame (orphans)
+  bool wrong_dlc = false;                ///< SG answers: the first frame with dlc 7
+  int saturate_gauge = -1;               ///< 0..5: that gauge reads +32767 in every SG answer
+  std::uint16_t extra_status_bits = 0;   ///< or-ed into the status word
 };
 
 /// What service() did (cumulative counters in counters()).
 struct AtiCanServerCounters {
-  std::uint64_t requests = 0;        ///< frames of this node's request ids served or refused
-  std::uint64_t sg_answers = 0;      ///< SG read requests answered
-  std::uint64_t ignored = 0;         ///< frames that are not a request of this node
-  std::uint64_t unanswered = 0;      ///< requests left unanswered by a fault
-  std::uint64_t send_failures = 0;   ///< answer frames the bus refused
-  std::uint64_t error_frames = 0;    ///< error frames received
+  std::uint64_t requests = 0;       ///< frames of this node's request ids served or refused
+  std::uint64_t sg_answers = 0;     ///< SG read requests answered
+  std::uint64_t ignored = 0;        ///< frames that are not a request of this node
+  std::uint64_t unanswered = 0;     ///< requests left unanswered by a fault
+  std::uint64_t send_failures = 0;  ///< answer frames the bus refused
+  std::uint64_t error_frames = 0;   ///< error frames received
 };
 
 class AtiCanSensorServer {

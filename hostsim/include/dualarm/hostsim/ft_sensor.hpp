@@ -36,18 +36,18 @@ namespace dualarm::hostsim {
 /// the geometry of config/robots/sda10.yaml (sensor 15.7 mm thick, pad centre 75 mm from the
 /// flange). Checked by validate().
 struct FtSensorParams {
-  double range_force_xy_n = 290;   ///< saturation of fx, fy [N], > 0
-  double range_force_z_n = 580;    ///< saturation of fz [N], > 0
-  double range_torque_nm = 10;     ///< saturation of tx, ty, tz [N m], > 0
-  double noise_force_n = 0.06;     ///< standard deviation per force axis [N], >= 0
-  double noise_torque_nm = 0.0015; ///< standard deviation per torque axis [N m], >= 0
-  double resolution_force_n = 1.0 / 16;     ///< force quantum [N], > 0
-  double resolution_torque_nm = 1.0 / 752;  ///< torque quantum [N m], > 0
-  double sample_rate_hz = 7000;    ///< [Hz], in (0, 1e6]
+  double range_force_xy_n = 290;                       ///< saturation of fx, fy [N], > 0
+  double range_force_z_n = 580;                        ///< saturation of fz [N], > 0
+  double range_torque_nm = 10;                         ///< saturation of tx, ty, tz [N m], > 0
+  double noise_force_n = 0.06;                         ///< standard deviation per force axis [N], >= 0
+  double noise_torque_nm = 0.0015;                     ///< standard deviation per torque axis [N m], >= 0
+  double resolution_force_n = 1.0 / 16;                ///< force quantum [N], > 0
+  double resolution_torque_nm = 1.0 / 752;             ///< torque quantum [N m], > 0
+  double sample_rate_hz = 7000;                        ///< [Hz], in (0, 1e6]
   control::Vector6d bias = control::Vector6d::Zero();  ///< added offset [torque; force], in S
-  std::uint64_t seed = 1;          ///< noise generator seed
-  double tool_mass_kg = 0.12;      ///< pad + adapter beyond the sensor [kg], >= 0
-  control::Vector3d p_SCm_S{0.0, 0.0, 0.03};  ///< its centre of mass in S [m]
+  std::uint64_t seed = 1;                              ///< noise generator seed
+  double tool_mass_kg = 0.12;                          ///< pad + adapter beyond the sensor [kg], >= 0
+  control::Vector3d p_SCm_S{0.0, 0.0, 0.03};           ///< its centre of mass in S [m]
   control::Transform X_FS{control::Matrix3d::Identity(), control::Vector3d(0.0, 0.0, 0.0157)};
   control::Transform X_ST{control::Matrix3d::Identity(), control::Vector3d(0.0, 0.0, 0.0593)};
   control::Vector3d gravity_B{0.0, 0.0, -config::kStandardGravity_m_s2};  ///< [m/s^2]
@@ -78,8 +78,7 @@ class FtSensorModel {
   /// pose X_BS, produces the measurement at time t_ns if a sample instant has passed.
   /// Non-finite inputs produce no sample.
   /// @note Real-time safe: no allocation, no locks, no throw.
-  void update(const control::Vector6d& wrench_on_pad_B, const control::Transform& X_BS,
-              std::int64_t t_ns) noexcept;
+  void update(const control::Vector6d& wrench_on_pad_B, const control::Transform& X_BS, std::int64_t t_ns) noexcept;
   const FtSample& latest() const noexcept { return latest_; }
   void set_bias(const control::Vector6d& bias) noexcept { params_.bias = bias; }
   /// Stops (true) or resumes (false) producing new samples: the ft-stale fault.

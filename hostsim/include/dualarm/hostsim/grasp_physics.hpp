@@ -50,9 +50,9 @@ namespace dualarm::hostsim {
 
 /// The state of one pad contact after the last step.
 struct ContactState {
-  bool in_contact = false;       ///< geometrically touching (0 < penetration < max)
-  double penetration_m = 0.0;    ///< d [m]; 0 when open
-  double normal_force_n = 0.0;   ///< F_n >= 0 [N] (object on pad, along the surface normal)
+  bool in_contact = false;      ///< geometrically touching (0 < penetration < max)
+  double penetration_m = 0.0;   ///< d [m]; 0 when open
+  double normal_force_n = 0.0;  ///< F_n >= 0 [N] (object on pad, along the surface normal)
   control::Vector3d tangential_force_B = control::Vector3d::Zero();  ///< F_t on the pad, in B [N]
   double torsion_nm = 0.0;       ///< M_n on the pad about the surface normal n [N m]
   bool slipping = false;         ///< tangential or torsional friction at its limit
@@ -69,8 +69,8 @@ class GraspPhysics {
   /// Advances by dt [s] with the pads moving kinematically (poses X_BT at the end of the step,
   /// velocities V_BT = [omega; v] in B). Internally sub-steps for stiffness.
   /// @note Real-time safe: no allocation, no locks, no throw.
-  virtual void step(const std::array<control::Transform, 2>& X_BT,
-                    const std::array<control::Vector6d, 2>& V_BT, double dt) noexcept = 0;
+  virtual void step(const std::array<control::Transform, 2>& X_BT, const std::array<control::Vector6d, 2>& V_BT,
+                    double dt) noexcept = 0;
   /// Wrench exerted by the OBJECT ON pad i, about the pad centre, in B: [torque; force].
   virtual control::Vector6d wrench_on_pad_B(control::Arm arm) const noexcept = 0;
   virtual const ContactState& contact(control::Arm arm) const noexcept = 0;
@@ -81,24 +81,23 @@ class GraspPhysics {
   /// object (pushed into the grasp).
   virtual void set_friction_scale(double s) noexcept = 0;
   virtual void set_stiffness_scale(double s) noexcept = 0;
-  virtual void set_external_force_B(const control::Vector3d& f,
-                                    const control::Vector3d& p_B) noexcept = 0;
+  virtual void set_external_force_B(const control::Vector3d& f, const control::Vector3d& p_B) noexcept = 0;
 };
 
 /// Numerical and environment parameters of RigidObjectPhysics (the object's own are in
 /// ObjectParams). Units in the names.
 struct PhysicsParams {
-  double substep_s = 0.25e-3;  ///< largest internal step [s]
+  double substep_s = 0.25e-3;                                             ///< largest internal step [s]
   control::Vector3d gravity_B{0.0, 0.0, -config::kStandardGravity_m_s2};  ///< [m/s^2]
-  double pad_tangential_stiffness_n_m = 3e4;     ///< rubber pad shear stiffness k_t [N/m]
-  double pad_tangential_damping_n_s_m = 60.0;    ///< c_t [N s/m]
-  double max_penetration_m = 0.05;               ///< deeper than this the pad is "through"
-  double contact_face_radius_m = 0.12;           ///< lateral extent of each contact surface [m]
-  bool support_enabled = true;                   ///< false: no table (free flight)
-  double support_stiffness_n_m = 5e4;            ///< per support point [N/m]
-  double support_damping_ratio = 0.7;            ///< of the vertical object-on-table mode
-  double support_friction_mu = 0.5;              ///< object-table Coulomb coefficient
-  double support_tangential_stiffness_n_m = 5e4; ///< per support point [N/m]
+  double pad_tangential_stiffness_n_m = 3e4;                              ///< rubber pad shear stiffness k_t [N/m]
+  double pad_tangential_damping_n_s_m = 60.0;                             ///< c_t [N s/m]
+  double max_penetration_m = 0.05;                                        ///< deeper than this the pad is "through"
+  double contact_face_radius_m = 0.12;            ///< lateral extent of each contact surface [m]
+  bool support_enabled = true;                    ///< false: no table (free flight)
+  double support_stiffness_n_m = 5e4;             ///< per support point [N/m]
+  double support_damping_ratio = 0.7;             ///< of the vertical object-on-table mode
+  double support_friction_mu = 0.5;               ///< object-table Coulomb coefficient
+  double support_tangential_stiffness_n_m = 5e4;  ///< per support point [N/m]
   /// Rolling resistance on the table: a torque -c w on the body, scaled by the fraction of
   /// support points touching [N m s] (stops a ball or a box rocking on its support points).
   double support_rolling_damping_n_m_s = 0.05;
@@ -113,8 +112,8 @@ class RigidObjectPhysics final : public GraspPhysics {
   explicit RigidObjectPhysics(const config::ObjectParams& object, const PhysicsParams& params = {});
 
   void reset(const control::Transform& X_BO) override;
-  void step(const std::array<control::Transform, 2>& X_BT,
-            const std::array<control::Vector6d, 2>& V_BT, double dt) noexcept override;
+  void step(const std::array<control::Transform, 2>& X_BT, const std::array<control::Vector6d, 2>& V_BT,
+            double dt) noexcept override;
   control::Vector6d wrench_on_pad_B(control::Arm arm) const noexcept override;
   const ContactState& contact(control::Arm arm) const noexcept override;
   control::Transform X_BO() const noexcept override;
@@ -147,8 +146,8 @@ class RigidObjectPhysics final : public GraspPhysics {
   [[nodiscard]] const PhysicsParams& params() const noexcept { return params_; }
 
  private:
-  void substep(const std::array<control::Transform, 2>& X_BT,
-               const std::array<control::Vector6d, 2>& V_BT, double h) noexcept;
+  void substep(const std::array<control::Transform, 2>& X_BT, const std::array<control::Vector6d, 2>& V_BT,
+               double h) noexcept;
   void pad_contact(int i, const control::Transform& X_BT, const control::Vector6d& V_BT,
                    const control::Vector3d& omega_B, double h, control::Vector3d& F_B,
                    control::Vector3d& tau_B) noexcept;
@@ -161,9 +160,9 @@ class RigidObjectPhysics final : public GraspPhysics {
   PhysicsParams params_;
   config::RigidBodyInertia body_;
   control::Matrix3d I_inv_O_ = control::Matrix3d::Identity();
-  double m_b_ = 0.0;           // sliding mass [kg] (0: none)
-  double c_wall_ = 0.0;        // wall damping from restitution [N s/m]
-  double c_support_ = 0.0;     // per support point [N s/m]
+  double m_b_ = 0.0;        // sliding mass [kg] (0: none)
+  double c_wall_ = 0.0;     // wall damping from restitution [N s/m]
+  double c_support_ = 0.0;  // per support point [N s/m]
 
   // Body state: COM position and velocity, orientation, angular momentum about the COM (all B).
   control::Vector3d p_BCm_ = control::Vector3d::Zero();

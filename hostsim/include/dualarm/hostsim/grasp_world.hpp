@@ -27,7 +27,7 @@ struct GraspWorldParams {
   PlantParams plant{};
   PhysicsParams physics{};
   std::array<FtSensorParams, control::kNumArms> sensors{};  ///< X_FS and X_ST are set from the model
-  double sensor_offset_m = 0.0157;  ///< Mini45 thickness: sensor origin along the flange z [m]
+  double sensor_offset_m = 0.0157;                          ///< Mini45 thickness: sensor origin along the flange z [m]
 };
 
 class GraspWorld final : public control::RobotLink, public control::FtSource {

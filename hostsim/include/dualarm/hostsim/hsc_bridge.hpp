@@ -23,17 +23,17 @@
 namespace dualarm::hostsim {
 
 struct HscBridgeConfig {
-  drivers::UdpEndpoint local{0x7F000001U, 0};        ///< where the bridge listens (0: ephemeral)
-  std::optional<drivers::UdpEndpoint> controller;     ///< accept only this source (default: the session's)
+  drivers::UdpEndpoint local{0x7F000001U, 0};      ///< where the bridge listens (0: ephemeral)
+  std::optional<drivers::UdpEndpoint> controller;  ///< accept only this source (default: the session's)
   drivers::HscSessionConfig session{};
-  int fifo_depth = 4;                                 ///< queued increments (absorbs clock jitter)
-  std::uint64_t seed = 1;                             ///< for the wire-fault pipes
+  int fifo_depth = 4;      ///< queued increments (absorbs clock jitter)
+  std::uint64_t seed = 1;  ///< for the wire-fault pipes
 };
 
 struct HscBridgeCounters {
   std::uint64_t datagrams = 0, accepted = 0, foreign = 0, malformed = 0, duplicates = 0, old = 0, jumps = 0,
-                sessions = 0, keepalives = 0, motions = 0, applied = 0, underruns = 0, overflows = 0,
-                timeouts = 0, states_sent = 0;
+                sessions = 0, keepalives = 0, motions = 0, applied = 0, underruns = 0, overflows = 0, timeouts = 0,
+                states_sent = 0;
 };
 
 class HscBridge {

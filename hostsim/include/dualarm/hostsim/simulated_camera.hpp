@@ -26,14 +26,14 @@ namespace dualarm::hostsim {
 
 /// Image formation. Radiance is in [0, 1] (1 = white paper under the nominal light).
 struct CameraEffects {
-  int supersample = 4;            ///< S x S samples per pixel, >= 1
-  double background = 0.35;       ///< radiance where no plane is seen
-  double ink = 0.04;              ///< reflectance of the black ink (times the sheet's light)
-  double blur_sigma_px = 0.0;     ///< Gaussian blur (optics, defocus) [px], 0: none
-  double vignetting = 0.0;        ///< radiance falls by this fraction at the image corner (r^2 law)
-  double gain = 1.0;              ///< exposure gain on radiance
-  double gamma = 1.0;             ///< output = (gain L)^(1 / gamma)
-  double noise_sigma = 0.0;       ///< additive Gaussian read noise [grey levels]
+  int supersample = 4;         ///< S x S samples per pixel, >= 1
+  double background = 0.35;    ///< radiance where no plane is seen
+  double ink = 0.04;           ///< reflectance of the black ink (times the sheet's light)
+  double blur_sigma_px = 0.0;  ///< Gaussian blur (optics, defocus) [px], 0: none
+  double vignetting = 0.0;     ///< radiance falls by this fraction at the image corner (r^2 law)
+  double gain = 1.0;           ///< exposure gain on radiance
+  double gamma = 1.0;          ///< output = (gain L)^(1 / gamma)
+  double noise_sigma = 0.0;    ///< additive Gaussian read noise [grey levels]
 };
 
 /// What the renderer knows of one tag in one frame (for tests; never seen by the pipeline).

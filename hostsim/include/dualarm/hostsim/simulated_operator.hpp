@@ -35,15 +35,15 @@
 namespace dualarm::hostsim {
 
 enum class OperatorAction : std::uint8_t {
-  kStand = 0,       ///< arms down at the sides, feet together
-  kKickLeft,        ///< the left ankle swings forward/up by amplitude_m and back (start gesture)
-  kHandsTogether,   ///< both hands meet gap_m apart in front of the chest (pause gesture)
-  kHandsApart,      ///< hands width_m apart at shoulder height (home / release gesture)
-  kMoveHands,       ///< the holding posture moves rigidly by translation_m / rotation_deg
-  kHold,            ///< keep the current posture
-  kLost,            ///< no frames at all (walked out of view)
-  kLowConfidence,   ///< the current posture, all confidences = `confidence`
-  kWalk,            ///< the whole body translates by translation_m
+  kStand = 0,      ///< arms down at the sides, feet together
+  kKickLeft,       ///< the left ankle swings forward/up by amplitude_m and back (start gesture)
+  kHandsTogether,  ///< both hands meet gap_m apart in front of the chest (pause gesture)
+  kHandsApart,     ///< hands width_m apart at shoulder height (home / release gesture)
+  kMoveHands,      ///< the holding posture moves rigidly by translation_m / rotation_deg
+  kHold,           ///< keep the current posture
+  kLost,           ///< no frames at all (walked out of view)
+  kLowConfidence,  ///< the current posture, all confidences = `confidence`
+  kWalk,           ///< the whole body translates by translation_m
 };
 
 /// @return the script name of `a` ("kick_left", ...).
@@ -52,30 +52,30 @@ enum class OperatorAction : std::uint8_t {
 /// One step of a script. Fields not used by the action keep their defaults.
 struct OperatorStep {
   OperatorAction action = OperatorAction::kStand;
-  double duration_s = 1.0;      ///< > 0
+  double duration_s = 1.0;  ///< > 0
   /// min-jerk blend from the previous posture [s], clamped to the duration. 0.5 s keeps the hands'
   /// peak speed under ~3 m/s for the largest change (hands far apart -> together).
   double transition_s = 0.5;
-  double amplitude_m = 0.35;    ///< kick_left: rise of the left ankle at the top of the kick
-  double width_m = 1.5;         ///< hands_apart: hand-to-hand distance [m]
-  double hold_width_m = 0.4;    ///< move_hands: hand-to-hand distance while holding (YAML width_m)
-  double gap_m = 0.05;          ///< hands_together: hand-to-hand distance
+  double amplitude_m = 0.35;  ///< kick_left: rise of the left ankle at the top of the kick
+  double width_m = 1.5;       ///< hands_apart: hand-to-hand distance [m]
+  double hold_width_m = 0.4;  ///< move_hands: hand-to-hand distance while holding (YAML width_m)
+  double gap_m = 0.05;        ///< hands_together: hand-to-hand distance
   control::Vector3d translation_m = control::Vector3d::Zero();  ///< move_hands / walk, in K
   control::Vector3d rotation_deg = control::Vector3d::Zero();   ///< move_hands: rotation vector in K
-  double confidence = 0.1;      ///< low_confidence: every joint's confidence
-  bool new_body = true;         ///< lost: the tracker gives the operator a new body id afterwards
+  double confidence = 0.1;                                      ///< low_confidence: every joint's confidence
+  bool new_body = true;  ///< lost: the tracker gives the operator a new body id afterwards
 };
 
 struct OperatorScript {
-  std::string name;             ///< file name (for messages)
-  double rate_hz = 30.0;        ///< tracker frame rate, (0, 1000]
+  std::string name;       ///< file name (for messages)
+  double rate_hz = 30.0;  ///< tracker frame rate, (0, 1000]
   std::uint64_t seed = 7;
-  double noise_m = 0.004;       ///< gaussian std of each joint coordinate [m], >= 0
-  double dropout_probability = 0.0;  ///< chance a dropout run starts at a frame, [0, 1)
-  int dropout_max_frames = 1;   ///< a run drops 1..max frames, >= 1
-  double latency_s = 0.04;      ///< capture -> available [s], >= 0
+  double noise_m = 0.004;                   ///< gaussian std of each joint coordinate [m], >= 0
+  double dropout_probability = 0.0;         ///< chance a dropout run starts at a frame, [0, 1)
+  int dropout_max_frames = 1;               ///< a run drops 1..max frames, >= 1
+  double latency_s = 0.04;                  ///< capture -> available [s], >= 0
   control::Vector3d p_KP_K{0.0, 0.0, 2.4};  ///< the pelvis at t0 [m]
-  double height_m = 1.75;       ///< in [1.2, 2.2]
+  double height_m = 1.75;                   ///< in [1.2, 2.2]
   std::uint32_t body_id = 1;
   std::vector<OperatorStep> steps;  ///< at least one
 };
@@ -97,7 +97,7 @@ struct HandsTruth {
 
 /// A recorded stream: every delivered frame with the time it became available.
 struct SkeletonRecording {
-  std::int64_t start_ns = 0;     ///< t0 of the source (kLost timing before the first frame)
+  std::int64_t start_ns = 0;  ///< t0 of the source (kLost timing before the first frame)
   std::int64_t timeout_ns = 500'000'000;
   std::vector<std::int64_t> t_available_ns;  ///< non-decreasing, one per frame
   std::vector<control::SkeletonFrame> frames;
@@ -145,9 +145,9 @@ class SimulatedOperator final : public control::SkeletonSource {
 
   /// Internal: a posture's key points (public so the implementation's helpers can use it).
   struct Posture {
-    control::Vector3d p_KP_K = control::Vector3d::Zero();    ///< pelvis
-    control::Vector3d p_PHl_K = control::Vector3d::Zero();   ///< left hand, from the pelvis
-    control::Vector3d p_PHr_K = control::Vector3d::Zero();   ///< right hand, from the pelvis
+    control::Vector3d p_KP_K = control::Vector3d::Zero();       ///< pelvis
+    control::Vector3d p_PHl_K = control::Vector3d::Zero();      ///< left hand, from the pelvis
+    control::Vector3d p_PHr_K = control::Vector3d::Zero();      ///< right hand, from the pelvis
     control::Vector3d d_ankle_l_K = control::Vector3d::Zero();  ///< left ankle off its rest
     control::Vector3d d_ankle_r_K = control::Vector3d::Zero();  ///< right ankle off its rest
   };
@@ -171,12 +171,12 @@ class SimulatedOperator final : public control::SkeletonSource {
   std::int64_t now_ns_ = 0;
   double duration_s_ = 0.0;
   std::uint32_t num_frames_ = 0;
-  std::vector<double> step_start_s_;     // size steps + 1
-  std::vector<Posture> step_from_;       // the posture each step starts from
-  std::vector<Posture> step_end_;        // the posture each step ends in
-  std::vector<std::uint32_t> step_body_; // body id offset per step
-  std::vector<HoldPose> step_hold_;      // the holding pose each step starts from
-  std::vector<std::uint8_t> dropped_;    // per frame in [0, num_frames)
+  std::vector<double> step_start_s_;        // size steps + 1
+  std::vector<Posture> step_from_;          // the posture each step starts from
+  std::vector<Posture> step_end_;           // the posture each step ends in
+  std::vector<std::uint32_t> step_body_;    // body id offset per step
+  std::vector<HoldPose> step_hold_;         // the holding pose each step starts from
+  std::vector<std::uint8_t> dropped_;       // per frame in [0, num_frames)
   std::vector<std::int64_t> last_present_;  // newest delivered frame <= k, -1 none
   std::int64_t last_returned_ = -1;
 };
@@ -204,7 +204,7 @@ class ReplayedOperator final : public control::SkeletonSource {
  private:
   SkeletonRecording rec_;
   std::int64_t now_ns_ = 0;
-  std::int64_t next_ = 0;           // frames [0, next_) are available
+  std::int64_t next_ = 0;  // frames [0, next_) are available
   std::int64_t last_returned_ = -1;
 };
 

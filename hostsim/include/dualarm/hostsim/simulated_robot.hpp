@@ -81,8 +81,7 @@ class SimulatedRobot final : public control::RobotLink {
   /// everything. The model is copied.
   /// @throws std::invalid_argument naming the field ("period_s", ..., "q0_rad") when params fail
   /// validate() or q0 is not finite.
-  SimulatedRobot(const control::DualArmModel& model, const PlantParams& params,
-                 const control::Vector15d& q0_rad);
+  SimulatedRobot(const control::DualArmModel& model, const PlantParams& params, const control::Vector15d& q0_rad);
 
   /// This tick's measurement: q_measured [rad] (q_true plus noise), t_ns = ticks * period [ns],
   /// sequence = ticks (wraps at 2^32). Always kOk; repeated calls within one tick return the same

@@ -16,22 +16,22 @@ namespace dualarm::hostsim {
 
 /// What a pipe does to each datagram; probabilities per datagram in [0, 1].
 struct WireFaultConfig {
-  double loss = 0.0;          ///< dropped
-  double duplicate = 0.0;     ///< sent twice
-  double reorder = 0.0;       ///< held back one extra tick, so the next one overtakes it
-  double corrupt = 0.0;       ///< one bit flipped (or, with truncate_on_corrupt, 4 bytes cut off)
+  double loss = 0.0;                 ///< dropped
+  double duplicate = 0.0;            ///< sent twice
+  double reorder = 0.0;              ///< held back one extra tick, so the next one overtakes it
+  double corrupt = 0.0;              ///< one bit flipped (or, with truncate_on_corrupt, 4 bytes cut off)
   bool truncate_on_corrupt = false;  ///< for protocols without a checksum (RDT): corruption = bad length
-  int delay_ticks = 0;        ///< every datagram sent this many ticks late
-  bool spoof = false;         ///< every datagram also sent from a second socket (a wrong port)
-  bool stop = false;          ///< nothing is sent at all (a stream that stops, a dead robot)
+  int delay_ticks = 0;               ///< every datagram sent this many ticks late
+  bool spoof = false;                ///< every datagram also sent from a second socket (a wrong port)
+  bool stop = false;                 ///< nothing is sent at all (a stream that stops, a dead robot)
   [[nodiscard]] bool any() const noexcept {
     return loss > 0.0 || duplicate > 0.0 || reorder > 0.0 || corrupt > 0.0 || delay_ticks > 0 || spoof || stop;
   }
 };
 
 struct WirePipeCounters {
-  std::uint64_t passed = 0, dropped = 0, duplicated = 0, reordered = 0, corrupted = 0, delayed = 0,
-                spoofed = 0, stopped = 0, overflow = 0;
+  std::uint64_t passed = 0, dropped = 0, duplicated = 0, reordered = 0, corrupted = 0, delayed = 0, spoofed = 0,
+                stopped = 0, overflow = 0;
 };
 
 /// A delay line of datagrams. push() takes one datagram at tick `tick`; flush(tick) sends those due.

@@ -20,13 +20,13 @@ namespace dualarm::sim {
 struct GraspSimOptions {
   std::string scenario = "grasp";  ///< grasp | setpoints | tilt | sinusoid
   config::ObjectParams object{};
-  bool compensation = true;        ///< load compensation (eq. 16) on or off
+  bool compensation = true;  ///< load compensation (eq. 16) on or off
   std::vector<InjectedFault> faults;
   hostsim::GraspWorldParams world{};
   firmware::GraspCycleOptions cycle{};
   std::string log_path;
   bool auto_squeeze_gain = true;  ///< cap K_f by the object's stiffness at the set-point
-  double gap_m = 0.015;            ///< pad-to-surface distance at the start of the approach [m]
+  double gap_m = 0.015;           ///< pad-to-surface distance at the start of the approach [m]
   std::FILE* progress = nullptr;
   /// Run the simulator behind the real protocols (HSC and RDT on loopback, its own thread and
   /// clock) and the cycle on the wall clock at 500 Hz; wire faults allowed. Default: lockstep.
@@ -51,7 +51,7 @@ struct GraspSimSummary {
   std::string cycle_fault = "none";
   double squeeze_error_rms_n = 0.0, squeeze_error_max_n = 0.0;  ///< after the squeeze settles
   double pose_error_final_m = 0.0, pose_error_final_rad = 0.0;  ///< true object vs its target
-  double slip_m = 0.0;                                           ///< total pad slip on the object
+  double slip_m = 0.0;                                          ///< total pad slip on the object
   double weight_estimate_n = 0.0, weight_true_n = 0.0;
   double t_grasp_s = -1.0, t_lift_s = -1.0, simulated_time_s = 0.0, wall_time_s = 0.0;
   std::uint64_t cycles = 0;
@@ -59,7 +59,7 @@ struct GraspSimSummary {
   std::uint64_t telemetry_written = 0;
   std::uint64_t telemetry_dropped = 0;
   bool wire = false;
-  WireSummary wire_summary{};  ///< with wire
+  WireSummary wire_summary{};         ///< with wire
   std::uint64_t deadline_misses = 0;  ///< with wire (wall clock): late + skipped cycles
 };
 

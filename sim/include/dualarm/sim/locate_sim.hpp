@@ -31,8 +31,8 @@ namespace dualarm::sim {
 
 /// A random placement in the documented reachable range around the default: +-6 cm along x_B,
 /// +-2 cm along y_B, +-5 cm along z_B, yaw +-15 deg about z_B (upright on a table).
-[[nodiscard]] control::Transform random_placement(const control::DualArmModel& model, const config::ObjectParams& object,
-                                                  std::uint64_t seed);
+[[nodiscard]] control::Transform random_placement(const control::DualArmModel& model,
+                                                  const config::ObjectParams& object, std::uint64_t seed);
 
 /// One sample of both tools' pose errors against the desired poses from the TRUE object (plots).
 struct LocateTraceSample {
@@ -48,13 +48,13 @@ struct LocateSimOptions {
   double back_m = 0.12;                    ///< observation pose: pads this far out of home [m]
   control::VisualServoParams servo{};
   firmware::LocateGate gate{};
-  hostsim::CameraEffects effects{};        ///< rendering (supersample 2 by default, see below)
-  double noise_std_rad = 1e-5;             ///< joint measurement noise of the simulated robot
-  std::uint64_t seed = 1;                  ///< robot noise and camera noise seeds
-  int frame_cycles = 17;                   ///< a frame every 17 cycles = 34 ms (29.4 Hz)
-  double latency_s = 0.060;                ///< capture to delivery to the cycle (simulated) [s]
-  double max_time_s = 12.0;                ///< give up after this much simulated time [s]
-  double settle_s = 0.2;                   ///< aligned = within tolerance for this long [s]
+  hostsim::CameraEffects effects{};  ///< rendering (supersample 2 by default, see below)
+  double noise_std_rad = 1e-5;       ///< joint measurement noise of the simulated robot
+  std::uint64_t seed = 1;            ///< robot noise and camera noise seeds
+  int frame_cycles = 17;             ///< a frame every 17 cycles = 34 ms (29.4 Hz)
+  double latency_s = 0.060;          ///< capture to delivery to the cycle (simulated) [s]
+  double max_time_s = 12.0;          ///< give up after this much simulated time [s]
+  double settle_s = 0.2;             ///< aligned = within tolerance for this long [s]
   double tol_pos_m = 0.002;
   double tol_rot_rad = 0.02;
   std::FILE* progress = nullptr;
@@ -72,13 +72,13 @@ struct LocateSimSummary {
   std::string status = "not_aligned";  ///< aligned | not_aligned | fault
   std::string object;
   control::Transform X_BO_true;
-  double aligned_after_s = -1.0;   ///< start of the settled streak, simulated [s]
+  double aligned_after_s = -1.0;  ///< start of the settled streak, simulated [s]
   std::array<LocateArmSummary, control::kNumArms> arms{};
-  double estimate_err_m = 0.0, estimate_err_rad = 0.0;  ///< final object estimate vs truth
+  double estimate_err_m = 0.0, estimate_err_rad = 0.0;                           ///< final object estimate vs truth
   std::array<control::CameraIntrinsics, control::kNumArms> camera_intrinsics{};  ///< what the cameras rendered with
-  double vision_rate_hz = 0.0;     ///< results used by the cycle per second of simulated time, per camera
-  double vision_latency_ms = 0.0;  ///< capture to delivery (simulated)
-  double processing_ms_mean = 0.0; ///< wall time per published frame until both pipelines delivered
+  double vision_rate_hz = 0.0;      ///< results used by the cycle per second of simulated time, per camera
+  double vision_latency_ms = 0.0;   ///< capture to delivery (simulated)
+  double processing_ms_mean = 0.0;  ///< wall time per published frame until both pipelines delivered
   std::uint64_t frames = 0, measurements = 0;
   std::uint32_t search_legs = 0;  ///< firmware::LocateSearch offsets reached before the first plane
   std::uint64_t fov_active_cycles = 0, object_active_cycles = 0, body_active_cycles = 0;

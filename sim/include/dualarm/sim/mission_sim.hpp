@@ -16,16 +16,14 @@
 
 namespace dualarm::sim {
 
-
-
 /// The operator in a lockstep run: a skeleton source and the hook that moves its clock (the
 /// simulated operator, or a replayed recording). Its time starts when the supervisor first
 /// reaches kReady (the operator steps in once the object is held at home).
 struct OperatorFeed {
   control::SkeletonSource* source = nullptr;
   std::function<void(std::int64_t)> advance_to;  ///< the feed's own time [ns]
-  double duration_s = 0.0;                        ///< the script's length [s]
-  std::string name;                               ///< for the summary
+  double duration_s = 0.0;                       ///< the script's length [s]
+  std::string name;                              ///< for the summary
 };
 
 struct MissionSimOptions {
@@ -59,7 +57,7 @@ struct MissionSimOptions {
   double latency_s = 0.060;
   double operator_latency_s = 0.040;  ///< capture to the cycle, on top of the stream's own
   double max_time_s = 150.0;
-  double linger_s = 0.5;              ///< keep cycling this long after exit or a loop break [s]
+  double linger_s = 0.5;  ///< keep cycling this long after exit or a loop break [s]
   std::string log_path;
   std::FILE* progress = nullptr;
   MissionSimOptions() { effects.supersample = 2; }
@@ -77,14 +75,14 @@ struct MissionSummary {
   std::vector<MissionTransition> transitions;
   std::array<double, control::kNumMissionStates> time_in_state_s{};
   std::vector<DetectedFault> faults;
-  double squeeze_error_rms_n = 0.0, squeeze_error_max_n = 0.0;  ///< while carried (lift .. release)
-  double tracking_error_rms_m = 0.0, tracking_error_max_m = 0.0;     ///< teleop: true object vs command
+  double squeeze_error_rms_n = 0.0, squeeze_error_max_n = 0.0;    ///< while carried (lift .. release)
+  double tracking_error_rms_m = 0.0, tracking_error_max_m = 0.0;  ///< teleop: true object vs command
   double tracking_error_rms_rad = 0.0, tracking_error_max_rad = 0.0;
-  double operator_travel_m = 0.0;     ///< how far the command moved the object in teleoperation
+  double operator_travel_m = 0.0;  ///< how far the command moved the object in teleoperation
   std::array<std::uint32_t, static_cast<std::size_t>(control::OperatorEvent::kCount)> gestures{};
   std::uint32_t gestures_ignored = 0;
   double weight_estimate_n = 0.0, weight_true_n = 0.0;
-  double estimate_err_m = 0.0;        ///< vision's object estimate at the end of locate vs truth
+  double estimate_err_m = 0.0;  ///< vision's object estimate at the end of locate vs truth
   double simulated_time_s = 0.0, wall_time_s = 0.0;
   std::uint64_t cycles = 0, telemetry_written = 0, telemetry_dropped = 0;
   double compute_p50_us = 0.0, compute_p99_us = 0.0;

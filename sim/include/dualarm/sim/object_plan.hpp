@@ -40,7 +40,7 @@ class ObjectPlan {
   std::vector<ObjectWaypoint> waypoints_;
   double timeout_s_;
   std::size_t next_ = 0;
-  double since_ = -1.0;        ///< -1: not commanded yet; 0: commanded, not reached; > 0: reached at
+  double since_ = -1.0;  ///< -1: not commanded yet; 0: commanded, not reached; > 0: reached at
   double commanded_at_ = 0.0;
   bool done_ = false;
   bool timed_out_ = false;

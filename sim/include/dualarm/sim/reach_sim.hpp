@@ -19,18 +19,18 @@ namespace dualarm::sim {
 [[nodiscard]] control::TaskTarget default_target(const control::DualArmModel& model);
 
 struct SimOptions {
-  control::TaskTarget target{};            ///< desired tool poses
-  hostsim::PlantParams plant{};            ///< the simulated robot
-  firmware::CycleOptions cycle{};                    ///< control gains and limits
-  std::optional<control::Vector15d> q0{};  ///< start configuration (default: the model's home)
-  std::string log_path;                    ///< CSV telemetry; empty = none
-  bool realtime = false;                   ///< wall clock at 1/period instead of lockstep
-  firmware::RealtimeRequest realtime_request{};      ///< applied to the cycle thread when realtime
-  double max_duration_s = 30.0;            ///< give up after this much (simulated) time [s]
-  double settle_s = 1.0;                   ///< converged = within tolerance this long [s]
+  control::TaskTarget target{};                  ///< desired tool poses
+  hostsim::PlantParams plant{};                  ///< the simulated robot
+  firmware::CycleOptions cycle{};                ///< control gains and limits
+  std::optional<control::Vector15d> q0{};        ///< start configuration (default: the model's home)
+  std::string log_path;                          ///< CSV telemetry; empty = none
+  bool realtime = false;                         ///< wall clock at 1/period instead of lockstep
+  firmware::RealtimeRequest realtime_request{};  ///< applied to the cycle thread when realtime
+  double max_duration_s = 30.0;                  ///< give up after this much (simulated) time [s]
+  double settle_s = 1.0;                         ///< converged = within tolerance this long [s]
   double tolerance_position_m = 1e-3;
   double tolerance_rotation_rad = 0.01;
-  std::FILE* progress = nullptr;           ///< progress lines once per simulated second; null = none
+  std::FILE* progress = nullptr;  ///< progress lines once per simulated second; null = none
   /// The simulated robot behind the HSC protocol on loopback (its own thread and clock); the cycle
   /// talks to it through drivers::HscRobotLink. Implies realtime.
   bool wire = false;

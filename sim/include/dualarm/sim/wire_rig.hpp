@@ -29,15 +29,15 @@
 namespace dualarm::sim {
 
 struct WireRigOptions {
-  double period_s = 0.002;                 ///< the simulator's tick (the robot's period)
-  std::vector<InjectedFault> faults;        ///< wire faults only (is_wire_fault)
-  std::uint64_t seed = 1;                   ///< fault pipes
-  double connect_timeout_s = 2.0;           ///< for the link and each sensor at start-up
+  double period_s = 0.002;            ///< the simulator's tick (the robot's period)
+  std::vector<InjectedFault> faults;  ///< wire faults only (is_wire_fault)
+  std::uint64_t seed = 1;             ///< fault pipes
+  double connect_timeout_s = 2.0;     ///< for the link and each sensor at start-up
   /// Periods without a packet before the link declares loss, both ways (the driver's K and the
   /// robot's watchdog). 20 (40 ms) is the real robot's budget; on a host that is not real-time
   /// (this one stalls either thread for up to ~100 ms under load) tests give it more.
   std::uint32_t loss_cycles = 20;
-  int simulator_priority = 79;              ///< SCHED_FIFO for the simulator thread (0: none; ignored if refused)
+  int simulator_priority = 79;  ///< SCHED_FIFO for the simulator thread (0: none; ignored if refused)
   /// How the F/T sensors are reached: "rdt" (ATI Net F/T over UDP) or "can" (ATI NETCANOEM, one
   /// bus per wrist, over the in-process CAN transport: this kernel has no AF_CAN).
   std::string ft_transport = "rdt";

@@ -32,10 +32,10 @@ enum class CheckStatus {
 
 /// One line of the report.
 struct CheckResult {
-  std::string id;      ///< "group.name", e.g. "kernel.preempt_rt"
+  std::string id;  ///< "group.name", e.g. "kernel.preempt_rt"
   CheckStatus status = CheckStatus::kSkip;
-  std::string found;   ///< what was found, one line
-  std::string fix;     ///< how to fix it; empty on pass
+  std::string found;       ///< what was found, one line
+  std::string fix;         ///< how to fix it; empty on pass
   bool requested = false;  ///< a skip of something the user asked for (a named device) warns
   std::string device;      ///< the interface a device check is about ("eth1", "can0"); empty otherwise
 };
@@ -62,13 +62,13 @@ struct CanLinkInfo {
 
 /// The host facts that are not files. Each returns errno (0 = it worked) or a value.
 struct HostCalls {
-  std::function<std::string()> uname_version;              ///< `uname -v`
-  std::function<std::string()> uname_release;              ///< `uname -r`
-  std::function<Rlimit(int resource)> get_rlimit;          ///< RLIMIT_RTPRIO, RLIMIT_MEMLOCK
-  std::function<int(int priority)> try_sched_fifo;         ///< SCHED_FIFO at P on a throwaway thread
-  std::function<int()> try_mlockall;                       ///< mlockall(MCL_CURRENT), then undone
+  std::function<std::string()> uname_version;       ///< `uname -v`
+  std::function<std::string()> uname_release;       ///< `uname -r`
+  std::function<Rlimit(int resource)> get_rlimit;   ///< RLIMIT_RTPRIO, RLIMIT_MEMLOCK
+  std::function<int(int priority)> try_sched_fifo;  ///< SCHED_FIFO at P on a throwaway thread
+  std::function<int()> try_mlockall;                ///< mlockall(MCL_CURRENT), then undone
   std::function<std::optional<InterfaceFlags>(const std::string&)> interface_flags;  ///< nullopt: none
-  std::function<bool()> af_can_available;                  ///< socket(PF_CAN, SOCK_RAW, CAN_RAW)
+  std::function<bool()> af_can_available;                                       ///< socket(PF_CAN, SOCK_RAW, CAN_RAW)
   std::function<std::optional<CanLinkInfo>(const std::string&)> can_link_info;  ///< nullopt: unknown
 };
 
@@ -83,9 +83,9 @@ struct DoctorInputs {
 
 /// What the user configured.
 struct DoctorOptions {
-  int priority = 80;            ///< SCHED_FIFO priority of the cycle (the executive's default)
-  int cpu = -1;                 ///< the cycle CPU; -1 = not given
-  std::string robot_iface;      ///< the NIC that faces the robot; empty = not given
+  int priority = 80;        ///< SCHED_FIFO priority of the cycle (the executive's default)
+  int cpu = -1;             ///< the cycle CPU; -1 = not given
+  std::string robot_iface;  ///< the NIC that faces the robot; empty = not given
   /// The wrists' CAN interfaces (one, or one per wrist); empty = not given. Each gets its own
   /// can.* and interrupts.can_* lines (CheckResult::device names it).
   std::vector<std::string> can_ifaces;
@@ -94,7 +94,7 @@ struct DoctorOptions {
   std::string config_path;
   /// The configuration's F/T transport ("rdt", "can"), or empty: with "rdt" there is no CAN bus.
   std::string ft_transport;
-  double jitter_s = 5.0;        ///< [s] length of the jitter run; 0 = skip it
+  double jitter_s = 5.0;          ///< [s] length of the jitter run; 0 = skip it
   std::int64_t period_us = 2000;  ///< [us] the cycle period for the jitter run
   double budget_p99_us = 100.0;   ///< [us] wake latency p99 must be <= this
   double budget_max_us = 500.0;   ///< [us] wake latency max must be <= this

@@ -19,7 +19,7 @@ namespace dualarm::tools {
 struct JitterOptions {
   std::int64_t period_ns = 2'000'000;  ///< [ns] cycle period, > 0
   double duration_s = 10.0;            ///< [s] run length, > 0
-  firmware::RealtimeRequest realtime;            ///< applied on the loop thread before the first cycle
+  firmware::RealtimeRequest realtime;  ///< applied on the loop thread before the first cycle
   std::string payload_name = "idle";   ///< for the report only
   std::FILE* log = nullptr;            ///< warnings and progress go here (stderr); null = silent
   double progress_interval_s = 1.0;    ///< [s] between progress lines; <= 0 = no progress
@@ -32,14 +32,14 @@ struct JitterOptions {
 
 /// The outcome of a run.
 struct JitterReport {
-  firmware::RealtimeReport realtime;              ///< the set-up done on the loop thread
-  bool refused = false;                 ///< the set-up failed under kEnforce: no cycle ran
-  bool stopped_early = false;           ///< JitterOptions::stop was raised
-  std::uint64_t cycles = 0;             ///< wakes measured
-  std::uint64_t skipped = 0;            ///< deadlines skipped by the timer; cycles + skipped =
-                                        ///< deadlines run (stats->misses = skipped + stats->late)
-  double elapsed_s = 0.0;               ///< [s] from the timer's start to the last wake
-  std::unique_ptr<firmware::TimingStats> stats;   ///< always non-null after run_jitter()
+  firmware::RealtimeReport realtime;             ///< the set-up done on the loop thread
+  bool refused = false;                          ///< the set-up failed under kEnforce: no cycle ran
+  bool stopped_early = false;                    ///< JitterOptions::stop was raised
+  std::uint64_t cycles = 0;                      ///< wakes measured
+  std::uint64_t skipped = 0;                     ///< deadlines skipped by the timer; cycles + skipped =
+                                                 ///< deadlines run (stats->misses = skipped + stats->late)
+  double elapsed_s = 0.0;                        ///< [s] from the timer's start to the last wake
+  std::unique_ptr<firmware::TimingStats> stats;  ///< always non-null after run_jitter()
 };
 
 /// Runs the loop: starts a thread, applies `options.realtime` on it, then for duration_s:

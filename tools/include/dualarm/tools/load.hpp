@@ -37,10 +37,10 @@ class LoadGenerator {
 /// What make_load() builds.
 struct LoadOptions {
   LoadKind kind = LoadKind::kCpu;
-  int workers = 0;              ///< stress-ng workers / flood senders; 0 = the default of the kind
-  double timeout_s = 60.0;      ///< [s] stress-ng's own --timeout, a safety net if we die
+  int workers = 0;                ///< stress-ng workers / flood senders; 0 = the default of the kind
+  double timeout_s = 60.0;        ///< [s] stress-ng's own --timeout, a safety net if we die
   std::string temp_dir = "/tmp";  ///< where stress-ng --hdd writes (io)
-  std::string path_env;         ///< PATH to look stress-ng up on; empty = the environment's PATH
+  std::string path_env;           ///< PATH to look stress-ng up on; empty = the environment's PATH
 };
 
 /// @return the full path of `program` on `path_env` (colon-separated directories), or "".
@@ -78,7 +78,7 @@ class UdpFloodLoad final : public LoadGenerator {
 /// Both runs.
 struct LoadedJitterReport {
   JitterReport idle;
-  JitterReport loaded;        ///< empty stats if the idle run was refused or stopped early
+  JitterReport loaded;  ///< empty stats if the idle run was refused or stopped early
   bool loaded_ran = false;
   std::string load_description;
 };

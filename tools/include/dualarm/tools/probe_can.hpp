@@ -17,12 +17,12 @@ namespace dualarm::tools {
 
 struct ProbeFtCanOptions {
   std::uint8_t base_id = drivers::kAtiCanDefaultBase;  ///< NETCANOEM base, 0..0x7F
-  double duration_s = 2.0;           ///< measuring time [s], > 0
-  std::uint32_t period_us = 2000;    ///< one poll per period [us], >= 100
-  bool bias = false;                 ///< take a host-side bias before measuring
-  std::uint32_t bias_samples = 100;  ///< samples averaged for the bias, >= 1
-  std::uint32_t stale_cycles = 5;    ///< the driver's stale rule
-  std::chrono::milliseconds startup_timeout{100};  ///< per start-up request try
+  double duration_s = 2.0;                             ///< measuring time [s], > 0
+  std::uint32_t period_us = 2000;                      ///< one poll per period [us], >= 100
+  bool bias = false;                                   ///< take a host-side bias before measuring
+  std::uint32_t bias_samples = 100;                    ///< samples averaged for the bias, >= 1
+  std::uint32_t stale_cycles = 5;                      ///< the driver's stale rule
+  std::chrono::milliseconds startup_timeout{100};      ///< per start-up request try
   std::uint32_t startup_retries = 3;
 };
 
@@ -36,21 +36,21 @@ struct ProbeFtCanResult {
   bool biased = false;           ///< a bias was requested and completed
   std::array<double, 6> bias_gauges{};
 
-  double elapsed_s = 0;       ///< measuring time actually spent [s]
-  double rate_hz = 0;         ///< samples / elapsed_s [Hz]
-  double poll_rate_hz = 0;    ///< polls / elapsed_s [Hz]
-  std::uint64_t cycles = 0;   ///< read() calls while measuring
-  std::uint64_t polls = 0;    ///< SG read requests sent while measuring
-  std::uint64_t samples = 0;  ///< samples delivered while measuring
-  std::uint64_t answered = 0; ///< polls answered within their cycle (answered + lost = polls)
-  std::uint64_t lost = 0;     ///< polls not answered within their cycle
-  std::uint64_t late = 0;     ///< answers that came after their poll was counted lost
-  double loss_ratio = 0;      ///< lost / polls
+  double elapsed_s = 0;        ///< measuring time actually spent [s]
+  double rate_hz = 0;          ///< samples / elapsed_s [Hz]
+  double poll_rate_hz = 0;     ///< polls / elapsed_s [Hz]
+  std::uint64_t cycles = 0;    ///< read() calls while measuring
+  std::uint64_t polls = 0;     ///< SG read requests sent while measuring
+  std::uint64_t samples = 0;   ///< samples delivered while measuring
+  std::uint64_t answered = 0;  ///< polls answered within their cycle (answered + lost = polls)
+  std::uint64_t lost = 0;      ///< polls not answered within their cycle
+  std::uint64_t late = 0;      ///< answers that came after their poll was counted lost
+  double loss_ratio = 0;       ///< lost / polls
   std::uint64_t stale_cycles = 0;
   std::uint64_t malformed = 0;
-  std::uint64_t orphans = 0;         ///< second halves without a first half
-  std::uint64_t incomplete = 0;      ///< first halves without a second half
-  std::uint64_t status_errors = 0;   ///< samples with status bit 15 (not used)
+  std::uint64_t orphans = 0;        ///< second halves without a first half
+  std::uint64_t incomplete = 0;     ///< first halves without a second half
+  std::uint64_t status_errors = 0;  ///< samples with status bit 15 (not used)
   std::uint64_t saturated_samples = 0;
   std::uint64_t error_frames = 0;
   std::uint64_t bus_off_events = 0;

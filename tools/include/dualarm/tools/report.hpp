@@ -39,10 +39,10 @@ struct UnparsableCells {
 /// The telemetry CSV, column-major, read by header name.
 struct TelemetryTable {
   std::string path;
-  std::vector<std::string> names;             ///< header order
-  std::vector<std::vector<double>> columns;   ///< columns[i][row]; unparsable cells are NaN
-  std::vector<UnparsableCells> unparsable;    ///< per column with any, in header order
-  std::vector<std::string> warnings;          ///< dropped rows (naming the line), then one per column with unparsable cells
+  std::vector<std::string> names;            ///< header order
+  std::vector<std::vector<double>> columns;  ///< columns[i][row]; unparsable cells are NaN
+  std::vector<UnparsableCells> unparsable;   ///< per column with any, in header order
+  std::vector<std::string> warnings;  ///< dropped rows (naming the line), then one per column with unparsable cells
   [[nodiscard]] std::size_t rows() const noexcept { return columns.empty() ? 0 : columns.front().size(); }
   [[nodiscard]] bool has(const std::string& name) const noexcept;
   /// The column `name`; throws ReportInputError naming the file and the column if it is missing.
@@ -64,10 +64,10 @@ struct TelemetryTable {
 /// The run's description, from the sidecar `LOG.meta.json` written by `dualarm sim --log`.
 struct RunMetadata {
   std::string scenario = "reach (free motion)";  ///< the --scenario name, "mission", or "reach (free motion)"
-  std::string object;                    ///< object name (grasp scenarios)
-  std::string mode = "lockstep";         ///< lockstep | realtime | wire
+  std::string object;                            ///< object name (grasp scenarios)
+  std::string mode = "lockstep";                 ///< lockstep | realtime | wire
   std::uint64_t seed = 0;
-  std::vector<std::string> faults;       ///< injected faults as given (kind@T)
+  std::vector<std::string> faults;                         ///< injected faults as given (kind@T)
   std::vector<std::pair<std::string, std::string>> gains;  ///< name -> value with unit
   std::string version = kDualarmVersion;
   std::string command_line;
@@ -114,9 +114,9 @@ struct Series {
 struct Panel {
   std::string title, xlabel, ylabel;
   std::vector<Series> series;
-  bool time_axis = true;             ///< draws the figure's markers and takes its time range
-  std::vector<std::string> extra;    ///< raw gnuplot lines before `plot` (ranges, labels)
-  std::string empty_note;            ///< no series: this note is drawn instead
+  bool time_axis = true;                 ///< draws the figure's markers and takes its time range
+  std::vector<std::string> extra;        ///< raw gnuplot lines before `plot` (ranges, labels)
+  std::string empty_note;                ///< no series: this note is drawn instead
   std::vector<TimeMarker> markers = {};  ///< this panel's own detected-fault markers (beside the figure's)
 };
 
@@ -127,8 +127,8 @@ struct Figure {
   int rows = 1, cols = 1;
   int width_px = 1000, height_px = 600;
   std::vector<Panel> panels;
-  std::vector<TimeMarker> markers;          ///< detected faults: red dotted lines, red labels at the top
-  std::vector<InjectedMarker> injections;   ///< injected faults: grey dashed lines, "inj: KIND" at the bottom
+  std::vector<TimeMarker> markers;         ///< detected faults: red dotted lines, red labels at the top
+  std::vector<InjectedMarker> injections;  ///< injected faults: grey dashed lines, "inj: KIND" at the bottom
   /// One x range [s] for every time panel (so a marker sits at one horizontal position in all of
   /// them); NaN = gnuplot's autoscale. Marker labels past 85 % of it are put left of their line.
   double t_min_s = std::numeric_limits<double>::quiet_NaN(), t_max_s = std::numeric_limits<double>::quiet_NaN();
@@ -173,10 +173,10 @@ void write_data_file(const std::string& dir, const std::string& name, const std:
 ///    (`grasp_phase` becomes grasp) at which both |f - f_d| < 1 N have held for 0.3 s, or 4 s
 ///    after contact (the rule `dualarm sim` uses to start the lift), then every grasp row.
 struct SqueezeWindow {
-  std::string name;                 ///< "while_carried" or "after_squeeze_settled"
-  std::string rule;                 ///< one line, for the page and summary.json
+  std::string name;                                             ///< "while_carried" or "after_squeeze_settled"
+  std::string rule;                                             ///< one line, for the page and summary.json
   double t_start_s = std::numeric_limits<double>::quiet_NaN();  ///< first row in the window [s]; NaN if none
-  std::vector<std::uint8_t> in;     ///< per row: 1 = in the window
+  std::vector<std::uint8_t> in;                                 ///< per row: 1 = in the window
 };
 [[nodiscard]] SqueezeWindow squeeze_window(const TelemetryTable& table);
 
@@ -184,9 +184,9 @@ struct SqueezeWindow {
 
 struct ReportOptions {
   std::string log_path;
-  std::string out_dir;               ///< created if absent
-  std::FILE* progress = nullptr;     ///< one line per figure; null = none
-  std::string title;                 ///< page title (default: the log's file name)
+  std::string out_dir;            ///< created if absent
+  std::FILE* progress = nullptr;  ///< one line per figure; null = none
+  std::string title;              ///< page title (default: the log's file name)
 };
 
 struct ReportFigureInfo {

@@ -32,7 +32,8 @@ struct ImageView {
 
   ImageView() = default;
   ImageView(const std::uint8_t* d, int w, int h, int s) : data(d), width(w), height(h), stride(s) {}
-  explicit ImageView(const control::GrayFrame& f) : data(f.pixels.data()), width(f.width), height(f.height), stride(f.stride) {}
+  explicit ImageView(const control::GrayFrame& f)
+      : data(f.pixels.data()), width(f.width), height(f.height), stride(f.stride) {}
 };
 
 /// libapriltag's parameters (apriltag.h documents each) and the family.
@@ -43,7 +44,7 @@ struct DetectorParams {
   float quad_sigma = 0.0F;          ///< Gaussian blur before segmentation [px]
   bool refine_edges = true;
   double decode_sharpening = 0.25;
-  int nthreads = 1;                 ///< libapriltag's internal worker threads
+  int nthreads = 1;  ///< libapriltag's internal worker threads
 };
 
 /// Which detections count as good enough for pose estimation.
@@ -73,8 +74,8 @@ constexpr const char* to_string(RejectReason r) noexcept {
 /// One detected tag, corners in dualarm's pixel convention.
 struct TagDetection {
   int id = -1;
-  int hamming = 0;                ///< bits corrected
-  float decision_margin = 0.0F;   ///< libapriltag's decode quality (mean |bit - threshold|)
+  int hamming = 0;                              ///< bits corrected
+  float decision_margin = 0.0F;                 ///< libapriltag's decode quality (mean |bit - threshold|)
   std::array<Eigen::Vector2d, 4> corners_px{};  ///< order in the file comment [px]
   Eigen::Vector2d center_px = Eigen::Vector2d::Zero();
   RejectReason reject = RejectReason::kNone;

@@ -25,18 +25,18 @@
 namespace dualarm::vision {
 
 struct GestureParams {
-  double min_confidence = 0.5;     ///< a frame is usable when its key joints are at least this [-]
-  double lost_timeout_s = 0.3;     ///< no usable frame this long: tracking lost [s]
+  double min_confidence = 0.5;  ///< a frame is usable when its key joints are at least this [-]
+  double lost_timeout_s = 0.3;  ///< no usable frame this long: tracking lost [s]
   double kick_on_m = 0.20, kick_off_m = 0.10, kick_dwell_s = 0.10;
   double together_on_m = 0.12, together_off_m = 0.20, together_dwell_s = 0.5;
   double apart_on_ratio = 2.8, apart_off_ratio = 2.3, apart_dwell_s = 0.5;  ///< x shoulder width
-  double refractory_s = 1.5;       ///< after any recognised gesture [s]
+  double refractory_s = 1.5;                                                ///< after any recognised gesture [s]
 };
 
 /// What one frame (or a frame's absence) changed.
 struct GestureUpdate {
   control::OperatorEvent event = control::OperatorEvent::kNone;  ///< recognised on this frame
-  bool tracked = false;             ///< the operator is tracked after this update
+  bool tracked = false;                                          ///< the operator is tracked after this update
   bool tracking_changed = false;
 };
 
@@ -70,7 +70,7 @@ class GestureRecognizer {
 
  private:
   struct Dwell {
-    bool armed = true;        ///< the condition has cleared since the last firing
+    bool armed = true;  ///< the condition has cleared since the last firing
     bool on = false;
     double since_s = 0.0;
   };
@@ -90,9 +90,9 @@ class GestureRecognizer {
 /// from the left hand to the right hand and whose z axis is the tracker's up (y_K) made
 /// orthogonal to it. Teleoperation moves the object by this pose's change since the clutch.
 struct HandsPose {
-  control::Vector3d p_KH_K = control::Vector3d::Zero();      ///< midpoint [m]
+  control::Vector3d p_KH_K = control::Vector3d::Zero();  ///< midpoint [m]
   control::Matrix3d R_KH = control::Matrix3d::Identity();
-  double width_m = 0.0;                                      ///< hand-to-hand distance [m]
+  double width_m = 0.0;  ///< hand-to-hand distance [m]
   std::int64_t t_ns = 0;
   bool valid = false;
 };

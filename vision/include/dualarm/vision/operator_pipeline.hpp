@@ -23,11 +23,11 @@ namespace dualarm::vision {
 
 /// What the operator thread tells the cycle.
 struct OperatorCommand {
-  std::int64_t t_ns = 0;          ///< capture time of the frame (or the tick) [ns]
-  std::uint32_t sequence = 0;     ///< the frame's sequence (ticks repeat the last one)
+  std::int64_t t_ns = 0;       ///< capture time of the frame (or the tick) [ns]
+  std::uint32_t sequence = 0;  ///< the frame's sequence (ticks repeat the last one)
   control::OperatorEvent event = control::OperatorEvent::kNone;
   bool tracked = false;
-  HandsPose hands{};              ///< smoothed; valid only while tracked
+  HandsPose hands{};  ///< smoothed; valid only while tracked
 };
 
 using OperatorQueue = control::SpscRing<OperatorCommand, 64>;
@@ -36,16 +36,16 @@ struct OperatorPipelineParams {
   GestureParams gestures{};
   double filter_min_cutoff_hz = 1.0;  ///< 1 Euro filter of the hands pose
   double filter_beta = 2.0;
-  std::int64_t poll_ns = 2'000'000;   ///< live mode: source poll period [ns]
-  int nice_increment = 5;             ///< below the cycle (best effort)
+  std::int64_t poll_ns = 2'000'000;  ///< live mode: source poll period [ns]
+  int nice_increment = 5;            ///< below the cycle (best effort)
 };
 
 struct OperatorPipelineStats {
-  std::uint64_t frames = 0;        ///< frames processed
-  std::uint64_t ticks = 0;         ///< frame-less updates processed
-  std::uint64_t pushed = 0;        ///< commands queued
-  std::uint64_t queue_full = 0;    ///< commands dropped: the cycle did not keep up
-  std::uint64_t input_full = 0;    ///< submitted frames dropped (submitted mode)
+  std::uint64_t frames = 0;      ///< frames processed
+  std::uint64_t ticks = 0;       ///< frame-less updates processed
+  std::uint64_t pushed = 0;      ///< commands queued
+  std::uint64_t queue_full = 0;  ///< commands dropped: the cycle did not keep up
+  std::uint64_t input_full = 0;  ///< submitted frames dropped (submitted mode)
 };
 
 class OperatorPipeline {

@@ -26,13 +26,13 @@ inline constexpr std::size_t kMaxPlanes = 2;
 /// One plane of one frame, in the camera frame at capture time (fixed size, for the queue).
 struct PlaneResult {
   bool valid = false;
-  control::Transform X_CP;           ///< plane in C
-  control::Transform X_CG_target;    ///< its target tag in C
-  int num_accepted = 0;              ///< accepted tags of this plane
-  int num_votes = 0;                 ///< tags that agreed with the voted normal
-  std::uint32_t voter_mask = 0;      ///< bit i: tag i of the plane (0 = target) voted
-  double rms_px = 0.0;               ///< corner reprojection RMS of X_CP over the voters [px]
-  double confidence = 0.0;           ///< plane_pose.hpp, in [0, 1]
+  control::Transform X_CP;         ///< plane in C
+  control::Transform X_CG_target;  ///< its target tag in C
+  int num_accepted = 0;            ///< accepted tags of this plane
+  int num_votes = 0;               ///< tags that agreed with the voted normal
+  std::uint32_t voter_mask = 0;    ///< bit i: tag i of the plane (0 = target) voted
+  double rms_px = 0.0;             ///< corner reprojection RMS of X_CP over the voters [px]
+  double confidence = 0.0;         ///< plane_pose.hpp, in [0, 1]
 };
 
 /// What a pipeline delivers per processed frame.
@@ -43,7 +43,7 @@ struct VisionResult {
   int num_detections = 0;                  ///< all detections, accepted or not
   int num_rejected = 0;
   std::array<PlaneResult, kMaxPlanes> planes{};
-  std::size_t num_planes = 0;              ///< = min(layout planes, kMaxPlanes)
+  std::size_t num_planes = 0;  ///< = min(layout planes, kMaxPlanes)
 };
 
 using ResultQueue = control::SpscRing<VisionResult, 8>;
@@ -82,10 +82,10 @@ class FrameProcessor {
 
 /// Counters of a running pipeline (read from any thread).
 struct PipelineStats {
-  std::uint64_t frames = 0;        ///< frames processed
-  std::uint64_t pushed = 0;        ///< results queued
-  std::uint64_t queue_full = 0;    ///< results dropped because the cycle did not pop
-  std::uint64_t grab_errors = 0;   ///< kError / kClosed / kWrongSize from the camera
+  std::uint64_t frames = 0;       ///< frames processed
+  std::uint64_t pushed = 0;       ///< results queued
+  std::uint64_t queue_full = 0;   ///< results dropped because the cycle did not pop
+  std::uint64_t grab_errors = 0;  ///< kError / kClosed / kWrongSize from the camera
 };
 
 /// A camera's pipeline in its own thread. The camera must outlive the pipeline; the queue is

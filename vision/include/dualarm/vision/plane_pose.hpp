@@ -40,15 +40,14 @@ inline constexpr std::size_t kMaxTagsPerPlane = 16;
 /// Both planar solutions of one tag, best first.
 struct TagPose {
   int id = -1;
-  int num_solutions = 0;                         ///< 0 (failed), 1 or 2
-  std::array<control::Transform, 2> X_CG{};      ///< tag in the camera frame
-  std::array<double, 2> reprojection_rms_px{};   ///< corner RMS of each [px]
+  int num_solutions = 0;                        ///< 0 (failed), 1 or 2
+  std::array<control::Transform, 2> X_CG{};     ///< tag in the camera frame
+  std::array<double, 2> reprojection_rms_px{};  ///< corner RMS of each [px]
 };
 
 /// Both IPPE solutions of a square tag of edge `size_m` [m] seen as `det`.
 /// @return false (num_solutions = 0) when OpenCV finds none.
-bool solve_tag_pose(const TagDetection& det, double size_m, const control::CameraIntrinsics& K,
-                    TagPose& out);
+bool solve_tag_pose(const TagDetection& det, double size_m, const control::CameraIntrinsics& K, TagPose& out);
 
 struct VoteParams {
   double agree_angle_rad = 0.2;  ///< normals closer than this agree (~11.5 deg)
@@ -60,8 +59,8 @@ struct PlaneTagVote {
   int id = -1;
   int layout_index = -1;  ///< 0 target, 1.. supports (control::TagPlane::tag())
   TagPose pose;
-  bool voted = false;     ///< agreed with the winning normal
-  int chosen = -1;        ///< which solution agreed (0 best, 1 second), -1 when not voted
+  bool voted = false;  ///< agreed with the winning normal
+  int chosen = -1;     ///< which solution agreed (0 best, 1 second), -1 when not voted
   /// Angle between the tag's best solution's normal and the final plane normal [rad]; > the agree
   /// angle means the best single-tag solution is the flipped one.
   double best_solution_angle_rad = 0.0;
@@ -71,26 +70,26 @@ struct PlaneTagVote {
 struct PlaneEstimate {
   bool valid = false;
   int plane_index = -1;
-  control::Transform X_CP;          ///< final plane pose (refined when refinement was kept)
-  control::Transform X_CP_voted;    ///< the voters' mean pose before refinement
-  control::Transform X_CG_target;   ///< the target tag's pose, X_CP * X_PG(target)
+  control::Transform X_CP;         ///< final plane pose (refined when refinement was kept)
+  control::Transform X_CP_voted;   ///< the voters' mean pose before refinement
+  control::Transform X_CG_target;  ///< the target tag's pose, X_CP * X_PG(target)
   bool refined = false;
-  int num_accepted = 0;             ///< accepted detections of this plane's ids
+  int num_accepted = 0;  ///< accepted detections of this plane's ids
   int num_votes = 0;
   double rms_px = 0.0;
   double confidence = 0.0;
   std::array<PlaneTagVote, kMaxTagsPerPlane> tags{};
-  std::size_t num_tags = 0;         ///< entries used in `tags`
-  std::int64_t t_ns = 0;            ///< capture time of the frame [ns]
-  std::uint32_t sequence = 0;       ///< frame sequence
+  std::size_t num_tags = 0;    ///< entries used in `tags`
+  std::int64_t t_ns = 0;       ///< capture time of the frame [ns]
+  std::uint32_t sequence = 0;  ///< frame sequence
 };
 
 /// Estimates plane `plane` (index `plane_index` of its layout) from the accepted detections among
 /// `detections` whose ids belong to it (duplicates of an id: the one with the larger decision
 /// margin). valid = false when none of its tags was accepted.
 [[nodiscard]] PlaneEstimate estimate_plane(const control::TagPlane& plane, int plane_index,
-                                           std::span<const TagDetection> detections,
-                                           const control::CameraIntrinsics& K, const VoteParams& params = {});
+                                           std::span<const TagDetection> detections, const control::CameraIntrinsics& K,
+                                           const VoteParams& params = {});
 
 /// Angle between the plane normals (z axes) of two poses [rad]. @note Real-time safe.
 [[nodiscard]] double normal_angle_rad(const control::Matrix3d& R_CA, const control::Matrix3d& R_CB) noexcept;
@@ -109,8 +108,7 @@ struct PlaneEstimate {
 /// The object in the base frame from a plane estimate: X_BO = X_BF X_FC X_CP X_OP^-1.
 /// @note Real-time safe.
 [[nodiscard]] inline control::Transform object_in_base(const control::Transform& X_BF_capture,
-                                                       const control::Transform& X_FC,
-                                                       const control::Transform& X_CP,
+                                                       const control::Transform& X_FC, const control::Transform& X_CP,
                                                        const control::Transform& X_OP) noexcept {
   return X_BF_capture * X_FC * X_CP * X_OP.inverse();
 }

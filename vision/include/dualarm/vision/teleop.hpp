@@ -29,14 +29,14 @@ struct TeleopParams {
   /// The tracker's orientation in B. Default: the tracker at the robot looking forward along x_B
   /// at the operator (z_K = x_B), y_K up (= z_B), x_K = y_K x z_K = y_B.
   control::Matrix3d R_BK = (control::Matrix3d() << 0, 0, 1, 1, 0, 0, 0, 1, 0).finished();
-  double scale = 1.0;                 ///< object translation per hand translation [-]
-  double max_speed_m_s = 0.10;        ///< command rate limit, translation [m/s]
-  double max_rate_rad_s = 0.5;        ///< command rate limit, rotation [rad/s]
-  double max_rotation_rad = 0.7;      ///< largest rotation from the clutch orientation [rad]
+  double scale = 1.0;             ///< object translation per hand translation [-]
+  double max_speed_m_s = 0.10;    ///< command rate limit, translation [m/s]
+  double max_rate_rad_s = 0.5;    ///< command rate limit, rotation [rad/s]
+  double max_rotation_rad = 0.7;  ///< largest rotation from the clutch orientation [rad]
   /// Box the object's position stays in, relative to its position at the clutch [m].
   control::Vector3d box_min_m{-0.15, -0.15, -0.10};
   control::Vector3d box_max_m{0.15, 0.15, 0.15};
-  double width_gate_m = 0.2;          ///< posture gate on the hand-to-hand distance [m]
+  double width_gate_m = 0.2;  ///< posture gate on the hand-to-hand distance [m]
 };
 
 class TeleopMapper {

@@ -21,7 +21,7 @@ struct V4l2CameraParams {
   std::string device = "/dev/video0";  ///< device path (or a number "0", "1", ...)
   int width_px = 640;                  ///< requested size; the camera must deliver exactly this
   int height_px = 480;
-  double rate_hz = 30.0;               ///< requested frame rate
+  double rate_hz = 30.0;                 ///< requested frame rate
   control::CameraIntrinsics intrinsics;  ///< its calibration (calibration.hpp); size must match
 };
 
