@@ -180,7 +180,14 @@ set_tests_properties(layering.IncludesPointOneWay layering.FirmwareLinksNoHostsi
 # Behaviour pinned: the lockstep logs of a few scenarios (free motion, a grasp with a slip, locate,
 # pick, the whole scenario) with a fixed seed must hash as tests/data/scenario_hashes.txt says
 # (scripts/scenario_hashes.sh; a change that alters them must say why in its commit and re-pin).
+# Under the sanitizers (where the rendered cameras make locate, pick and the whole scenario take
+# minutes: 160 s of the suite) only the two without cameras; they hash the same in both builds.
+if(DUALARM_SANITIZE)
+  set(DUALARM_PINNED_SCENARIOS reach grasp-slip)
+else()
+  set(DUALARM_PINNED_SCENARIOS reach grasp-slip locate pick mission)
+endif()
 add_test(NAME determinism.PinnedScenarioHashes
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/scenario_hashes.sh --check ${PROJECT_SOURCE_DIR}/tests/data/scenario_hashes.txt
-                 $<TARGET_FILE:dualarm> reach grasp-slip locate pick mission)
+                 $<TARGET_FILE:dualarm> ${DUALARM_PINNED_SCENARIOS})
 set_tests_properties(determinism.PinnedScenarioHashes PROPERTIES LABELS "determinism;full" TIMEOUT 900)
