@@ -5,6 +5,7 @@
 #include <dualarm/firmware/mission_factory.hpp>
 #include <dualarm/firmware/runner.hpp>
 #include <dualarm/sim/delay_line.hpp>
+#include <dualarm/sim/wrist_cameras.hpp>
 
 #include <dualarm/hostsim/simulated_robot.hpp>
 
@@ -115,16 +116,9 @@ LocateSimSummary run_locate_sim(const control::DualArmModel& model, const Locate
                                                                    model.camera_intrinsics(Arm::kRight)};
   // The camera's frame period must not exceed the publishing period (one frame per publish).
   const double publish_hz = 1.0 / (plant.period_s * o.frame_cycles);
-  std::array<std::unique_ptr<hostsim::SimulatedCamera>, control::kNumArms> cameras;
-  std::array<std::unique_ptr<vision::CameraPipeline>, control::kNumArms> pipelines;
-  for (Arm arm : kArms) {
-    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects,
-                                                                   o.seed * 2 + idx(arm), publish_hz * 1.01);
-    vision::PipelineParams pp;
-    pp.arm = arm;
-    pp.idle_sleep_ns = 200'000;
-    pipelines[idx(arm)] = std::make_unique<vision::CameraPipeline>(*cameras[idx(arm)], o.layout, pp);
-  }
+  WristCameras wrist = make_wrist_cameras(K, o.layout, o.effects, o.seed, publish_hz, true);
+  auto& cameras = wrist.cameras;
+  auto& pipelines = wrist.pipelines;
   // The mission, from the one factory, run in its locate state only: the scenario ends at the
   // alignment against the TRUE object (below), so the mission's own alignment rule never fires
   // and its locate timeout lies past the run. No F/T sensors: the locate phase reads none.

@@ -5,6 +5,7 @@
 #include <dualarm/firmware/runner.hpp>
 #include <dualarm/firmware/timing.hpp>
 #include <dualarm/sim/delay_line.hpp>
+#include <dualarm/sim/wrist_cameras.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -101,17 +102,9 @@ MissionSummary run_mission_sim(const control::DualArmModel& model, const Mission
   const std::array<control::CameraIntrinsics, control::kNumArms> K{model.camera_intrinsics(Arm::kLeft),
                                                                    model.camera_intrinsics(Arm::kRight)};
   const double publish_hz = 1.0 / (wp.plant.period_s * o.frame_cycles);
-  std::array<std::unique_ptr<hostsim::SimulatedCamera>, control::kNumArms> cameras;
-  std::array<std::unique_ptr<vision::CameraPipeline>, control::kNumArms> pipelines;
-  for (Arm arm : kArms) {
-    cameras[idx(arm)] = std::make_unique<hostsim::SimulatedCamera>(K[idx(arm)], o.layout, o.effects,
-                                                                   o.seed * 2 + idx(arm), publish_hz * 1.01);
-    vision::PipelineParams pp;
-    pp.arm = arm;
-    pp.idle_sleep_ns = 200'000;
-    if (!o.ground_truth_vision)
-      pipelines[idx(arm)] = std::make_unique<vision::CameraPipeline>(*cameras[idx(arm)], o.layout, pp);
-  }
+  WristCameras wrist = make_wrist_cameras(K, o.layout, o.effects, o.seed, publish_hz, !o.ground_truth_vision);
+  auto& cameras = wrist.cameras;
+  auto& pipelines = wrist.pipelines;
   auto op_pipeline = std::make_unique<vision::OperatorPipeline>(o.operator_pipeline);
 
   auto ring = std::make_unique<TelemetryRing>();

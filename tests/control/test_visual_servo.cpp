@@ -162,74 +162,68 @@ TEST(VisualServo, ViewPotentialBringsAnEscapingTargetBackIntoView) {
   EXPECT_LE(std::abs(std::atan2(q.y(), q.z())), half.y() - p.fov_inset_rad - p.fov_band_rad + 1e-3);
 }
 
-TEST(VisualServo, ServoConvergesKinematicallyToTheDesiredPoses) {
-  const DualArmModel& model = servo_sda10();
+// The servo of the next two tests: the box-like object turned 0.2 rad and moved off the home
+// pads' midpoint; the servo iterated kinematically (q += dq) from home, both cameras as given.
+struct ServoRun {
+  ServoObject object;
+  Transform X_BO;
   KinematicsData kin;
-  forward_kinematics(model, model.q_home(), kin);
-  ServoObject o = box_like();
-  for (std::size_t a = 0; a < 2; ++a) o.x_hint_O[a] = kin.X_BT[a].R.col(0);
-  const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
-  const Transform X_BO{Eigen::AngleAxisd(0.2, Vector3d::UnitZ()).toRotationMatrix(),
-                       mid + Vector3d(0.04, 0.01, -0.03) - Vector3d(0.0, 0.0, 0.02)};
-  TaskControlParams cp;
-  TaskSpaceController ctl(model, cp);
-  VisualServoParams p;
-  const Eigen::Vector2d half1(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
-  const std::array<Eigen::Vector2d, 2> half{half1, half1};
+  ServoTerms terms;
+};
+
+ServoRun run_servo(const std::array<Eigen::Vector2d, 2>& half, int iterations) {
+  const DualArmModel& model = servo_sda10();
+  ServoRun r;
+  forward_kinematics(model, model.q_home(), r.kin);
+  r.object = box_like();
+  for (std::size_t a = 0; a < 2; ++a) r.object.x_hint_O[a] = r.kin.X_BT[a].R.col(0);
+  const Vector3d mid = 0.5 * (r.kin.X_BT[0].p + r.kin.X_BT[1].p);
+  r.X_BO = Transform{Eigen::AngleAxisd(0.2, Vector3d::UnitZ()).toRotationMatrix(),
+                     mid + Vector3d(0.04, 0.01, -0.03) - Vector3d(0.0, 0.0, 0.02)};
+  TaskSpaceController ctl(model, TaskControlParams{});
+  const VisualServoParams p;
   Vector15d q = model.q_home();
   Matrix12x15d Ja;
   Vector12d rhs;
-  ServoTerms terms;
   TaskControlOutput out;
-  for (int i = 0; i < 5000; ++i) {
-    forward_kinematics(model, q, kin);
-    servo_rhs(kin, X_BO, o, p, half, ctl.gains(), ctl.error_limits(), Ja, rhs, terms);
-    ASSERT_EQ(ctl.solve(kin, q, kin, Ja, rhs, out), Status::kOk);
+  for (int i = 0; i < iterations; ++i) {
+    forward_kinematics(model, q, r.kin);
+    servo_rhs(r.kin, r.X_BO, r.object, p, half, ctl.gains(), ctl.error_limits(), Ja, rhs, r.terms);
+    EXPECT_EQ(ctl.solve(r.kin, q, r.kin, Ja, rhs, out), Status::kOk);
     q += out.dq_rad;
   }
-  forward_kinematics(model, q, kin);
-  servo_rhs(kin, X_BO, o, p, half, ctl.gains(), ctl.error_limits(), Ja, rhs, terms);
+  forward_kinematics(model, q, r.kin);
+  servo_rhs(r.kin, r.X_BO, r.object, p, half, ctl.gains(), ctl.error_limits(), Ja, rhs, r.terms);
+  return r;
+}
+
+const Eigen::Vector2d kWideHalfFov(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
+
+TEST(VisualServo, ServoConvergesKinematicallyToTheDesiredPoses) {
+  const ServoRun r = run_servo({kWideHalfFov, kWideHalfFov}, 5000);
   for (std::size_t a = 0; a < 2; ++a) {
-    EXPECT_LT(terms.pos_err_m[a], 1e-4);
-    EXPECT_LT(terms.rot_err_rad[a], 1e-3);
+    EXPECT_LT(r.terms.pos_err_m[a], 1e-4);
+    EXPECT_LT(r.terms.rot_err_rad[a], 1e-3);
   }
-  EXPECT_FALSE(terms.object_active);
-  EXPECT_FALSE(terms.body_active);
-  EXPECT_FALSE(terms.fov_active);
+  EXPECT_FALSE(r.terms.object_active);
+  EXPECT_FALSE(r.terms.body_active);
+  EXPECT_FALSE(r.terms.fov_active);
 }
 
 // Each wrist camera's field of view bounds its own arm's potential: a narrow right camera changes
 // the right arm's correction only (the cycle once passed the left camera's to both).
 TEST(VisualServo, EachArmsFieldOfViewPotentialUsesItsOwnCamera) {
-  const DualArmModel& model = servo_sda10();
-  KinematicsData kin;
-  forward_kinematics(model, model.q_home(), kin);
-  ServoObject o = box_like();
-  for (std::size_t a = 0; a < 2; ++a) o.x_hint_O[a] = kin.X_BT[a].R.col(0);
-  const Vector3d mid = 0.5 * (kin.X_BT[0].p + kin.X_BT[1].p);
-  const Transform X_BO{Eigen::AngleAxisd(0.2, Vector3d::UnitZ()).toRotationMatrix(),
-                       mid + Vector3d(0.04, 0.01, -0.03) - Vector3d(0.0, 0.0, 0.02)};
-  TaskSpaceController ctl(model, TaskControlParams{});
-  VisualServoParams p;
-  const Eigen::Vector2d wide(std::atan(320.0 / 550.0), std::atan(240.0 / 550.0));
+  // At the pre-grasp alignment (where the servo converges with both targets in view).
+  const ServoRun r = run_servo({kWideHalfFov, kWideHalfFov}, 5000);
   const Eigen::Vector2d narrow(0.02, 0.02);
+  TaskSpaceController ctl(servo_sda10(), TaskControlParams{});
+  const VisualServoParams p;
   Matrix12x15d Ja;
   Vector12d rhs;
-  // At the pre-grasp alignment (where the servo converges with both targets in view).
-  Vector15d q = model.q_home();
-  ServoTerms terms;
-  TaskControlOutput out;
-  for (int i = 0; i < 5000; ++i) {
-    forward_kinematics(model, q, kin);
-    servo_rhs(kin, X_BO, o, p, {wide, wide}, ctl.gains(), ctl.error_limits(), Ja, rhs, terms);
-    ASSERT_EQ(ctl.solve(kin, q, kin, Ja, rhs, out), Status::kOk);
-    q += out.dq_rad;
-  }
-  forward_kinematics(model, q, kin);
   std::array<ServoTerms, 3> t;
-  servo_rhs(kin, X_BO, o, p, {wide, wide}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[0]);
-  servo_rhs(kin, X_BO, o, p, {wide, narrow}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[1]);
-  servo_rhs(kin, X_BO, o, p, {narrow, wide}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[2]);
+  servo_rhs(r.kin, r.X_BO, r.object, p, {kWideHalfFov, kWideHalfFov}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[0]);
+  servo_rhs(r.kin, r.X_BO, r.object, p, {kWideHalfFov, narrow}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[1]);
+  servo_rhs(r.kin, r.X_BO, r.object, p, {narrow, kWideHalfFov}, ctl.gains(), ctl.error_limits(), Ja, rhs, t[2]);
   ASSERT_FALSE(t[0].fov_active);
   EXPECT_TRUE(t[1].fov_active);
   EXPECT_TRUE(t[2].fov_active);
