@@ -7,10 +7,11 @@ namespace dualarm::config {
 
 double squeeze_gain_m_s_n(const GraspSettings& settings, const ObjectParams& object, double setpoint_n,
                           double gain_m_s_n) noexcept {
-  if (!settings.auto_squeeze_gain) return gain_m_s_n;
+  if (!settings.auto_squeeze_gain || !object.stiffness) return gain_m_s_n;
+  const StiffnessCurve& curve = *object.stiffness;
   double x = 0.0;
-  while (x < 0.05 && object.stiffness.force_n(x) < setpoint_n) x += 1e-5;
-  const double k = std::max(1.0, object.stiffness.stiffness_n_m(x));
+  while (x < 0.05 && curve.force_n(x) < setpoint_n) x += 1e-5;
+  const double k = std::max(1.0, curve.stiffness_n_m(x));
   return std::min(gain_m_s_n, settings.squeeze_loop_gain_1_s / k);
 }
 

@@ -133,8 +133,8 @@ std::optional<ConfigError> validate(const ObjectParams& p) {
     return error("contacts.right.point_m", "must be at least 1 mm from the left contact point");
   if (p.contacts[0].n_O.dot(p.contacts[1].n_O) > 0.0)
     return error("contacts.right.normal", "must face away from the left contact's normal");
-  {
-    const StiffnessCurve& c = p.stiffness;
+  if (p.stiffness) {
+    const StiffnessCurve& c = *p.stiffness;
     if (c.num_points < 2 || c.num_points > kMaxCurvePoints) return error("stiffness_curve", "must have 2 to 16 points");
     for (std::size_t k = 0; k < c.num_points; ++k) {
       const std::string field = "stiffness_curve[" + std::to_string(k) + "]";
@@ -148,7 +148,8 @@ std::optional<ConfigError> validate(const ObjectParams& p) {
       return error("stiffness_curve[" + std::to_string(l) + "]", "the last segment must have a positive slope");
   }
   if (auto e = check_non_negative("damping_n_s_m", p.damping_n_s_m)) return e;
-  if (auto e = check_positive("friction_mu", p.friction_mu)) return e;
+  if (p.friction_mu)
+    if (auto e = check_positive("friction_mu", *p.friction_mu)) return e;
   if (auto e = check_positive("pad_radius_m", p.pad_radius_m)) return e;
   if (p.num_support_points < 1 || p.num_support_points > kMaxSupportPoints)
     return error("support_points_m", "must have 1 to 4 points");
@@ -368,12 +369,14 @@ ObjectParams with_loose_ball(const ObjectParams& obj) {
 bool operator==(const ObjectParams& a, const ObjectParams& b) noexcept {
   if (a.name != b.name || a.mass_kg != b.mass_kg || a.I_Cm_O != b.I_Cm_O || a.p_OCm_O != b.p_OCm_O ||
       a.damping_n_s_m != b.damping_n_s_m || a.friction_mu != b.friction_mu || a.pad_radius_m != b.pad_radius_m ||
-      a.num_support_points != b.num_support_points || a.stiffness.num_points != b.stiffness.num_points)
+      a.num_support_points != b.num_support_points || a.stiffness.has_value() != b.stiffness.has_value())
     return false;
+  if (a.stiffness && a.stiffness->num_points != b.stiffness->num_points) return false;
   for (std::size_t i = 0; i < 2; ++i)
     if (a.contacts[i].p_O != b.contacts[i].p_O || a.contacts[i].n_O != b.contacts[i].n_O) return false;
-  for (std::size_t k = 0; k < a.stiffness.num_points; ++k)
-    if (a.stiffness.x_m[k] != b.stiffness.x_m[k] || a.stiffness.f_n[k] != b.stiffness.f_n[k]) return false;
+  if (a.stiffness)
+    for (std::size_t k = 0; k < a.stiffness->num_points; ++k)
+      if (a.stiffness->x_m[k] != b.stiffness->x_m[k] || a.stiffness->f_n[k] != b.stiffness->f_n[k]) return false;
   for (std::size_t k = 0; k < a.num_support_points; ++k)
     if (a.support_points_O[k] != b.support_points_O[k]) return false;
   if (a.fixed_mass.has_value() != b.fixed_mass.has_value()) return false;
@@ -436,18 +439,19 @@ ObjectParams parse_object_yaml(const std::string& text, const std::string& file_
       p.contacts[i].n_O = ps.vector3(ps.require(c, base, "normal"), child(base, "normal"));
     }
   }
-  {
-    const YAML::Node n = ps.require(root, "", "stiffness_curve");
+  if (root["stiffness_curve"].IsDefined()) {
+    const YAML::Node n = root["stiffness_curve"];
+    p.stiffness.emplace();
     if (!n.IsSequence() || n.size() < 2 || n.size() > kMaxCurvePoints)
       ps.fail("stiffness_curve", "expected a sequence of 2 to 16 [penetration_m, force_n] pairs", n.Mark());
     for (std::size_t k = 0; k < n.size(); ++k) {
       const std::string field = element("stiffness_curve", k);
       if (!n[k].IsSequence() || n[k].size() != 2) ps.fail(field, "expected [penetration_m, force_n]", n[k].Mark());
-      p.stiffness.push_back(ps.number(n[k][0], element(field, 0)), ps.number(n[k][1], element(field, 1)));
+      p.stiffness->push_back(ps.number(n[k][0], element(field, 0)), ps.number(n[k][1], element(field, 1)));
     }
   }
-  p.damping_n_s_m = ps.number(ps.require(root, "", "damping_n_s_m"), "damping_n_s_m");
-  p.friction_mu = ps.number(ps.require(root, "", "friction_mu"), "friction_mu");
+  if (root["damping_n_s_m"].IsDefined()) p.damping_n_s_m = ps.number(root["damping_n_s_m"], "damping_n_s_m");
+  if (root["friction_mu"].IsDefined()) p.friction_mu = ps.number(root["friction_mu"], "friction_mu");
   if (root["pad_radius_m"].IsDefined()) p.pad_radius_m = ps.number(root["pad_radius_m"], "pad_radius_m");
   {
     const YAML::Node n = ps.require(root, "", "support_points_m");
@@ -503,13 +507,15 @@ std::string object_to_yaml(const ObjectParams& p) {
     s.append(format_vector(p.contacts[i].p_O)).append(", normal: ");
     s.append(format_vector(p.contacts[i].n_O)).append("}\n");
   }
-  s.append("stiffness_curve:  # [penetration_m, force_n]\n");
-  for (std::size_t k = 0; k < p.stiffness.num_points; ++k) {
-    s.append("  - [").append(format_number(p.stiffness.x_m[k])).append(", ");
-    s.append(format_number(p.stiffness.f_n[k])).append("]\n");
+  if (p.stiffness) {
+    s.append("stiffness_curve:  # [penetration_m, force_n]\n");
+    for (std::size_t k = 0; k < p.stiffness->num_points; ++k) {
+      s.append("  - [").append(format_number(p.stiffness->x_m[k])).append(", ");
+      s.append(format_number(p.stiffness->f_n[k])).append("]\n");
+    }
   }
   s.append("damping_n_s_m: ").append(format_number(p.damping_n_s_m)).append("\n");
-  s.append("friction_mu: ").append(format_number(p.friction_mu)).append("\n");
+  if (p.friction_mu) s.append("friction_mu: ").append(format_number(*p.friction_mu)).append("\n");
   s.append("pad_radius_m: ").append(format_number(p.pad_radius_m)).append("\n");
   s.append("support_points_m:\n");
   for (std::size_t k = 0; k < p.num_support_points; ++k)

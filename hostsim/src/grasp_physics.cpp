@@ -52,6 +52,12 @@ RigidObjectPhysics::RigidObjectPhysics(const config::ObjectParams& object, const
     what.append(": ").append(e->message);
     throw std::invalid_argument(what);
   }
+  // Optional in a data sheet, but the simulated contacts are made of them.
+  if (!object.stiffness)
+    throw std::invalid_argument("stiffness_curve: the simulator needs the object's contact stiffness (" + object.name +
+                                ")");
+  if (!object.friction_mu)
+    throw std::invalid_argument("friction_mu: the simulator needs the object's pad friction (" + object.name + ")");
   check_param("substep_s", params.substep_s, false);
   if (!params.gravity_B.allFinite()) throw std::invalid_argument("gravity_B: must be finite");
   check_param("pad_tangential_stiffness_n_m", params.pad_tangential_stiffness_n_m, false);
@@ -303,7 +309,7 @@ void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6
   }
 
   const double r_pad = object_.pad_radius_m;
-  const double mu = object_.friction_mu * friction_scale_;
+  const double mu = *object_.friction_mu * friction_scale_;
   const double k_t = params_.pad_tangential_stiffness_n_m;
   const double c_t = params_.pad_tangential_damping_n_s_m;
   const Vector3d q = p_T + d * n;  // surface point at the pad
@@ -314,7 +320,7 @@ void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6
   const double d_dot = -v_rel.dot(n);
 
   // Normal: curve plus damping, never pulling.
-  const double F_n = std::max(0.0, stiffness_scale_ * object_.stiffness.force_n(d) + object_.damping_n_s_m * d_dot);
+  const double F_n = std::max(0.0, stiffness_scale_ * object_.stiffness->force_n(d) + object_.damping_n_s_m * d_dot);
 
   // Tangential bristle, re-projected on the current tangent plane.
   const Vector3d v_t = v_rel - v_rel.dot(n) * n;
@@ -348,7 +354,7 @@ void RigidObjectPhysics::pad_contact(int i, const Transform& X_BT, const Vector6
 
   // Tilt (rolling) resistance of the pressed disc (second moment r^2/4), saturating when the
   // pressure centre reaches half the radius.
-  const double k_n = stiffness_scale_ * object_.stiffness.stiffness_n_m(d);
+  const double k_n = stiffness_scale_ * object_.stiffness->stiffness_n_m(d);
   const Vector3d w_perp = w_rel - w_n * n;
   Vector3d M_tilt = k_n * r_pad * r_pad / 4.0 * z_T.cross(-n) - object_.damping_n_s_m * r_pad * r_pad / 4.0 * w_perp;
   clamp_norm(M_tilt, F_n * r_pad / 2.0);

@@ -1,5 +1,6 @@
 // The objects' data sheets (config/object.hpp): the built-ins against Table I, the stiffness
 // curve, the plate and loose-ball loads, object files, their validation and their errors.
+#include <dualarm/config/grasp_settings.hpp>
 #include <dualarm/config/object.hpp>
 
 #include <gtest/gtest.h>
@@ -37,15 +38,15 @@ TEST(Objects, BuiltInsMatchTableI) {
     const bool parallel = p.contacts[0].n_O.dot(p.contacts[1].n_O) < -1.0 + 1e-12;
     EXPECT_EQ(parallel, row.parallel);
     // Fig. 16: 0-200 N within 0-2 cm, stiffening.
-    EXPECT_GE(p.stiffness.force_n(0.02), 100.0);
-    EXPECT_LE(p.stiffness.force_n(0.005), 215.0);
-    EXPECT_GT(p.stiffness.stiffness_n_m(0.004), p.stiffness.stiffness_n_m(0.0));
+    EXPECT_GE(p.stiffness->force_n(0.02), 100.0);
+    EXPECT_LE(p.stiffness->force_n(0.005), 215.0);
+    EXPECT_GT(p.stiffness->stiffness_n_m(0.004), p.stiffness->stiffness_n_m(0.0));
   }
   // Ordering of Fig. 16: the cooler stiffest, the ball softest.
   for (const auto& name : built_in_object_names()) {
-    const double k = built_in_object(name).stiffness.force_n(0.004);
-    EXPECT_LE(k, built_in_object("cooler").stiffness.force_n(0.004));
-    EXPECT_GE(k, built_in_object("large_ball").stiffness.force_n(0.004));
+    const double k = built_in_object(name).stiffness->force_n(0.004);
+    EXPECT_LE(k, built_in_object("cooler").stiffness->force_n(0.004));
+    EXPECT_GE(k, built_in_object("large_ball").stiffness->force_n(0.004));
   }
   EXPECT_THROW((void)built_in_object("teapot"), std::invalid_argument);
 }
@@ -143,6 +144,33 @@ sliding_mass:
   restitution: 0.3
   damping_n_s_m: 0.5
 )";
+
+// The contact stiffness and the friction are optional in a data sheet (a real cell's object may have
+// neither measured): the file loads, validates, writes back without them and parses back equal;
+// the squeeze gain then stays as configured (nothing to cap it by).
+TEST(Objects, StiffnessAndFrictionAreOptionalInTheDataSheet) {
+  std::string text = kGoodYaml;
+  const auto cut = [&text](const std::string& from, const std::string& to) {
+    const auto a = text.find(from);
+    ASSERT_NE(a, std::string::npos) << from;
+    text.erase(a, text.find(to, a) - a);
+  };
+  cut("stiffness_curve:", "damping_n_s_m:");
+  cut("friction_mu:", "pad_radius_m:");
+  const ObjectParams p = parse_object_yaml(text, "sheet.yaml");
+  EXPECT_FALSE(p.stiffness.has_value());
+  EXPECT_FALSE(p.friction_mu.has_value());
+  EXPECT_EQ(validate(p), std::nullopt);
+  const std::string written = object_to_yaml(p);
+  EXPECT_EQ(written.find("stiffness_curve"), std::string::npos);
+  EXPECT_EQ(written.find("friction_mu"), std::string::npos);
+  EXPECT_TRUE(parse_object_yaml(written, "sheet.yaml") == p);
+  // With one: not equal to the sheet without it.
+  EXPECT_FALSE(parse_object_yaml(kGoodYaml, "full.yaml") == p);
+  const GraspSettings settings;
+  EXPECT_EQ(squeeze_gain_m_s_n(settings, p, 20.0, 8e-4), 8e-4);
+  EXPECT_LT(squeeze_gain_m_s_n(settings, built_in_object("cooler"), 20.0, 8e-4), 8e-4);  // the cap, with a curve
+}
 
 struct BadField {
   const char* find;

@@ -432,5 +432,31 @@ TEST(MissionPhase, LocateHandsTheRobotToTheGraspWithoutAJump) {
   EXPECT_LT((b.mission.cycle->core().q_cmd() - q_before).cwiseAbs().maxCoeff(), 30 * dq_max);
 }
 
+// The real cell's data sheet may have no contact stiffness and no friction: the factory still builds
+// the mission, with the configured squeeze gain (no stiffness to cap it by) and the crush limit from
+// the weight.
+TEST(MissionFactory, BuildsFromADataSheetWithoutStiffnessOrFriction) {
+  config::ObjectParams sheet = config::built_in_object("cooler");
+  sheet.stiffness.reset();
+  sheet.friction_mu.reset();
+  IdealRobot robot(phases_sda10().q_home());
+  ScriptedFt ft(robot, phases_sda10());
+  MissionDevices d;
+  d.robot = &robot;
+  d.ft = &ft;
+  MissionOptions o;
+  o.period_s = kDt;
+  o.grasp.squeeze.setpoint_n = 20.0;
+  o.grasp.squeeze.gain_m_s_n = 8e-4;  // `dualarm sim`'s K_f, above the cooler's cap
+  const Mission m = make_mission(phases_sda10(), sheet, config::built_in_tag_layout("cooler"), o, d, nullptr);
+  EXPECT_EQ(m.grasp.squeeze.gain_m_s_n, 8e-4);
+  const Mission capped = make_mission(phases_sda10(), config::built_in_object("cooler"),
+                                      config::built_in_tag_layout("cooler"), o, d, nullptr);
+  EXPECT_LT(capped.grasp.squeeze.gain_m_s_n, m.grasp.squeeze.gain_m_s_n);  // the cooler's curve caps it
+  EXPECT_EQ(m.grasp.monitor.crush_limit_n, capped.grasp.monitor.crush_limit_n);
+  ASSERT_NE(m.cycle, nullptr);
+  EXPECT_TRUE(m.cycle->initialize());
+}
+
 }  // namespace
 }  // namespace dualarm::firmware

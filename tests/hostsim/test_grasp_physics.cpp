@@ -134,7 +134,7 @@ TEST(GraspPhysics, SqueezeForceFollowsTheCurveEqualAndOppositeOnBothPads) {
     sim.reset(object_pose());
     // The penetration where the curve gives 30 N.
     double d = 0.0;
-    while (obj.stiffness.force_n(d) < 30.0) d += 1e-6;
+    while (obj.stiffness->force_n(d) < 30.0) d += 1e-6;
     Drive drive = squeeze_drive(sim, d);
     drive.run(sim, 1.5);
     const Vector6d wL = sim.wrench_on_pad_B(Arm::kLeft);
@@ -142,7 +142,7 @@ TEST(GraspPhysics, SqueezeForceFollowsTheCurveEqualAndOppositeOnBothPads) {
     for (Arm arm : control::kArms) {
       const ContactState& c = sim.contact(arm);
       EXPECT_TRUE(c.in_contact);
-      EXPECT_NEAR(c.normal_force_n, obj.stiffness.force_n(c.penetration_m), 0.01);
+      EXPECT_NEAR(c.normal_force_n, obj.stiffness->force_n(c.penetration_m), 0.01);
       EXPECT_NEAR(c.normal_force_n, 30.0, 0.3);  // the object stayed centred
       EXPECT_LT(c.slip_distance_m, 1e-6);
     }
@@ -164,8 +164,8 @@ TEST(GraspPhysics, LiftWithEnoughSqueezeCarriesTheWeightWithoutSlip) {
     RigidObjectPhysics sim(obj);
     sim.reset(object_pose());
     double d = 0.0;
-    while (obj.stiffness.force_n(d) < 30.0) d += 1e-6;
-    ASSERT_GT(2.0 * obj.friction_mu * 30.0, 2.0 * sim.total_mass_kg() * kG);  // margin 2
+    while (obj.stiffness->force_n(d) < 30.0) d += 1e-6;
+    ASSERT_GT(2.0 * *obj.friction_mu * 30.0, 2.0 * sim.total_mass_kg() * kG);  // margin 2
     Drive drive = squeeze_drive(sim, d);
     drive.run(sim, 1.0);
     const double z0 = sim.X_BO().p.z();
@@ -191,7 +191,7 @@ TEST(GraspPhysics, TooLittleSqueezeSlipsAndTheObjectStaysBehind) {
   RigidObjectPhysics sim(obj);
   sim.reset(object_pose());
   const double d = 0.0005;  // 2 N per pad: 2 mu F_n = 3.2 N < m g = 4.96 N
-  ASSERT_LT(2.0 * obj.friction_mu * obj.stiffness.force_n(d), obj.mass_kg * kG);
+  ASSERT_LT(2.0 * *obj.friction_mu * obj.stiffness->force_n(d), obj.mass_kg * kG);
   Drive drive = squeeze_drive(sim, d);
   drive.run(sim, 0.5);
   const double z0 = sim.X_BO().p.z();
@@ -422,6 +422,27 @@ TEST(Objects, ConstructorRejectsInvalidObjects) {
   PhysicsParams pp;
   pp.substep_s = 0;
   EXPECT_THROW((RigidObjectPhysics{built_in_object("cooler"), pp}), std::invalid_argument);
+}
+
+// A data sheet may leave the contact stiffness and the friction out; the simulator's contacts are
+// made of them, so it refuses such an object naming the field.
+TEST(Objects, TheSimulatorNeedsTheOptionalContactParameters) {
+  ObjectParams p = built_in_object("cooler");
+  p.stiffness.reset();
+  try {
+    RigidObjectPhysics sim{p};
+    ADD_FAILURE() << "an object without a stiffness curve was simulated";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("stiffness_curve"), std::string::npos) << e.what();
+  }
+  p = built_in_object("cooler");
+  p.friction_mu.reset();
+  try {
+    RigidObjectPhysics sim{p};
+    ADD_FAILURE() << "an object without a friction coefficient was simulated";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("friction_mu"), std::string::npos) << e.what();
+  }
 }
 
 // --------------------------------------------------------------------------------------------

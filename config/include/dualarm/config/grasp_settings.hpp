@@ -26,7 +26,8 @@ struct GraspSettings {
 /// curve at the first penetration x (searched in 10 um steps up to 5 cm) where F(x) reaches
 /// `setpoint_n`; so a rigid cooler gets a lower K_f than a soft ball. Without it, gain_m_s_n.
 /// Uses the data sheet as an operator would (beyond the paper, which switched to open loop for
-/// the cooler). @pre object.stiffness passes validate().
+/// the cooler). Without a stiffness curve in the data sheet, gain_m_s_n unchanged.
+/// @pre object passes validate().
 [[nodiscard]] double squeeze_gain_m_s_n(const GraspSettings& settings, const ObjectParams& object, double setpoint_n,
                                         double gain_m_s_n) noexcept;
 

@@ -78,10 +78,13 @@ struct ObjectParams {
   control::Matrix3d I_Cm_O = control::Matrix3d::Identity() * 1e-2;
   control::Vector3d p_OCm_O = control::Vector3d::Zero();  ///< centre of mass in O [m]
   std::array<ContactPlane, 2> contacts{};                 ///< index 0: the left pad's, 1: the right pad's
-  StiffnessCurve stiffness;                               ///< normal force vs penetration of each contact
-  double damping_n_s_m = 20.0;                            ///< normal damping of each pad contact [N s/m]
-  double friction_mu = 0.6;                               ///< Coulomb coefficient pad-object, > 0
-  double pad_radius_m = 0.03;                             ///< pad disc radius (torsion, tilt resistance) [m]
+  /// Normal force vs penetration of each contact. Optional in a data sheet (the controller runs
+  /// without it, with the configured squeeze gain uncapped); the simulator's contacts need it.
+  std::optional<StiffnessCurve> stiffness;
+  double damping_n_s_m = 20.0;  ///< normal damping of each pad contact [N s/m]
+  /// Coulomb coefficient pad-object, > 0. Optional in a data sheet; the simulator needs it.
+  std::optional<double> friction_mu;
+  double pad_radius_m = 0.03;  ///< pad disc radius (torsion, tilt resistance) [m]
   /// Points of the object that rest on the table, in O [m] (the lowest of them touch the table).
   std::array<control::Vector3d, kMaxSupportPoints> support_points_O{};
   std::size_t num_support_points = 0;       ///< in [1, kMaxSupportPoints]
