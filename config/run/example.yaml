@@ -74,6 +74,12 @@ object:
   # file: objects/my_box.yaml
   # tags: tags/my_box.yaml
 
+grasp:
+  # The cell's gravity and the squeeze gain's cap (config/grasp_settings.hpp). All optional.
+  gravity_m_s2: [0, 0, -9.81]      # gravity in the robot's base frame [m/s^2]
+  squeeze_loop_gain_1_s: 12.0      # largest squeeze loop gain at the set-point [1/s] (the dead time bounds it)
+  auto_squeeze_gain: true          # cap K_f by the object's stiffness curve (when its data sheet has one)
+
 realtime:
   priority: 80                     # SCHED_FIFO priority of the 500 Hz cycle thread [1, 99]
   cpu: -1                          # pin the cycle thread to this CPU (-1: no pinning); see docs/realtime.md

@@ -245,6 +245,7 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   MissionOptions mo;
   mo.mission.supervisor = cfg.supervisor;
   mo.mission.teleop = cfg.teleop;
+  mo.settings = cfg.grasp;
   mo.period_s = static_cast<double>(kPeriodNs) * 1e-9;
   mo.stale_cycles_max = static_cast<int>(cfg.hsc.loss_cycles);
   MissionDevices devices;

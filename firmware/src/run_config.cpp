@@ -86,8 +86,8 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
   const Parser p(file_name, base_dir);
   YAML::Node root = p.load(text);  // not const: root["absent"] must stay a usable (undefined) node
   if (!root.IsMap()) p.fail("", "expected a mapping of sections (robot, ft, cameras, ...)");
-  p.expect_optional_map(root, "",
-                        {"robot", "ft", "cameras", "skeleton", "object", "realtime", "log", "supervisor", "teleop"});
+  p.expect_optional_map(
+      root, "", {"robot", "ft", "cameras", "skeleton", "object", "grasp", "realtime", "log", "supervisor", "teleop"});
   for (const char* required : {"robot", "ft", "cameras", "skeleton", "object"})
     if (!Parser::present(root[required])) p.fail(required, "required section");
 
@@ -189,6 +189,16 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
     p.fail("object", "give exactly one of name (a built-in object) or file");
   if (!c.object.file.empty() && c.object.tags.empty())
     p.fail("object.tags", "required with object.file (its tag layout)");
+
+  // grasp: the cell's gravity and the squeeze-gain rule (config/grasp_settings.hpp)
+  const YAML::Node gr = root["grasp"];
+  p.expect_optional_map(gr, "grasp", {"gravity_m_s2", "squeeze_loop_gain_1_s", "auto_squeeze_gain"});
+  c.grasp.g_B = p.vector3_setting(gr["gravity_m_s2"], "grasp.gravity_m_s2", c.grasp.g_B);
+  if (!(c.grasp.g_B.norm() > 1.0)) p.fail("grasp.gravity_m_s2", "must be gravity in the base frame (|g| > 1 m/s^2)");
+  c.grasp.squeeze_loop_gain_1_s = p.number_setting(gr["squeeze_loop_gain_1_s"], "grasp.squeeze_loop_gain_1_s",
+                                                   c.grasp.squeeze_loop_gain_1_s, true);
+  c.grasp.auto_squeeze_gain = p.bool_setting(gr["auto_squeeze_gain"], "grasp.auto_squeeze_gain",
+                                             c.grasp.auto_squeeze_gain);
 
   // realtime
   const YAML::Node rt = root["realtime"];

@@ -165,6 +165,23 @@ object: {name: cooler}
   EXPECT_EQ(c.hsc.link_timeout_ms, 2000);
   EXPECT_TRUE(c.log.csv.empty());
   EXPECT_TRUE(c.teleop.R_BK.isApprox(vision::TeleopParams{}.R_BK));
+  EXPECT_EQ(c.grasp.g_B, config::GraspSettings{}.g_B);
+  EXPECT_TRUE(c.grasp.auto_squeeze_gain);
+}
+
+// The grasp section (gravity and the squeeze-gain rule) reaches the settings the factory uses.
+TEST(RunConfig, TheGraspSettingsAreRead) {
+  const RunConfig c = parse_run_config(R"(robot: {hsc: {address: "127.0.0.1:1"}}
+ft: {left: {address: 10.0.0.3}, right: {address: 10.0.0.4}}
+cameras: {left: {device: /dev/video0, calibration: l.yaml}, right: {device: /dev/video1, calibration: r.yaml}}
+skeleton: {source: 10.0.0.9}
+object: {name: cooler}
+grasp: {gravity_m_s2: [0, 0.5, -9.79], squeeze_loop_gain_1_s: 8, auto_squeeze_gain: off}
+)",
+                                       "x.yaml");
+  EXPECT_EQ(c.grasp.g_B, control::Vector3d(0.0, 0.5, -9.79));
+  EXPECT_EQ(c.grasp.squeeze_loop_gain_1_s, 8.0);
+  EXPECT_FALSE(c.grasp.auto_squeeze_gain);
 }
 
 TEST(RunConfig, EveryBadFieldIsNamedWithTheFile) {
@@ -225,6 +242,9 @@ object: {name: cooler}
       {"teleop: {scale: -1}\n", "dualarm.yaml: teleop.scale: must be > 0"},
       {"supervisor: {locate_timeout: 3}\n", "dualarm.yaml: supervisor.locate_timeout: unknown key"},
       {"log: {csv: [a, b]}\n", "dualarm.yaml: log.csv: expected a scalar"},
+      {"grasp: {gravity_m_s2: [0, 0, 0]}\n", "dualarm.yaml: grasp.gravity_m_s2: must be gravity in the base frame"},
+      {"grasp: {squeeze_loop_gain_1_s: -1}\n", "dualarm.yaml: grasp.squeeze_loop_gain_1_s: must be > 0"},
+      {"grasp: {gravity: 9.81}\n", "dualarm.yaml: grasp.gravity: unknown key"},
   };
   for (const auto& [extra, expected] : appended) {
     const std::string err = load_error(base + extra);

@@ -10,6 +10,7 @@
 /// the file (robot model, calibrations, object, tags, log) are taken relative to the file's own
 /// directory unless absolute. Start-up only.
 
+#include <dualarm/config/grasp_settings.hpp>
 #include <dualarm/control/supervisor.hpp>
 #include <dualarm/vision/teleop.hpp>
 
@@ -96,6 +97,7 @@ struct RunConfig {
   std::array<RunCameraConfig, 2> cameras{};  ///< [left, right]
   RunSkeletonConfig skeleton{};
   RunObjectConfig object{};
+  config::GraspSettings grasp{};  ///< gravity in B and the squeeze-gain rule (`grasp:`)
   RunRealtimeConfig realtime{};
   RunLogConfig log{};
   control::SupervisorParams supervisor{};
