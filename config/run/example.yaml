@@ -75,7 +75,10 @@ object:
   # tags: tags/my_box.yaml
 
 grasp:
-  # The cell's gravity and the squeeze gain's cap (config/grasp_settings.hpp). All optional.
+  # The squeeze, the cell's gravity and the squeeze gain's cap (config/grasp_settings.hpp). All
+  # optional; the defaults are every `dualarm sim` mission's.
+  squeeze_setpoint_n: 20.0         # eta_s, the squeeze force set-point [N]
+  squeeze_gain_m_s_n: 8.0e-4       # K_f, the integral force gain before the stiffness cap [m/(s N)]
   gravity_m_s2: [0, 0, -9.81]      # gravity in the robot's base frame [m/s^2]
   squeeze_loop_gain_1_s: 12.0      # largest squeeze loop gain at the set-point [1/s] (the dead time bounds it)
   auto_squeeze_gain: true          # cap K_f by the object's stiffness curve (when its data sheet has one)

@@ -23,6 +23,7 @@ GraspCycleOptions grasp_cycle_options(const GraspCycleOptions& base, const confi
     copt.tools[a] = mounts[a].tool;
   }
   copt.g_B = settings.g_B;
+  copt.monitor.gravity_m_s2 = settings.g_B.norm();  // the monitors' inertial rules use the same gravity
   // The crush limit must sit above what the grasp itself asks: with load compensation the bottom
   // pad's set-point reaches eta_s + m g. Keep the monitor's limit (60 N by default) unless the
   // set-point and the object's data-sheet weight need more.

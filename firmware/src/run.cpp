@@ -246,6 +246,8 @@ RunReport run_executive(const RunConfig& cfg, const RunOptions& o) {
   mo.mission.supervisor = cfg.supervisor;
   mo.mission.teleop = cfg.teleop;
   mo.settings = cfg.grasp;
+  mo.grasp.squeeze.setpoint_n = cfg.squeeze_setpoint_n;  // the simulated missions' defaults unless set
+  mo.grasp.squeeze.gain_m_s_n = cfg.squeeze_gain_m_s_n;
   mo.period_s = static_cast<double>(kPeriodNs) * 1e-9;
   mo.stale_cycles_max = static_cast<int>(cfg.hsc.loss_cycles);
   MissionDevices devices;

@@ -192,7 +192,13 @@ RunConfig parse_run_config(const std::string& text, const std::string& file_name
 
   // grasp: the cell's gravity and the squeeze-gain rule (config/grasp_settings.hpp)
   const YAML::Node gr = root["grasp"];
-  p.expect_optional_map(gr, "grasp", {"gravity_m_s2", "squeeze_loop_gain_1_s", "auto_squeeze_gain"});
+  p.expect_optional_map(
+      gr, "grasp",
+      {"squeeze_setpoint_n", "squeeze_gain_m_s_n", "gravity_m_s2", "squeeze_loop_gain_1_s", "auto_squeeze_gain"});
+  c.squeeze_setpoint_n = p.number_setting(gr["squeeze_setpoint_n"], "grasp.squeeze_setpoint_n", c.squeeze_setpoint_n,
+                                          true);
+  c.squeeze_gain_m_s_n = p.number_setting(gr["squeeze_gain_m_s_n"], "grasp.squeeze_gain_m_s_n", c.squeeze_gain_m_s_n,
+                                          true);
   c.grasp.g_B = p.vector3_setting(gr["gravity_m_s2"], "grasp.gravity_m_s2", c.grasp.g_B);
   if (!(c.grasp.g_B.norm() > 1.0)) p.fail("grasp.gravity_m_s2", "must be gravity in the base frame (|g| > 1 m/s^2)");
   c.grasp.squeeze_loop_gain_1_s = p.number_setting(gr["squeeze_loop_gain_1_s"], "grasp.squeeze_loop_gain_1_s",

@@ -15,6 +15,7 @@
 #include <dualarm/control/robot_model.hpp>
 #include <dualarm/control/task_control.hpp>
 #include <dualarm/firmware/grasp_cycle.hpp>
+#include <dualarm/firmware/mission_factory.hpp>
 #include <dualarm/firmware/telemetry.hpp>
 #include <dualarm/hostsim/grasp_world.hpp>
 
@@ -57,11 +58,12 @@ Transform rotated(const Transform& X, const Vector3d& axis_B, double angle_rad, 
   return Transform{Eigen::AngleAxisd(angle_rad, axis_B).toRotationMatrix() * X.R, X.p + shift_B};
 }
 
-// What run_grasp_sim builds for `--scenario setpoints --object plastic_bucket` with the CLI's
-// defaults (tests/firmware/test_grasp_sim.cpp's run()): the built-in model and object, the object
-// between the pads at home with a 15 mm gap, GraspCycleOptions with the world's sensor frames and
-// tool loads, gravity, the plant's period, K_f = 8e-4 capped by the object's stiffness
-// (auto_squeeze_gain), a TelemetryRing with a live TelemetryLogger writing a CSV.
+// The grasp phase alone on the world of `--scenario setpoints --object plastic_bucket` with the
+// CLI's defaults: the built-in model and object, the object between the pads at home with a 15 mm
+// gap, the grasp's options by the factory's rule (grasp_cycle_options: the world's sensor frames
+// and tool loads, gravity, the plant's period, K_f = 8e-4 capped by the object's stiffness), a
+// TelemetryRing with a live TelemetryLogger writing a CSV. (The mission's own sequence runs under
+// the interposer in test_zero_alloc_mission.cpp; this one drives the phase's commands directly.)
 struct GraspStack {
   static constexpr double kGapM = 0.015;
 
@@ -101,21 +103,14 @@ struct GraspStack {
 
   static GraspCycleOptions make_options(const hostsim::GraspWorld& w, const config::ObjectParams& obj,
                                         const hostsim::GraspWorldParams& wp) {
-    GraspCycleOptions o;
-    o.squeeze.gain_m_s_n = 8e-4;  // `dualarm sim`'s --squeeze-gain default
-    o.load_compensation = true;
-    for (Arm arm : kArms) {
-      const auto a = static_cast<std::size_t>(control::arm_index(arm));
-      o.X_FS[a] = w.X_FS(arm);
-      o.tools[a] = w.tool_load(arm);
-    }
-    o.g_B = wp.physics.gravity_B;
-    // run_grasp_sim's auto_squeeze_gain: zeta K_f k <= 12/s at the set-point.
-    o.squeeze.gain_m_s_n = config::squeeze_gain_m_s_n(config::GraspSettings{}, obj, o.squeeze.setpoint_n,
-                                                      o.squeeze.gain_m_s_n);
-    o.cycle.control.period_s = wp.plant.period_s;
-    o.monitor.period_s = wp.plant.period_s;
-    return o;
+    // The options by the rule every mission gets them (firmware/mission_factory.hpp).
+    GraspCycleOptions base;
+    base.squeeze.gain_m_s_n = 8e-4;  // `dualarm sim`'s --squeeze-gain default
+    std::array<firmware::FtMount, control::kNumArms> mounts{};
+    for (Arm arm : kArms) mounts[static_cast<std::size_t>(control::arm_index(arm))] = {w.X_FS(arm), w.tool_load(arm)};
+    config::GraspSettings settings;
+    settings.g_B = wp.physics.gravity_B;
+    return firmware::grasp_cycle_options(base, obj, mounts, settings, wp.plant.period_s, true);
   }
 
   double period_s() const noexcept { return world_params.plant.period_s; }
@@ -138,15 +133,15 @@ struct GraspStack {
   std::unique_ptr<GraspCycle> cycle;
 };
 
-// run_grasp_sim's scenario script, cut down to the first set-point of `setpoints` (Fig. 19: the
-// object turned 36 deg about x and raised 8 cm from the lift pose), then held. Fixed-size state
-// only: it runs under tracking, on the cycle thread, between steps.
+// A script of the phase's commands (the steps the mission's sequence takes, in the order of its
+// cycle), cut down to the first set-point of `setpoints` (Fig. 19: the object turned 36 deg about x
+// and raised 8 cm from the lift pose), then held. Fixed-size state only: it runs under tracking.
 struct GraspScript {
   enum class Stage : std::uint8_t { kWait, kApproach, kSqueeze, kLift, kMotion };
 
   explicit GraspScript(GraspStack& s) : stack(&s) {}
 
-  // Before the step of cycle n (run_grasp_sim's order: script, set_truth, step, script).
+  // Before the step of cycle n (script, set_truth, step, script).
   void before_step(double t) noexcept {
     GraspCycle& c = *stack->cycle;
     if (stage == Stage::kWait && t >= 0.2) {
@@ -212,7 +207,7 @@ struct GraspScript {
   std::uint64_t grasp_fault_cycles = 0, cycle_fault_cycles = 0;
 };
 
-// Faults applied from inside the tracked region, as run_grasp_sim's --fault slip@T and ft-stale@T.
+// Faults applied from inside the tracked region, as `dualarm sim`'s --fault slip@T and ft-stale@T.
 struct FaultPlan {
   std::uint64_t slip_at = 0;   ///< absolute cycle: world.physics().set_friction_scale(0.1)
   std::uint64_t stale_at = 0;  ///< absolute cycle: world.sensor(kLeft).set_stale(true)
@@ -267,7 +262,7 @@ TEST(ZeroAllocGrasp, SetpointsScenarioThenInjectedFaults) {
       static_cast<unsigned long long>(kNominalCycles), script.t_grasp_s, script.t_lift_s, script.t_reached_s,
       (z1 - z0) * 1e3, (script.z_max - z0) * 1e3, script.max_true_rotation_rad * 180.0 / std::numbers::pi,
       s.cycle->weight_estimate_n());
-  std::printf("[ info     ] squeeze gain K_f %.3g m/s/N after run_grasp_sim's stiffness cap of 8e-4\n",
+  std::printf("[ info     ] squeeze gain K_f %.3g m/s/N after the factory's stiffness cap of 8e-4\n",
               s.options.squeeze.gain_m_s_n);
   EXPECT_EQ(script.cycles, kNominalCycles);
   EXPECT_EQ(s.cycle->cycles(), kNominalCycles);

@@ -1,4 +1,4 @@
-// The visual-servoing cycle (firmware/locate_sim.hpp, LocateCycle) stays allocation- and lock-free
+// The visual-servoing cycle (firmware/locate_cycle.hpp, LocateCycle) stays allocation- and lock-free
 // with both wrist cameras' pipelines running: each cycle publishes the cameras' scenes, reads both
 // result queues (age rule), places the object in B at capture time, filters it, computes the
 // desired poses and the three potentials, solves and commands. The pipeline threads allocate on

@@ -1,4 +1,4 @@
-// `dualarm sim --scenario locate` (firmware/locate_sim.hpp): both arms servo by vision to the
+// `dualarm sim --scenario locate` (sim/locate_sim.hpp): both arms servo by vision to the
 // pre-grasp alignment for every Table I object at random reachable placements, the alignment
 // judged against the desired poses from the TRUE object pose; and a run repeats bit for bit.
 //

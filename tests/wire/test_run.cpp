@@ -167,6 +167,8 @@ object: {name: cooler}
   EXPECT_TRUE(c.teleop.R_BK.isApprox(vision::TeleopParams{}.R_BK));
   EXPECT_EQ(c.grasp.g_B, config::GraspSettings{}.g_B);
   EXPECT_TRUE(c.grasp.auto_squeeze_gain);
+  EXPECT_EQ(c.squeeze_setpoint_n, 20.0);  // as dualarm sim's missions
+  EXPECT_EQ(c.squeeze_gain_m_s_n, 8e-4);
 }
 
 // The grasp section (gravity and the squeeze-gain rule) reaches the settings the factory uses.
@@ -176,12 +178,15 @@ ft: {left: {address: 10.0.0.3}, right: {address: 10.0.0.4}}
 cameras: {left: {device: /dev/video0, calibration: l.yaml}, right: {device: /dev/video1, calibration: r.yaml}}
 skeleton: {source: 10.0.0.9}
 object: {name: cooler}
-grasp: {gravity_m_s2: [0, 0.5, -9.79], squeeze_loop_gain_1_s: 8, auto_squeeze_gain: off}
+grasp: {gravity_m_s2: [0, 0.5, -9.79], squeeze_loop_gain_1_s: 8, auto_squeeze_gain: off, squeeze_setpoint_n: 25,
+        squeeze_gain_m_s_n: 5.0e-4}
 )",
                                        "x.yaml");
   EXPECT_EQ(c.grasp.g_B, control::Vector3d(0.0, 0.5, -9.79));
   EXPECT_EQ(c.grasp.squeeze_loop_gain_1_s, 8.0);
   EXPECT_FALSE(c.grasp.auto_squeeze_gain);
+  EXPECT_EQ(c.squeeze_setpoint_n, 25.0);
+  EXPECT_EQ(c.squeeze_gain_m_s_n, 5.0e-4);
 }
 
 TEST(RunConfig, EveryBadFieldIsNamedWithTheFile) {

@@ -13,6 +13,7 @@
 /// e_O: eq. 10 saturated and mapped rigidly (rigid_object_task_rhs), e_c: eq. 13 (correction_error), v_sq: eq. 6/7 with the
 /// set-points of eq. 16 (squeeze_setpoints, weight from LoadEstimator when compensation is on).
 
+#include <dualarm/config/grasp_settings.hpp>
 #include <dualarm/control/force_control.hpp>
 #include <dualarm/control/ft_source.hpp>
 #include <dualarm/control/grasp.hpp>
@@ -39,10 +40,10 @@ struct GraspCycleOptions {
   /// locate hand-over leaves 25 mm to the contact (VisualServoParams::standoff_m), the grasp
   /// scenarios 15 mm; a soft object takes up to ~10 mm more to reach contact_force_n [m].
   double approach_travel_max_m = 0.05;
-  double correction_gain_1_s = 0.5;                          ///< K_c of eq. 14 [1/s]
-  std::array<control::Transform, control::kNumArms> X_FS{};  ///< sensor frames in the flanges
-  std::array<control::ToolLoad, control::kNumArms> tools{};  ///< tool below each sensor
-  control::Vector3d g_B{0.0, 0.0, -9.81};                    ///< gravity [m/s^2]
+  double correction_gain_1_s = 0.5;                                 ///< K_c of eq. 14 [1/s]
+  std::array<control::Transform, control::kNumArms> X_FS{};         ///< sensor frames in the flanges
+  std::array<control::ToolLoad, control::kNumArms> tools{};         ///< tool below each sensor
+  control::Vector3d g_B{0.0, 0.0, -config::kStandardGravity_m_s2};  ///< gravity [m/s^2] (mission_factory sets it)
 };
 
 /// What one step did, for the caller's scenario logic.

@@ -2,7 +2,9 @@
 /// @file The paper's whole scenario (Sec. V.D, VI, Figs. 11, 12, 23): the supervisor
 /// (control/supervisor.hpp) sequences visual servoing (LocateCycle), approach, squeeze, lift and
 /// home (GraspCycle), then the operator's teleoperation, pause, home and release, and breaks out
-/// on any fault with the reaction of docs/operator.md. `dualarm sim` with no scenario runs it.
+/// on any fault with the reaction of docs/operator.md. Every mission is this cycle, built by
+/// make_mission() (mission_factory.hpp): `dualarm run`, and `dualarm sim`'s whole scenario, pick,
+/// locate and grasp scenarios (an object of known pose skips locate: MissionParams::X_BO_known).
 ///
 /// MissionCycle is the 500 Hz cycle: it reads the two vision queues and the operator queue (all
 /// lock-free, filled by lower-priority threads), runs the sub-cycle of the current state, feeds
@@ -29,7 +31,7 @@ struct MissionParams {
   double align_settle_s = 0.3;  ///< ... for this long [s]
   double squeeze_band_n = 1.0;  ///< squeeze settled: |e| below this for squeeze_settle_s
   double squeeze_settle_s = 0.3;
-  double squeeze_max_s = 4.0;  ///< lift anyway after this long in squeeze (as the grasp scenarios)
+  double squeeze_max_s = 4.0;  ///< lift anyway after this long in squeeze
   double lift_m = 0.10;        ///< lift height over the grasp pose [m]
   /// Every commanded object motion (lift, home, set-down) moves its command towards the goal at
   /// most this fast; teleoperation has its own limits (vision::TeleopParams).

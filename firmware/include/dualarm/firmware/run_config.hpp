@@ -98,6 +98,10 @@ struct RunConfig {
   RunSkeletonConfig skeleton{};
   RunObjectConfig object{};
   config::GraspSettings grasp{};  ///< gravity in B and the squeeze-gain rule (`grasp:`)
+  /// The squeeze set-point eta_s [N] and the integral force gain K_f [m/(s N)] before the stiffness
+  /// cap (`grasp:`): the defaults of every `dualarm sim` mission (20 N, 8e-4).
+  double squeeze_setpoint_n = 20.0;
+  double squeeze_gain_m_s_n = 8e-4;
   RunRealtimeConfig realtime{};
   RunLogConfig log{};
   control::SupervisorParams supervisor{};
