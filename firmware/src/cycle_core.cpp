@@ -16,6 +16,11 @@ const char* to_string(CycleFault f) noexcept {
   return "unknown";
 }
 
+namespace {
+
+// Step 1 of every cycle: read the joint angles and apply the link rules (kNoData for more than
+// `stale_cycles_max` cycles: kLinkStale; kLost or an error: kLinkLost; NaN: kNonFiniteMeasurement).
+// @return the fault to latch, or kNone. Real-time safe: no allocation, no locks, no throw.
 CycleFault read_joint_angles(control::RobotLink& link, control::JointMeasurement& meas, int stale_cycles_max,
                              int& stale_cycles, LinkStatus& status, std::uint32_t& flags) noexcept {
   CycleFault fault = CycleFault::kNone;
@@ -31,6 +36,8 @@ CycleFault read_joint_angles(control::RobotLink& link, control::JointMeasurement
   if (fault == CycleFault::kNone && !meas.q_rad.allFinite()) fault = CycleFault::kNonFiniteMeasurement;
   return fault;
 }
+
+}  // namespace
 
 CycleCore::CycleCore(const control::DualArmModel& model, control::RobotLink& link, int stale_cycles_max,
                      TelemetryRing* ring)

@@ -9,11 +9,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <exception>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
-#include <thread>
 
 namespace dualarm::sim {
 using namespace dualarm::firmware;
@@ -189,7 +187,8 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
   const auto wall0 = std::chrono::steady_clock::now();
   Transform X_BO_truth = world.physics().X_BO();
   std::uint64_t n0 = 0;  // with --wire: the simulator's tick when the loop starts
-  double cycle_fault_t = -1.0;
+  double cycle_fault_t = -1.0, timed_out_at = -1.0;
+  const bool sinusoid = o.scenario == "sinusoid";
   using control::MissionState;
   // One cycle of the scenario: the world's faults (lockstep), the mission, the motion after the
   // lift, the statistics. @return false when the scenario is over.
@@ -222,7 +221,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     // The motion after the lift, from the home pose, once the object is held there.
     if (state == MissionState::kReady && !done) {
       if (ready_at < 0.0) ready_at = t;
-      if (o.scenario == "sinusoid") {
+      if (sinusoid) {
         // Fig. 22: a slow sinusoid (the paper's impacts came about 22 s apart), here 15 degrees
         // about the forward axis with a 20 s period, so the ball rolls from wall to wall.
         const double tau = t - ready_at;
@@ -231,10 +230,7 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
         done = tau > kSinusoidDurationS;
       } else {
         done = plan.update(cycle, t);
-        if (plan.timed_out()) {
-          s.faults.push_back({"target_not_reached", "", t, -1.0});
-          done = true;
-        }
+        if (plan.timed_out() && timed_out_at < 0.0) timed_out_at = t;
       }
       s.completed = done && !plan.timed_out();
     }
@@ -313,6 +309,8 @@ GraspSimSummary run_grasp_sim(const control::DualArmModel& model, const GraspSim
     if (first_fault_t >= 0.0) f.detected_after_ms = (f.t_s - first_fault_t) * 1e3;
     s.faults.push_back(f);
   }
+  // Off the cycle: what the run found (the cycle lambda only records times).
+  if (timed_out_at >= 0.0) s.faults.push_back({"target_not_reached", "", timed_out_at, -1.0});
   s.cycle_fault = to_string(cycle.core().fault());
   if (cycle.core().fault() != CycleFault::kNone)
     s.faults.push_back({to_string(cycle.core().fault()), "", cycle_fault_t,

@@ -57,13 +57,6 @@ struct CycleClock {
   std::uint32_t missed = 0;
 };
 
-/// Step 1 of every cycle: read the joint angles and apply the link rules (kNoData for more than
-/// `stale_cycles_max` cycles: kLinkStale; kLost or an error: kLinkLost; NaN: kNonFiniteMeasurement).
-/// @return the fault to latch, or kNone. @note Real-time safe: no allocation, no locks, no throw.
-[[nodiscard]] CycleFault read_joint_angles(control::RobotLink& link, control::JointMeasurement& meas,
-                                           int stale_cycles_max, int& stale_cycles, control::LinkStatus& status,
-                                           std::uint32_t& flags) noexcept;
-
 /// The shared state of the cycle (see the file comment). Constructed at start-up; every member
 /// function but initialize() is real-time safe.
 class CycleCore {
@@ -76,7 +69,9 @@ class CycleCore {
   /// Start-up only. @return false if the link gave no valid measurement.
   [[nodiscard]] bool initialize();
 
-  /// Starts a cycle: the compute timer, the flags, the read and its link rules (latches).
+  /// Starts a cycle: the compute timer, the flags, the read and its link rules (kNoData for more
+  /// than stale_cycles_max cycles: kLinkStale; kLost or an error: kLinkLost; NaN angles:
+  /// kNonFiniteMeasurement), latched.
   /// @return the read status. @note Real-time safe.
   control::LinkStatus begin() noexcept;
   /// Forward kinematics at the measured and at the commanded configuration. @note Real-time safe.
